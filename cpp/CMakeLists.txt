@@ -1,0 +1,37 @@
+add_library(pathopt
+  src/robot.cpp
+  src/fk_kernel.cpp
+  src/spline.cpp
+  src/tool_path.cpp
+  src/bench.cpp
+)
+add_library(pathopt::pathopt ALIAS pathopt)
+target_include_directories(pathopt PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(pathopt PUBLIC Eigen3::Eigen PkgConfig::KDL PRIVATE ${PATHOPT_NLOPT_TARGET})
+target_compile_features(pathopt PUBLIC cxx_std_17)
+target_compile_options(pathopt PRIVATE -Wall -Wextra -O3)
+# The FK kernel is vectorised by the compiler and dispatched at run time (target_clones);
+# contraction stays off so that every dispatch path gives bit-identical results.
+set_source_files_properties(src/fk_kernel.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-fno-math-errno;-fopenmp-simd")
+set_target_properties(pathopt PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+
+if(NOT PATHOPT_BUILD_PYTHON)
+  include(CMakePackageConfigHelpers)
+  install(TARGETS pathopt EXPORT pathoptTargets
+    LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+    RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  install(DIRECTORY include/pathopt DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  install(EXPORT pathoptTargets NAMESPACE pathopt::
+    DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pathopt)
+  configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/pathopt-config.cmake.in
+    ${CMAKE_CURRENT_BINARY_DIR}/pathopt-config.cmake
+    INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pathopt)
+  write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/pathopt-config-version.cmake
+    COMPATIBILITY SameMinorVersion)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/pathopt-config.cmake
+    ${CMAKE_CURRENT_BINARY_DIR}/pathopt-config-version.cmake
+    DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pathopt)
+endif()

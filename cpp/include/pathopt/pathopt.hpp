@@ -1,0 +1,9 @@
+#pragma once
+//! \file pathopt.hpp Umbrella header of libpathopt.
+
+#include "pathopt/bench.hpp"
+#include "pathopt/error.hpp"
+#include "pathopt/robot.hpp"
+#include "pathopt/spline.hpp"
+#include "pathopt/tool_path.hpp"
+#include "pathopt/types.hpp"

@@ -1,0 +1,5 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+add_executable(pathopt_tests test_smoke.cpp)
+target_link_libraries(pathopt_tests PRIVATE pathopt::pathopt GTest::gtest_main)
+gtest_discover_tests(pathopt_tests)
