@@ -22,10 +22,19 @@ from pathopt._core import (
     polyline_length,
     straight_line_bound,
 )
+from pathopt._data import paper_tables
+from pathopt._io import InputError, atomic_write
+from pathopt.robot_file import JointSpec, RobotFile, Units, load_robot, parse_robot_yaml, robot
+from pathopt.targets import Targets, check_limits, default_targets, parse_targets, read_targets
+from pathopt.tool_path import ToolPathLength, interpolate, interpolation_name, tool_path_length
 
 __all__ = [
     "BenchResult", "DhConvention", "DhJoint", "Error", "Interpolation", "JointSpline", "PathLength",
     "Robot", "bench_fk", "interpolation_names", "joint_travel", "max_limit_violation",
     "parse_dh_convention", "parse_interpolation", "path_length", "polyline_length",
     "straight_line_bound",
+    # Python layer: files (degrees at the boundary), documented helpers
+    "InputError", "JointSpec", "RobotFile", "Targets", "ToolPathLength", "Units", "atomic_write",
+    "check_limits", "default_targets", "interpolate", "interpolation_name", "load_robot",
+    "paper_tables", "parse_robot_yaml", "parse_targets", "read_targets", "robot", "tool_path_length",
 ]

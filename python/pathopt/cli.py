@@ -1,0 +1,253 @@
+"""The ``pathopt`` command line (also ``python -m pathopt``).
+
+Subcommands::
+
+    pathopt length TARGETS [--robot irb140] [--interp cubic] [--density 320] [--json]
+                           [--allow-out-of-limits]
+    pathopt bench fk [--samples N] [--repeats R] [--robot NAME] [--json]
+    pathopt demo
+
+Files and options are in degrees and the tables in metres (lengths) and degrees (joints).
+Bad input prints one line ``pathopt: error: FILE:LINE: field: message`` on stderr and exits 2;
+Ctrl-C exits 130.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+from typing import Optional, Sequence
+
+from pathopt._core import Error, Robot, bench_fk, interpolation_names
+from pathopt._data import paper_tables
+from pathopt._io import InputError
+from pathopt.robot_file import robot as load_robot_arg
+from pathopt.targets import check_limits, default_targets, read_targets
+from pathopt.tool_path import interpolation_name, tool_path_length
+
+__all__ = ["main", "build_parser"]
+
+PROG = "pathopt"
+
+
+def _warn(message: str) -> None:
+    print(f"{PROG}: warning: {_one_line(message)}", file=sys.stderr)
+
+
+def _one_line(message: str) -> str:
+    return " ".join(str(message).split())
+
+
+def _positive(value: int, option: str) -> int:
+    if value < 1:
+        raise InputError(f"must be at least 1, got {value}", field=option)
+    return value
+
+
+def _robot(spec: str) -> Robot:
+    """--robot: a preset name or a YAML file (file errors carry their own location)."""
+    try:
+        return load_robot_arg(spec)
+    except InputError:
+        raise
+    except Error as e:
+        raise InputError(str(e), field="--robot") from None
+
+
+def _interp(name: str) -> str:
+    try:
+        return interpolation_name(name)
+    except Error as e:
+        raise InputError(str(e), field="--interp") from None
+
+
+# --------------------------------------------------------------------------------------------
+# pathopt length
+
+def _cmd_length(args: argparse.Namespace) -> int:
+    density = _positive(args.density, "--density")
+    interp = _interp(args.interp)
+    arm = _robot(args.robot)
+    targets = read_targets(args.targets, robot=arm)
+    try:
+        check_limits(arm, targets)
+    except InputError as e:
+        if not args.allow_out_of_limits:
+            raise InputError(e.reason + " (use --allow-out-of-limits to proceed anyway)",
+                             path=e.path, line=e.line, field=e.field) from None
+        _warn(f"{e} (proceeding: --allow-out-of-limits)")
+    result = tool_path_length(arm, targets, interp, density)
+    if args.json:
+        out = result.to_dict()
+        out["targets"] = targets.path
+        out["convention"] = arm.convention.name.lower()
+        print(json.dumps(out, indent=2))
+        return 0
+    print(f"{targets.path}: {len(targets)} targets, robot {arm.name} ({arm.convention.name.lower()} DH), "
+          f"{interp} interpolation, {density} samples per segment")
+    print(f"{'segment':>7}  {'targets':>8}  {'length [m]':>12}  {'straight [m]':>12}")
+    for s, (length, straight) in enumerate(zip(result.segments, result.straight_segments)):
+        print(f"{s + 1:>7}  {f'{s + 1}->{s + 2}':>8}  {length:12.6f}  {straight:12.6f}")
+    print(f"{'total':>7}  {'':>8}  {result.total:12.6f}  {result.straight_line_bound:12.6f}")
+    ratio = "inf" if not math.isfinite(result.ratio) else f"{result.ratio:.4f}"
+    print(f"straight-line bound {result.straight_line_bound:.6f} m; length / bound = {ratio}")
+    travel = ", ".join(f"{n} {t:.1f}" for n, t in zip(targets.names, result.joint_travel_deg))
+    print(f"joint travel [deg]: {travel}")
+    viol = result.max_limit_violation_deg
+    note = ("the sampled path stays inside the joint limits" if viol == 0.0
+            else "the sampled path leaves the joint limits between the targets")
+    print(f"largest joint-limit violation of the sampled path: {viol:.2f} deg ({note})")
+    return 0
+
+
+# --------------------------------------------------------------------------------------------
+# pathopt bench fk
+
+def _cmd_bench_fk(args: argparse.Namespace) -> int:
+    samples = _positive(args.samples, "--samples")
+    repeats = _positive(args.repeats, "--repeats")
+    arm = _robot(args.robot)
+    r = bench_fk(arm, samples, repeats)
+    if args.json:
+        print(json.dumps({"robot": arm.name, "samples": samples, "repeats": repeats, "fast_ns": r.fast_ns,
+                          "kdl_ns": r.baseline_ns, "ratio": r.ratio, "max_abs_diff_m": r.max_abs_diff},
+                         indent=2))
+        return 0
+    print(f"FK of {samples} random configurations inside the limits of {arm.name}, best of {repeats}")
+    print(f"  fast path (pathopt)      {r.fast_ns:10.1f} ns per TCP position")
+    print(f"  KDL ChainFkSolverPos     {r.baseline_ns:10.1f} ns per TCP position")
+    print(f"  ratio KDL / fast         {r.ratio:10.2f}")
+    print(f"  max |fast - KDL|         {r.max_abs_diff:10.2e} m")
+    return 0
+
+
+# --------------------------------------------------------------------------------------------
+# pathopt demo
+
+_DEMO_PATHS = ("linear", "cubic", "quintic")
+_DEMO_DENSITIES = (320, 640)
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    paper = paper_tables()["table4_convergence"]
+    # The paper's "optimized" trajectory is linear joint interpolation (CONVENTIONS.md), but its
+    # density counts samples per station interval (21 per segment), not per segment.
+    paper_row = {"linear": "optimized", "cubic": "cubic", "quintic": "quintic"}
+    targets = default_targets()
+    print(f"Set 1 of the paper (Table 3, {len(targets)} targets, {targets.path}); "
+          f"lengths of the TCP path in metres, density = samples per segment.")
+    for name in Robot.preset_names():
+        arm = Robot.preset(name)
+        check_limits(arm, targets)
+        with_paper = name == "irb140-paper"
+        what = ("the paper's Table 2 read as standard DH: the kinematics of its figures" if with_paper
+                else "the real ABB IRB140: Table 2 read as modified DH")
+        print()
+        print(f"robot {name} ({what})")
+        head = f"  {'path':<20} {'density':>7}  {'length [m]':>12}"
+        if with_paper:
+            head += f"  {'paper [m]':>13}  {'diff [m]':>9}"
+        print(head + f"  {'limit viol. [deg]':>17}")
+        bound = None
+        for interp in _DEMO_PATHS:
+            for density in _DEMO_DENSITIES:
+                r = tool_path_length(arm, targets, interp, density)
+                bound = r.straight_line_bound
+                line = f"  {interp:<20} {density:>7}  {r.total:12.8f}"
+                if with_paper:
+                    figure = paper[paper_row[interp]][str(density)]
+                    mark = "*" if interp == "linear" else " "
+                    line += f"  {figure:12.8f}{mark}  {r.total - figure:+9.1e}"
+                print(line + f"  {r.max_limit_violation_deg:17.2f}")
+        line = f"  {'straight-line bound':<20} {'':>7}  {bound:12.8f}"
+        print(line)
+    print()
+    print("* the paper's \"optimized\" row of Table 4: its best path is linear joint interpolation,")
+    print("  which the paper samples per station interval (20 nodes, 21 intervals per segment).")
+    print("Limit violation: how far the sampled path leaves the IRB140's joint limits between the targets")
+    print("(the targets themselves are inside).")
+    return 0
+
+
+# --------------------------------------------------------------------------------------------
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argparse parser of the ``pathopt`` command."""
+    parser = argparse.ArgumentParser(
+        prog=PROG, description="Shorter Cartesian tool paths for industrial arms.",
+        epilog="Files are degrees (targets) and mm or m / deg or rad (robot YAML, as declared); "
+               "lengths print in metres.")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    robots = ", ".join(Robot.preset_names())
+
+    p = sub.add_parser("length", help="TCP path length of an interpolated path through targets",
+                       description="Interpolate the targets in joint space and print the length of the "
+                                   "TCP path per segment, the total, the straight-line bound and their "
+                                   "ratio (metres), and the largest joint-limit violation (degrees).")
+    p.add_argument("targets", metavar="TARGETS", help="CSV file: header q1..qn, one target per row, degrees")
+    p.add_argument("--robot", default="irb140", help=f"preset ({robots}) or YAML robot file (default irb140)")
+    p.add_argument("--interp", default="cubic",
+                   help=f"joint interpolation: {', '.join(interpolation_names())} (default cubic)")
+    p.add_argument("--density", type=int, default=320, help="samples per segment, >= 1 (default 320)")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
+    p.add_argument("--allow-out-of-limits", action="store_true",
+                   help="warn instead of failing when a target is outside the joint limits")
+    p.set_defaults(func=_cmd_length)
+
+    b = sub.add_parser("bench", help="benchmarks")
+    bsub = b.add_subparsers(dest="bench", metavar="BENCH")
+    fk = bsub.add_parser("fk", help="batch TCP positions: fast path against KDL",
+                         description="Time batch forward kinematics (TCP positions) of random "
+                                     "configurations: pathopt's fast path against KDL, same inputs.")
+    fk.add_argument("--samples", type=int, default=100000, help="configurations per repeat (default 100000)")
+    fk.add_argument("--repeats", type=int, default=5, help="repeats, the best is reported (default 5)")
+    fk.add_argument("--robot", default="irb140", help=f"preset ({robots}) or YAML robot file")
+    fk.add_argument("--json", action="store_true", help="print one JSON object")
+    fk.set_defaults(func=_cmd_bench_fk)
+    b.set_defaults(func=None, subparser=b)
+
+    d = sub.add_parser("demo", help="the paper's set-1 baselines on both presets, beside its Table 4",
+                       description="Linear, cubic and quintic joint interpolation of the paper's set-1 "
+                                   "targets at densities 320 and 640 and the straight-line bound, on "
+                                   "irb140 and irb140-paper, with the paper's Table 4 figures.")
+    d.set_defaults(func=_cmd_demo)
+    parser.set_defaults(func=None, subparser=parser)
+    return parser
+
+
+def _error_text(exc: BaseException) -> str:
+    if isinstance(exc, OSError) and not isinstance(exc, InputError) and exc.strerror:
+        where = exc.filename if exc.filename is not None else None
+        return f"{where}: {exc.strerror}" if where else exc.strerror
+    return str(exc) or type(exc).__name__
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """Run the command line with ``argv`` (default ``sys.argv[1:]``); returns the exit code:
+    0 success, 2 bad input (one line on stderr), 130 interrupted."""
+    try:
+        parser = build_parser()
+        args = parser.parse_args(None if argv is None else list(argv))
+        if args.func is None:
+            args.subparser.print_help(sys.stderr)
+            return 2
+        return args.func(args)
+    except KeyboardInterrupt:
+        return 130
+    except BrokenPipeError:
+        # stdout closed early (e.g. piped into head): quiet, and no second error at exit.
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+        except OSError:
+            pass
+        return 1
+    except (Error, ValueError, OSError) as e:
+        print(f"{PROG}: error: {_one_line(_error_text(e))}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())
