@@ -167,6 +167,8 @@ def _describe(error: dict) -> str:
         return "required key is missing"
     if kind == "extra_forbidden":
         return "unknown key"
+    if kind == "too_short" and tuple(error["loc"]) == ("joints",):
+        return "no joints (the DH table needs at least one row)"
     msg = error["msg"]
     if msg.startswith("Value error, "):
         msg = msg[len("Value error, "):]
