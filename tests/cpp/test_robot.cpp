@@ -1,0 +1,224 @@
+// Robot construction, validation, presets, limits.
+#include <cmath>
+#include <limits>
+
+#include <gtest/gtest.h>
+
+#include "pathopt/pathopt.hpp"
+#include "support.hpp"
+
+namespace pathopt {
+namespace {
+
+using test::kDeg;
+using test::kPi;
+
+std::vector<DhJoint> two_rows() { return {{0.3, 0.0, 0.0, 0.0}, {0.2, 0.0, 0.0, 0.0}}; }
+Eigen::VectorXd vec(std::initializer_list<double> v) {
+    Eigen::VectorXd out(static_cast<Eigen::Index>(v.size()));
+    Eigen::Index i = 0;
+    for (double x : v) out[i++] = x;
+    return out;
+}
+
+TEST(RobotConstructor, RejectsEmptyTable) {
+    EXPECT_THROW(Robot("r", DhConvention::Standard, {}, Eigen::VectorXd(), Eigen::VectorXd()), Error);
+}
+
+TEST(RobotConstructor, RejectsTooManyJoints) {
+    const int n = kMaxDof + 1;
+    std::vector<DhJoint> rows(n, DhJoint{0.1, 0.0, 0.0, 0.0});
+    EXPECT_THROW(Robot("r", DhConvention::Standard, rows, Eigen::VectorXd::Constant(n, -1.0),
+                       Eigen::VectorXd::Constant(n, 1.0)),
+                 Error);
+}
+
+TEST(RobotConstructor, AcceptsExactlyMaxDofJoints) {
+    const int n = kMaxDof;
+    std::vector<DhJoint> rows(n, DhJoint{0.1, 0.0, 0.0, 0.0});
+    const Robot r("r", DhConvention::Standard, rows, Eigen::VectorXd::Constant(n, -1.0),
+                  Eigen::VectorXd::Constant(n, 1.0));
+    EXPECT_EQ(r.dof(), kMaxDof);
+    EXPECT_NEAR(r.tcp_position(Eigen::VectorXd::Zero(n)).x(), 0.1 * n, 1e-12);
+}
+
+TEST(RobotConstructor, RejectsLowerLimitSizeMismatch) {
+    EXPECT_THROW(Robot("r", DhConvention::Standard, two_rows(), vec({-1}), vec({1, 1})), Error);
+}
+
+TEST(RobotConstructor, RejectsUpperLimitSizeMismatch) {
+    EXPECT_THROW(Robot("r", DhConvention::Standard, two_rows(), vec({-1, -1}), vec({1, 1, 1})), Error);
+}
+
+TEST(RobotConstructor, RejectsLowerEqualToUpper) {
+    EXPECT_THROW(Robot("r", DhConvention::Standard, two_rows(), vec({-1, 0.5}), vec({1, 0.5})), Error);
+}
+
+TEST(RobotConstructor, RejectsLowerAboveUpper) {
+    EXPECT_THROW(Robot("r", DhConvention::Standard, two_rows(), vec({2, -1}), vec({1, 1})), Error);
+}
+
+TEST(RobotConstructor, RejectsNonFiniteLimits) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    const double inf = std::numeric_limits<double>::infinity();
+    EXPECT_THROW(Robot("r", DhConvention::Standard, two_rows(), vec({nan, -1}), vec({1, 1})), Error);
+    EXPECT_THROW(Robot("r", DhConvention::Standard, two_rows(), vec({-1, -1}), vec({1, inf})), Error);
+}
+
+TEST(RobotConstructor, RejectsNonFiniteDhParameters) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    const double inf = std::numeric_limits<double>::infinity();
+    for (int field = 0; field < 4; ++field) {
+        for (double bad : {nan, inf}) {
+            auto rows = two_rows();
+            double* p[] = {&rows[1].a, &rows[1].alpha, &rows[1].d, &rows[1].theta};
+            *p[field] = bad;
+            for (auto conv : {DhConvention::Standard, DhConvention::Modified})
+                EXPECT_THROW(Robot("r", conv, rows, vec({-1, -1}), vec({1, 1})), Error)
+                    << "field " << field << " value " << bad;
+        }
+    }
+}
+
+TEST(RobotConstructor, RejectsMaxVelocitySizeMismatch) {
+    EXPECT_THROW(Robot("r", DhConvention::Standard, two_rows(), vec({-1, -1}), vec({1, 1}), vec({1})), Error);
+}
+
+TEST(RobotConstructor, RejectsNonPositiveMaxVelocity) {
+    EXPECT_THROW(Robot("r", DhConvention::Standard, two_rows(), vec({-1, -1}), vec({1, 1}), vec({1, 0})), Error);
+}
+
+TEST(RobotConstructor, KeepsWhatItWasGiven) {
+    const Robot r("arm", DhConvention::Modified, two_rows(), vec({-1, -2}), vec({1, 2}), vec({3, 4}));
+    EXPECT_EQ(r.name(), "arm");
+    EXPECT_EQ(r.convention(), DhConvention::Modified);
+    EXPECT_EQ(r.dof(), 2);
+    EXPECT_EQ(r.joints()[0].a, 0.3);
+    EXPECT_EQ(r.lower(), vec({-1, -2}));
+    EXPECT_EQ(r.upper(), vec({1, 2}));
+    EXPECT_EQ(r.max_velocity(), vec({3, 4}));
+}
+
+TEST(RobotPreset, UnknownNameThrows) {
+    EXPECT_THROW(Robot::preset("irb141"), Error);
+    EXPECT_THROW(Robot::preset(""), Error);
+    EXPECT_THROW(Robot::preset("IRB140"), Error);
+}
+
+TEST(RobotPreset, NamesResolveToTheirRobots) {
+    const auto names = Robot::preset_names();
+    ASSERT_EQ(names, (std::vector<std::string>{"irb140", "irb140-paper"}));
+    for (const auto& n : names) EXPECT_EQ(Robot::preset(n).name(), n);
+    EXPECT_EQ(Robot::preset("irb140").convention(), DhConvention::Modified);
+    EXPECT_EQ(Robot::preset("irb140-paper").convention(), DhConvention::Standard);
+}
+
+TEST(RobotPreset, Irb140HasAbbAxisRangesAndSpeeds) {
+    for (const Robot& r : {Robot::irb140(), Robot::irb140_paper()}) {
+        const Eigen::VectorXd lower = vec({-180, -90, -230, -200, -115, -400}) * kDeg;
+        const Eigen::VectorXd upper = vec({180, 110, 50, 200, 115, 400}) * kDeg;
+        const Eigen::VectorXd speed = vec({200, 200, 260, 360, 360, 450}) * kDeg;
+        EXPECT_TRUE(r.lower().isApprox(lower, 1e-15)) << r.name();
+        EXPECT_TRUE(r.upper().isApprox(upper, 1e-15)) << r.name();
+        EXPECT_TRUE(r.max_velocity().isApprox(speed, 1e-15)) << r.name();
+    }
+}
+
+TEST(RobotPreset, Irb140HomeTcp) {
+    const Robot r = Robot::irb140();
+    const Eigen::VectorXd q = Eigen::VectorXd::Zero(6);
+    const Eigen::Vector3d expected(0.515, 0.0, 0.712);
+    EXPECT_LT((r.tcp_position(q) - expected).cwiseAbs().maxCoeff(), 1e-12) << r.tcp_position(q).transpose();
+    EXPECT_LT((r.tcp_position_kdl(q) - expected).cwiseAbs().maxCoeff(), 1e-12) << r.tcp_position_kdl(q).transpose();
+}
+
+TEST(RobotPreset, Irb140PaperHomeTcp) {
+    const Robot r = Robot::irb140_paper();
+    const Eigen::VectorXd q = Eigen::VectorXd::Zero(6);
+    const Eigen::Vector3d expected(0.445, -0.430, 0.352);
+    EXPECT_LT((r.tcp_position(q) - expected).cwiseAbs().maxCoeff(), 1e-12) << r.tcp_position(q).transpose();
+    EXPECT_LT((r.tcp_position_kdl(q) - expected).cwiseAbs().maxCoeff(), 1e-12) << r.tcp_position_kdl(q).transpose();
+}
+
+TEST(RobotPreset, Irb140JointSixNeverMovesTcp) {
+    for (const Robot& r : {Robot::irb140(), Robot::irb140_paper()}) {
+        const RowMatrixXd Q = test::random_configurations(r, 200, 0.0, 7);
+        for (Eigen::Index i = 0; i < Q.rows(); ++i) {
+            Eigen::VectorXd q = Q.row(i).transpose();
+            const Eigen::Vector3d p = r.tcp_position(q);
+            q[5] += 1.234;
+            EXPECT_LT((r.tcp_position_kdl(q) - p).cwiseAbs().maxCoeff(), 1e-12) << r.name();
+            EXPECT_LT(r.position_jacobian(q).col(5).cwiseAbs().maxCoeff(), 1e-15) << r.name();
+        }
+    }
+}
+
+TEST(RobotLimits, ZeroInsideAndOnTheBounds) {
+    const Robot r("r", DhConvention::Standard, two_rows(), vec({-1, -2}), vec({1, 2}));
+    EXPECT_EQ(r.limit_violation(vec({0, 0})), 0.0);
+    EXPECT_EQ(r.limit_violation(vec({-1, 2})), 0.0);
+    EXPECT_EQ(r.limit_violation(vec({1, -2})), 0.0);
+}
+
+TEST(RobotLimits, ReturnsLargestExcess) {
+    const Robot r("r", DhConvention::Standard, two_rows(), vec({-1, -2}), vec({1, 2}));
+    EXPECT_DOUBLE_EQ(r.limit_violation(vec({1.25, 0})), 0.25);    // above upper
+    EXPECT_DOUBLE_EQ(r.limit_violation(vec({0, -2.5})), 0.5);     // below lower
+    EXPECT_DOUBLE_EQ(r.limit_violation(vec({-1.1, 2.75})), 0.75);  // both joints out: the worse
+    EXPECT_DOUBLE_EQ(r.limit_violation(vec({-1.9, 2.75})), 0.9);
+}
+
+TEST(RobotLimits, WrongSizeThrows) {
+    const Robot r("r", DhConvention::Standard, two_rows(), vec({-1, -2}), vec({1, 2}));
+    EXPECT_THROW(r.limit_violation(vec({0})), Error);
+    EXPECT_THROW(r.limit_violation(vec({0, 0, 0})), Error);
+}
+
+TEST(RobotDof, EveryEntryPointChecksTheJointCount) {
+    const Robot r = Robot::irb140();
+    const Eigen::VectorXd q5 = Eigen::VectorXd::Zero(5);
+    const RowMatrixXd Q5 = RowMatrixXd::Zero(3, 5);
+    RowMatrixX3d P(3, 3);
+    RowMatrixXd J(3, 18);
+    EXPECT_THROW(r.tcp_position(q5), Error);
+    EXPECT_THROW(r.tcp_position_kdl(q5), Error);
+    EXPECT_THROW(r.position_jacobian(q5), Error);
+    EXPECT_THROW(r.position_jacobian_kdl(q5), Error);
+    EXPECT_THROW(r.tcp_positions(Q5), Error);
+    EXPECT_THROW(r.tcp_positions(Q5, P), Error);
+    EXPECT_THROW(r.tcp_positions_kdl(Q5, P), Error);
+    EXPECT_THROW(r.position_jacobians(Q5, P, J), Error);
+}
+
+TEST(RobotDof, BatchOutputShapesAreChecked) {
+    const Robot r = Robot::irb140();
+    const RowMatrixXd Q = RowMatrixXd::Zero(4, 6);
+    RowMatrixX3d P3(3, 3), P4(4, 3);
+    RowMatrixXd J4(4, 18), J3(3, 18), Jbad(4, 17);
+    EXPECT_THROW(r.tcp_positions(Q, P3), Error);
+    EXPECT_THROW(r.tcp_positions_kdl(Q, P3), Error);
+    EXPECT_THROW(r.position_jacobians(Q, P3, J4), Error);
+    EXPECT_THROW(r.position_jacobians(Q, P4, J3), Error);
+    EXPECT_THROW(r.position_jacobians(Q, P4, Jbad), Error);
+}
+
+TEST(DhConventionNames, ParseAndPrintRoundTrip) {
+    for (auto c : {DhConvention::Standard, DhConvention::Modified}) EXPECT_EQ(parse_dh_convention(to_string(c)), c);
+    EXPECT_EQ(to_string(DhConvention::Standard), "standard");
+    EXPECT_EQ(to_string(DhConvention::Modified), "modified");
+}
+
+TEST(DhConventionNames, UnknownNameThrows) {
+    for (const char* bad : {"", "Standard", "craig", "dh"}) EXPECT_THROW(parse_dh_convention(bad), Error) << bad;
+}
+
+TEST(RobotChain, KdlChainHasOneJointPerRow) {
+    const Robot std_r = Robot::irb140_paper(), mod_r = Robot::irb140();
+    EXPECT_EQ(std_r.chain().getNrOfJoints(), 6u);
+    EXPECT_EQ(mod_r.chain().getNrOfJoints(), 6u);
+    EXPECT_EQ(std_r.chain().getNrOfSegments(), 6u);
+    EXPECT_EQ(mod_r.chain().getNrOfSegments(), 7u);  // fixed base segment carrying row 1
+}
+
+}  // namespace
+}  // namespace pathopt
