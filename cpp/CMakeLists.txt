@@ -4,6 +4,10 @@ add_library(pathopt
   src/spline.cpp
   src/tool_path.cpp
   src/bench.cpp
+  src/problem.cpp
+  src/optimizer.cpp
+  src/annealing.cpp
+  src/nlopt_optimizer.cpp
 )
 add_library(pathopt::pathopt ALIAS pathopt)
 target_include_directories(pathopt PUBLIC

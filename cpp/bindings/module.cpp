@@ -6,9 +6,11 @@
 namespace py = pybind11;
 
 void bind_model(py::module_& m);
+void bind_problem(py::module_& m);
 
 PYBIND11_MODULE(_core, m) {
     m.doc() = "libpathopt: DH robots, joint-space splines, TCP path length (radians and metres)";
     py::register_exception<pathopt::Error>(m, "Error", PyExc_ValueError);
     bind_model(m);
+    bind_problem(m);
 }

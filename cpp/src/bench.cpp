@@ -38,3 +38,59 @@ BenchResult bench_fk(const Robot& robot, long samples, int repeats, std::uint64_
 }
 
 }  // namespace pathopt
+
+#include <kdl/chainfksolverpos_recursive.hpp>
+#include <kdl/chainjnttojacsolver.hpp>
+#include <kdl/jacobian.hpp>
+#include <kdl/jntarray.hpp>
+
+namespace pathopt {
+
+ObjectiveBench bench_objective(const Problem& problem, int repeats) {
+    if (repeats < 1) throw Error("bench_objective: repeats must be positive");
+    using clock = std::chrono::steady_clock;
+    auto ms = [](clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); };
+    const Eigen::VectorXd x = problem.initial_nodes();
+    auto ws = problem.make_workspace();
+    Eigen::VectorXd grad(problem.num_variables()), none;
+    ObjectiveBench out;
+    out.samples = problem.samples_per_evaluation();
+    out.eval_ms = out.grad_ms = out.kdl_eval_ms = out.kdl_grad_ms = std::numeric_limits<double>::infinity();
+    const RowMatrixXd Q = problem.samples(x);
+    const Robot& robot = problem.robot();
+    KDL::ChainFkSolverPos_recursive fk(robot.chain());
+    KDL::ChainJntToJacSolver jac_solver(robot.chain());
+    KDL::JntArray jq(robot.dof());
+    KDL::Frame f;
+    KDL::Jacobian jac(robot.dof());
+    for (int r = 0; r < repeats; ++r) {
+        auto t0 = clock::now();
+        out.J = problem.evaluate(x, none, false, *ws).J;
+        auto t1 = clock::now();
+        problem.evaluate(x, grad, true, *ws);
+        auto t2 = clock::now();
+        double len = 0.0;
+        KDL::Vector prev;
+        for (Eigen::Index i = 0; i < Q.rows(); ++i) {
+            jq.data = Q.row(i).transpose();
+            fk.JntToCart(jq, f);
+            if (i > 0) len += (f.p - prev).Norm();
+            prev = f.p;
+        }
+        auto t3 = clock::now();
+        for (Eigen::Index i = 0; i < Q.rows(); ++i) {
+            jq.data = Q.row(i).transpose();
+            fk.JntToCart(jq, f);
+            jac_solver.JntToJac(jq, jac);
+        }
+        auto t4 = clock::now();
+        out.kdl_length = len;
+        out.eval_ms = std::min(out.eval_ms, ms(t1 - t0));
+        out.grad_ms = std::min(out.grad_ms, ms(t2 - t1));
+        out.kdl_eval_ms = std::min(out.kdl_eval_ms, ms(t3 - t2));
+        out.kdl_grad_ms = std::min(out.kdl_grad_ms, ms(t4 - t3));
+    }
+    return out;
+}
+
+}  // namespace pathopt

@@ -44,6 +44,9 @@ inline double from_bits(std::uint64_t u) {
 
 // sin/cos on |r| <= pi/4 with Cephes' minimax coefficients; reduction by k * pi/2 in three parts
 // (Cody-Waite), k rounded with the 1.5 * 2^52 trick so that its low bits give the quadrant.
+// The rounding error of the reduction is kept as r + rl (TwoSum) and fed to the polynomials as in
+// fdlibm's __kernel_sin/__kernel_cos, and 1 - z/2 is compensated: under 1 ulp (|x| < 1e5, measured
+// 8.8e-17 worst absolute); without both the error reached 1.55 ulp (1.7e-16, 2.2e-16 from std::sin).
 PATHOPT_INLINE void sincos_block(const double* x, double* s, double* c, int n) {
     constexpr double kTwoOverPi = 0.63661977236758134308;
     constexpr double kMagic = 6755399441055744.0;  // 1.5 * 2^52
@@ -62,10 +65,20 @@ PATHOPT_INLINE void sincos_block(const double* x, double* s, double* c, int n) {
         const double t = xi * kTwoOverPi + kMagic;
         const double k = t - kMagic;
         const std::uint64_t q = bits(t);
-        const double r = ((xi - k * kP1) - k * kP2) - k * kP3;
+        const double a = xi - k * kP1;  // exact: kP1 has 24 significant bits
+        const double b = k * kP2, e = k * kP3;
+        const double r1 = a - b;
+        const double v1 = a - r1, rl1 = (a - (r1 + v1)) + (v1 - b);
+        const double r = r1 - e;
+        const double v2 = r1 - r, rl2 = (r1 - (r + v2)) + (v2 - e);
+        const double rl = rl1 + rl2;  // x - k pi/2 = r + rl
         const double z = r * r;
-        const double sp = r + r * z * (((((s0 * z + s1) * z + s2) * z + s3) * z + s4) * z + s5);
-        const double cp = 1.0 - 0.5 * z + z * z * (((((c0 * z + c1) * z + c2) * z + c3) * z + c4) * z + c5);
+        const double ps = ((((s0 * z + s1) * z + s2) * z + s3) * z + s4) * z + s5;
+        const double pc = ((((c0 * z + c1) * z + c2) * z + c3) * z + c4) * z + c5;
+        // sin(r + rl) = sin r + rl cos r, cos(r + rl) = cos r - rl sin r, to first order in rl
+        const double sp = r + (r * z * ps + rl * (1.0 - 0.5 * z));
+        const double hz = 0.5 * z, w = 1.0 - hz;
+        const double cp = w + (((1.0 - w) - hz) + (z * z * pc - r * rl));
         const std::uint64_t swap = std::uint64_t(0) - (q & 1u);
         const std::uint64_t sb = bits(sp), cb = bits(cp);
         std::uint64_t sin_b = (sb & ~swap) | (cb & swap);

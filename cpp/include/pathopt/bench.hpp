@@ -21,3 +21,23 @@ struct BenchResult {
 BenchResult bench_fk(const Robot& robot, long samples, int repeats, std::uint64_t seed);
 
 }  // namespace pathopt
+
+#include "pathopt/problem.hpp"
+
+namespace pathopt {
+
+//! One objective evaluation (and one with its gradient) at the initial nodes, hot path (workspace
+//! reused), against the same work through KDL: FK of the same samples with ChainFkSolverPos_recursive
+//! and chord sum; Jacobians with ChainJntToJacSolver.
+struct ObjectiveBench {
+    double eval_ms = 0.0;      //!< J [ms], best of the repeats
+    double grad_ms = 0.0;      //!< J and dJ/dx [ms]
+    double kdl_eval_ms = 0.0;  //!< FK + chords through KDL [ms]
+    double kdl_grad_ms = 0.0;  //!< FK + Jacobians through KDL [ms]
+    long samples = 0;          //!< TCP positions per evaluation
+    double J = 0.0;            //!< objective at the initial nodes [m]
+    double kdl_length = 0.0;   //!< length measured through KDL [m]
+};
+ObjectiveBench bench_objective(const Problem& problem, int repeats);
+
+}  // namespace pathopt

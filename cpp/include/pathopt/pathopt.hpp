@@ -7,3 +7,5 @@
 #include "pathopt/spline.hpp"
 #include "pathopt/tool_path.hpp"
 #include "pathopt/types.hpp"
+#include "pathopt/problem.hpp"
+#include "pathopt/optimizer.hpp"

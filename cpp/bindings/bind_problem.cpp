@@ -1,0 +1,177 @@
+// Bindings of the optimisation area: the node problem and (later) the optimisers.
+#include <pybind11/eigen.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <chrono>
+#include <memory>
+
+#include "pathopt/pathopt.hpp"
+
+namespace py = pybind11;
+using namespace pathopt;
+
+void bind_problem(py::module_& m) {
+    py::enum_<PathShape>(m, "PathShape", "How the stations are joined")
+        .value("PerSegment", PathShape::PerSegment, "one natural cubic per segment (the paper's), C0 at targets")
+        .value("Global", PathShape::Global, "one natural cubic through every station, C2 at targets");
+    m.def("parse_path_shape", &parse_path_shape, py::arg("name"));
+
+    py::class_<ProblemOptions>(m, "ProblemOptions", "J = L + creg R + w_travel T + w_smooth S + w_limits P")
+        .def(py::init<>())
+        .def_readwrite("shape", &ProblemOptions::shape)
+        .def_readwrite("nodes", &ProblemOptions::nodes, "internal nodes per segment")
+        .def_readwrite("density", &ProblemOptions::density, "evaluation samples per station interval")
+        .def_readwrite("creg", &ProblemOptions::creg, "weight of R [m/rad^2]")
+        .def_readwrite("w_travel", &ProblemOptions::w_travel, "weight of joint-space length [m/rad]")
+        .def_readwrite("w_smooth", &ProblemOptions::w_smooth, "weight of mean ||q''||^2 [m/rad^2]")
+        .def_readwrite("w_limits", &ProblemOptions::w_limits, "weight of squared sampled limit excess [m/rad^2]")
+        .def_readwrite("limit_margin", &ProblemOptions::limit_margin, "penalty acts this far inside the limits [rad]");
+
+    py::class_<Evaluation>(m, "Evaluation", "Every term of J at one point")
+        .def_readonly("J", &Evaluation::J)
+        .def_readonly("length", &Evaluation::length)
+        .def_readonly("regularization", &Evaluation::regularization)
+        .def_readonly("travel", &Evaluation::travel)
+        .def_readonly("smoothness", &Evaluation::smoothness)
+        .def_readonly("limit_penalty", &Evaluation::limit_penalty)
+        .def_readonly("max_violation", &Evaluation::max_violation, "[rad]")
+        .def_readonly("segments", &Evaluation::segments, "[m]");
+
+    py::class_<Problem>(m, "Problem", "Nodes -> spline -> sampled TCP path -> J; variables in radians")
+        .def(py::init<const Robot&, const Eigen::Ref<const RowMatrixXd>&, ProblemOptions>(), py::arg("robot"),
+             py::arg("targets"), py::arg("options") = ProblemOptions())
+        .def_property_readonly("robot", &Problem::robot)
+        .def_property_readonly("options", &Problem::options)
+        .def_property_readonly("targets", &Problem::targets)
+        .def_property_readonly("num_variables", &Problem::num_variables)
+        .def_property_readonly("num_segments", &Problem::num_segments)
+        .def_property_readonly("samples_per_evaluation", &Problem::samples_per_evaluation)
+        .def("initial_nodes", &Problem::initial_nodes)
+        .def("lower_bounds", &Problem::lower_bounds)
+        .def("upper_bounds", &Problem::upper_bounds)
+        .def(
+            "evaluate",
+            [](const Problem& p, const Eigen::Ref<const Eigen::VectorXd>& x) {
+                py::gil_scoped_release release;
+                return p.evaluate(x, nullptr);
+            },
+            py::arg("x"))
+        .def(
+            "evaluate_with_gradient",
+            [](const Problem& p, const Eigen::Ref<const Eigen::VectorXd>& x) {
+                Eigen::VectorXd g;
+                Evaluation ev;
+                {
+                    py::gil_scoped_release release;
+                    ev = p.evaluate(x, &g);
+                }
+                return py::make_tuple(ev, g);
+            },
+            py::arg("x"), "(Evaluation, dJ/dx)")
+        .def("stations", &Problem::stations, py::arg("x"))
+        .def(
+            "samples",
+            [](const Problem& p, const Eigen::Ref<const Eigen::VectorXd>& x) {
+                std::vector<int> seg;
+                std::vector<double> u;
+                RowMatrixXd Q = p.samples(x, &seg, &u);
+                return py::make_tuple(Q, seg, u);
+            },
+            py::arg("x"), "(samples [rad], segment of each row, u of each row)");
+
+    py::class_<ObjectiveBench>(m, "ObjectiveBench")
+        .def_readonly("eval_ms", &ObjectiveBench::eval_ms)
+        .def_readonly("grad_ms", &ObjectiveBench::grad_ms)
+        .def_readonly("kdl_eval_ms", &ObjectiveBench::kdl_eval_ms)
+        .def_readonly("kdl_grad_ms", &ObjectiveBench::kdl_grad_ms)
+        .def_readonly("samples", &ObjectiveBench::samples)
+        .def_readonly("J", &ObjectiveBench::J)
+        .def_readonly("kdl_length", &ObjectiveBench::kdl_length);
+    m.def("bench_objective", &bench_objective, py::arg("problem"), py::arg("repeats") = 5,
+          py::call_guard<py::gil_scoped_release>());
+
+    py::enum_<Status>(m, "Status", "How a search ended")
+        .value("Finished", Status::Finished, "the method's own stopping rule was met")
+        .value("MaxEval", Status::MaxEval, "stopped at the evaluation budget")
+        .value("MaxTime", Status::MaxTime, "stopped at the time budget")
+        .value("Interrupted", Status::Interrupted, "stopped by the progress callback (or Ctrl-C); best kept")
+        .value("Failed", Status::Failed, "the method reported a failure; best point seen kept");
+
+    py::class_<OptimizerOptions>(m, "OptimizerOptions", "Options of every method (radians, metres, seconds)")
+        .def(py::init<>())
+        .def_readwrite("method", &OptimizerOptions::method)
+        .def_readwrite("seed", &OptimizerOptions::seed)
+        .def_readwrite("iterations", &OptimizerOptions::iterations)
+        .def_readwrite("delta0", &OptimizerOptions::delta0, "[rad]")
+        .def_readwrite("delta_min", &OptimizerOptions::delta_min, "[rad]")
+        .def_readwrite("temperature", &OptimizerOptions::temperature, "[m]")
+        .def_readwrite("maxeval", &OptimizerOptions::maxeval)
+        .def_readwrite("maxtime", &OptimizerOptions::maxtime, "[s]")
+        .def_readwrite("ftol_rel", &OptimizerOptions::ftol_rel)
+        .def_readwrite("xtol_rel", &OptimizerOptions::xtol_rel)
+        .def_readwrite("decompose", &OptimizerOptions::decompose)
+        .def_readwrite("restarts", &OptimizerOptions::restarts)
+        .def_readwrite("restart_sigma", &OptimizerOptions::restart_sigma, "[rad]");
+
+    py::class_<HistoryEntry>(m, "HistoryEntry")
+        .def_readonly("iteration", &HistoryEntry::iteration)
+        .def_readonly("delta", &HistoryEntry::delta, "[rad]")
+        .def_readonly("J", &HistoryEntry::J)
+        .def_readonly("length", &HistoryEntry::length)
+        .def_readonly("regularization", &HistoryEntry::regularization)
+        .def_readonly("accepted", &HistoryEntry::accepted)
+        .def_readonly("shorter", &HistoryEntry::shorter);
+
+    py::class_<OptimizerResult>(m, "OptimizerResult")
+        .def_readonly("x", &OptimizerResult::x, "best nodes [rad]")
+        .def_readonly("best", &OptimizerResult::best)
+        .def_readonly("initial", &OptimizerResult::initial)
+        .def_readonly("status", &OptimizerResult::status)
+        .def_readonly("message", &OptimizerResult::message)
+        .def_readonly("evaluations", &OptimizerResult::evaluations)
+        .def_readonly("seconds", &OptimizerResult::seconds)
+        .def_readonly("history", &OptimizerResult::history);
+
+    m.def("nlopt_algorithm_names", &nlopt_algorithm_names);
+    m.def(
+        "optimize",
+        [](const Problem& problem, const OptimizerOptions& options, const Eigen::VectorXd& x0, double cubic_length,
+           py::object progress, double progress_interval) {
+            // The GIL is released while C++ works; the callback takes it back, at most every
+            // progress_interval seconds, and Ctrl-C (a pending KeyboardInterrupt) stops the search.
+            ProgressCallback cb;
+            auto last = std::make_shared<std::chrono::steady_clock::time_point>(std::chrono::steady_clock::now());
+            auto interrupted = std::make_shared<bool>(false);
+            cb = [progress, progress_interval, last, interrupted](long it, double J, double L) {
+                const auto now = std::chrono::steady_clock::now();
+                if (std::chrono::duration<double>(now - *last).count() < progress_interval) return true;
+                *last = now;
+                py::gil_scoped_acquire gil;
+                if (PyErr_CheckSignals() != 0) {
+                    PyErr_Clear();
+                    *interrupted = true;
+                    return false;
+                }
+                if (!progress.is_none()) {
+                    try {
+                        py::object r = progress(it, J, L);
+                        if (!r.is_none() && !r.cast<bool>()) return false;
+                    } catch (py::error_already_set& e) {
+                        if (e.matches(PyExc_KeyboardInterrupt)) { *interrupted = true; return false; }
+                        throw;
+                    }
+                }
+                return true;
+            };
+            OptimizerResult res;
+            {
+                py::gil_scoped_release release;
+                res = optimize(problem, options, x0, cubic_length, cb);
+            }
+            return res;
+        },
+        py::arg("problem"), py::arg("options"), py::arg("x0") = Eigen::VectorXd(), py::arg("cubic_length") = 0.0,
+        py::arg("progress") = py::none(), py::arg("progress_interval") = 0.1,
+        "run options.method; progress(iteration, best J, its length) may return False to stop");
+}

@@ -1,0 +1,88 @@
+#pragma once
+//! \file optimizer.hpp Optimisers behind one interface, chosen by name: "anneal" or "nlopt:<ALGORITHM>".
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "pathopt/problem.hpp"
+
+namespace pathopt {
+
+//! How a search ended.
+enum class Status {
+    Finished,     //!< the method's own stopping rule was met (iterations done, tolerance reached)
+    MaxEval,      //!< stopped at the evaluation budget
+    MaxTime,      //!< stopped at the time budget
+    Interrupted,  //!< the progress callback asked to stop; the best point so far is returned
+    Failed,       //!< the method reported a failure; the best point seen is still returned
+};
+std::string to_string(Status status);
+
+//! Options of every method; each method reads the fields that concern it.
+struct OptimizerOptions {
+    std::string method = "nlopt:LD_LBFGS";  //!< "anneal" or "nlopt:<NLopt algorithm name>"
+    std::uint64_t seed = 1;                 //!< RNG seed (annealing moves, nlopt::srand) [-]
+    // annealing (the paper's method)
+    int iterations = 100;          //!< annealing iterations T [-]
+    double delta0 = 5.0 * 0.017453292519943295;     //!< initial perturbation sigma delta_0 [rad]
+    double delta_min = 0.1 * 0.017453292519943295;  //!< final perturbation sigma delta_min [rad]
+    double temperature = 1e-3;     //!< initial Metropolis temperature, decreasing linearly to 0 [m]
+    // NLopt stopping rules (0 = unset)
+    long maxeval = 0;              //!< evaluation budget [-]
+    double maxtime = 0.0;          //!< time budget [s]
+    double ftol_rel = 0.0;         //!< relative tolerance on J [-]
+    double xtol_rel = 0.0;         //!< relative tolerance on x [-]
+    //! PerSegment problems: optimise each segment as its own problem (they are independent) [-].
+    bool decompose = true;
+    //! Extra starts per segment from seeded random perturbations of the initial nodes (best kept) [-].
+    int restarts = 0;
+    double restart_sigma = 0.5;    //!< sigma of the restart perturbations [rad]
+};
+
+//! One row of the iteration history (the paper's Tables 8-9).
+struct HistoryEntry {
+    long iteration = 0;     //!< iteration (annealing) or evaluation (NLopt) [-]
+    double delta = 0.0;     //!< perturbation sigma (annealing), 0 otherwise [rad]
+    double J = 0.0;         //!< objective of this candidate [m]
+    double length = 0.0;    //!< its TCP length [m]
+    double regularization = 0.0;  //!< its R [rad^2]
+    bool accepted = false;  //!< accepted by the Metropolis rule (annealing); improved the best (NLopt)
+    bool shorter = false;   //!< shorter than the cubic-spline baseline
+};
+
+struct OptimizerResult {
+    Eigen::VectorXd x;              //!< best nodes [rad]
+    Evaluation best;                //!< every term at x (travel and smoothness included)
+    Evaluation initial;             //!< every term at the initial nodes
+    Status status = Status::Finished;
+    std::string message;            //!< what the method said
+    long evaluations = 0;           //!< objective evaluations [-]
+    double seconds = 0.0;           //!< wall time [s]
+    std::vector<HistoryEntry> history;
+};
+
+//! Called now and then with (iteration, best J so far [m], its length [m]); return false to stop.
+//! Called from the optimising thread.
+using ProgressCallback = std::function<bool(long iteration, double J, double length)>;
+
+//! The NLopt algorithm names pathopt accepts after "nlopt:".
+std::vector<std::string> nlopt_algorithm_names();
+
+//! Runs the method named in options.method from x0 (empty: the problem's initial nodes).
+//! `cubic_length` [m] marks history rows as shorter than the cubic baseline (0: not marked).
+OptimizerResult optimize(const Problem& problem, const OptimizerOptions& options,
+                         const Eigen::VectorXd& x0 = Eigen::VectorXd(), double cubic_length = 0.0,
+                         const ProgressCallback& progress = {});
+
+namespace detail {
+OptimizerResult anneal(const Problem& problem, const OptimizerOptions& options, const Eigen::VectorXd& x0,
+                       double cubic_length, const ProgressCallback& progress);
+OptimizerResult nlopt_optimize(const Problem& problem, const OptimizerOptions& options, const Eigen::VectorXd& x0,
+                               double cubic_length, const ProgressCallback& progress);
+}  // namespace detail
+
+}  // namespace pathopt

@@ -1,0 +1,122 @@
+#pragma once
+//! \file problem.hpp The node-optimisation problem: nodes -> spline -> sampled TCP path -> J and dJ/dx.
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "pathopt/robot.hpp"
+#include "pathopt/types.hpp"
+
+namespace pathopt {
+
+//! How the stations (targets and nodes) are joined.
+enum class PathShape {
+    //! One natural cubic spline per segment through q_s, its nodes, q_{s+1} (the paper's): C0 at the
+    //! targets, where the robot stops. Segments are independent problems.
+    PerSegment,
+    //! One natural cubic spline through every station: C2 through the targets (fly-by programs).
+    Global,
+};
+PathShape parse_path_shape(const std::string& name);  //!< "per_segment" / "global"
+std::string to_string(PathShape shape);
+
+//! The objective J = L + creg * R + w_travel * T + w_smooth * S + w_limits * P, a sum of terms.
+struct ProblemOptions {
+    PathShape shape = PathShape::PerSegment;  //!< path shape [-]
+    int nodes = 20;                           //!< internal nodes per segment z [-]
+    int density = 320;                        //!< evaluation samples per station interval [-]
+    double creg = 1e-6;        //!< weight of R = sum ||z_{j+1} - z_j||^2 over consecutive stations [m/rad^2]
+    double w_travel = 0.0;     //!< weight of the joint-space length of the sampled path [m/rad]
+    double w_smooth = 0.0;     //!< weight of mean ||q''||^2 over the samples (u in station intervals) [m/rad^2]
+    double w_limits = 0.0;     //!< weight of sum over samples of squared joint-limit excess [m/rad^2]
+    double limit_margin = 0.0; //!< the penalty acts this far inside the joint limits [rad]
+};
+
+//! Every term of J at one point, and the largest sampled joint-limit violation.
+struct Evaluation {
+    double J = 0.0;            //!< objective [m]
+    double length = 0.0;       //!< TCP path length L [m]
+    double regularization = 0.0;  //!< R [rad^2]
+    double travel = 0.0;       //!< joint-space length of the samples [rad]
+    double smoothness = 0.0;   //!< mean ||q''||^2 [rad^2]
+    double limit_penalty = 0.0;  //!< sum of squared limit excess beyond the margin [rad^2]
+    double max_violation = 0.0;  //!< largest sampled joint-limit violation [rad]
+    Eigen::VectorXd segments;  //!< TCP length per segment [m]
+};
+
+namespace detail {
+struct Workspace;
+}
+
+//! Immutable problem over fixed targets. Variables x: the nodes, segment-major, then node, then joint:
+//! x[(s * nodes + k) * dof + j] [rad]. Thread-safe; scratch lives in a Workspace per thread.
+class Problem {
+public:
+    Problem(const Robot& robot, const Eigen::Ref<const RowMatrixXd>& targets, ProblemOptions options);
+    ~Problem();
+    Problem(const Problem&) = delete;
+    Problem& operator=(const Problem&) = delete;
+
+    const Robot& robot() const { return robot_; }
+    const ProblemOptions& options() const { return options_; }
+    const RowMatrixXd& targets() const { return targets_; }
+    int dof() const { return robot_.dof(); }
+    int num_segments() const { return static_cast<int>(targets_.rows()) - 1; }
+    int num_variables() const { return num_segments() * options_.nodes * dof(); }
+    int variables_per_segment() const { return options_.nodes * dof(); }
+    //! TCP positions evaluated per call: (stations - 1) * density + pieces.
+    long samples_per_evaluation() const;
+
+    //! Nodes evenly on the straight joint-space line between each segment's targets [rad].
+    Eigen::VectorXd initial_nodes() const;
+    //! Node box: the robot's joint limits, repeated per node [rad].
+    Eigen::VectorXd lower_bounds() const;
+    Eigen::VectorXd upper_bounds() const;
+
+    //! J at x; with grad non-null also dJ/dx (size num_variables()). Allocates a workspace.
+    Evaluation evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::VectorXd* grad = nullptr) const;
+    //! J of one segment of a PerSegment problem from that segment's nodes only (variables_per_segment()).
+    //! J is the sum of these over segments. Throws for Global.
+    Evaluation evaluate_segment(int segment, const Eigen::Ref<const Eigen::VectorXd>& xs,
+                                Eigen::Ref<Eigen::VectorXd> grad, bool want_grad, detail::Workspace& ws) const;
+    //! Whole-path evaluation with a caller-owned workspace (no allocation after the first call).
+    Evaluation evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> grad,
+                        bool want_grad, detail::Workspace& ws) const;
+
+    //! Every station (targets and nodes) in path order, with the segment each starts [rad].
+    RowMatrixXd stations(const Eigen::Ref<const Eigen::VectorXd>& x) const;
+    //! The sampled path the length is measured on, segment by segment; each segment's first and last
+    //! rows are its targets. `segment_of_row` receives the segment of each row, `u` the parameter
+    //! (u = s + fraction of segment s).
+    RowMatrixXd samples(const Eigen::Ref<const Eigen::VectorXd>& x, std::vector<int>* segment_of_row = nullptr,
+                        std::vector<double>* u = nullptr) const;
+
+    std::unique_ptr<detail::Workspace> make_workspace() const;
+
+private:
+    Evaluation evaluate_piece(int piece, const double* x, double* grad, detail::Workspace& ws) const;
+
+    const Robot robot_;
+    RowMatrixXd targets_;
+    ProblemOptions options_;
+    // Hermite basis at t = i / density, i = 0..density: value and second derivative.
+    Eigen::VectorXd h00_, h10_, h01_, h11_, d00_, d10_, d01_, d11_;
+    // Thomas factorisation of the natural-cubic velocity system for one piece.
+    Eigen::VectorXd thomas_c_, thomas_inv_;
+};
+
+namespace detail {
+//! Per-thread scratch of a Problem: sized once, reused by every evaluation.
+struct Workspace {
+    RowMatrixXd S, V, gS, gV, Q, gQ, J, W;
+    RowMatrixX3d P;
+    Eigen::VectorXd seg_lengths;
+    //! Also compute the terms whose weight is 0 (travel, smoothness), for reports; the hot path skips them.
+    bool report_all = false;
+};
+}  // namespace detail
+
+}  // namespace pathopt

@@ -1,0 +1,80 @@
+// Simulated annealing on the nodes, as the paper describes it (Cristoiu et al. 2025, Sect. 2):
+// every iteration perturbs every node by a Gaussian of sigma(t) = delta0 + (delta_min - delta0) t / T,
+// Metropolis acceptance against the current point with temperature tau(t) = tau0 (1 - t / T),
+// the best point so far is kept. Iteration 0 is the start itself (the paper's Table 8, row 0).
+#include <cmath>
+#include <cstdint>
+#include <random>
+
+#include "pathopt/error.hpp"
+#include "pathopt/optimizer.hpp"
+
+namespace pathopt {
+
+namespace {
+//! Seeded, platform-independent normal deviates: mt19937_64 bits, 53-bit uniforms, Box-Muller.
+class Normal {
+public:
+    explicit Normal(std::uint64_t seed) : rng_(seed) {}
+    double uniform() { return static_cast<double>(rng_() >> 11) * 0x1.0p-53; }
+    double operator()() {
+        if (has_spare_) { has_spare_ = false; return spare_; }
+        double u1;
+        do { u1 = uniform(); } while (u1 <= 0.0);
+        const double u2 = uniform();
+        const double r = std::sqrt(-2.0 * std::log(u1)), a = 6.283185307179586 * u2;
+        spare_ = r * std::sin(a);
+        has_spare_ = true;
+        return r * std::cos(a);
+    }
+private:
+    std::mt19937_64 rng_;
+    double spare_ = 0.0;
+    bool has_spare_ = false;
+};
+}  // namespace
+
+OptimizerResult detail::anneal(const Problem& problem, const OptimizerOptions& o, const Eigen::VectorXd& x0,
+                               double cubic_length, const ProgressCallback& progress) {
+    if (!(o.delta0 >= 0.0) || !(o.delta_min >= 0.0)) throw Error("delta0 and delta_min must be >= 0");
+    if (!(o.temperature >= 0.0)) throw Error("temperature must be >= 0");
+    const Eigen::VectorXd lo = problem.lower_bounds(), hi = problem.upper_bounds();
+    auto ws = problem.make_workspace();
+    Eigen::VectorXd none;
+    Normal normal(o.seed);
+    OptimizerResult out;
+    Eigen::VectorXd x = x0, cand(x0.size());
+    Evaluation cur = problem.evaluate(x, none, false, *ws);
+    Evaluation best = cur;
+    out.x = x;
+    out.evaluations = 1;
+    out.history.push_back({0, o.delta0, cur.J, cur.length, cur.regularization, true,
+                           cubic_length > 0 && cur.length < cubic_length});
+    const int T = o.iterations;
+    for (int t = 1; t <= T; ++t) {
+        const double frac = static_cast<double>(t) / T;
+        const double delta = o.delta0 + (o.delta_min - o.delta0) * frac;
+        for (Eigen::Index i = 0; i < x.size(); ++i) cand[i] = std::min(hi[i], std::max(lo[i], x[i] + delta * normal()));
+        const Evaluation ev = problem.evaluate(cand, none, false, *ws);
+        ++out.evaluations;
+        const double tau = o.temperature * (1.0 - frac);
+        const double dJ = ev.J - cur.J;
+        // The uniform is drawn every iteration, so the random stream does not depend on the outcomes.
+        const double u = normal.uniform();
+        const bool accept = dJ < 0.0 || (tau > 0.0 && u < std::exp(-dJ / tau));
+        if (accept) { x = cand; cur = ev; }
+        if (ev.J < best.J) { best = ev; out.x = cand; }
+        out.history.push_back({t, delta, ev.J, ev.length, ev.regularization, accept,
+                               cubic_length > 0 && ev.length < cubic_length});
+        if (progress && !progress(t, best.J, best.length)) {
+            out.status = Status::Interrupted;
+            out.message = "interrupted after " + std::to_string(t) + " iterations";
+            return out;
+        }
+    }
+    out.status = Status::Finished;
+    out.message = std::to_string(T) + " iterations";
+    return out;
+}
+
+}  // namespace pathopt

@@ -1,0 +1,210 @@
+// NLopt behind the optimiser interface: any NLopt algorithm by name. The only file that includes nlopt.hpp.
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include <nlopt.hpp>
+
+#include "pathopt/error.hpp"
+#include "pathopt/optimizer.hpp"
+
+namespace pathopt {
+
+std::vector<std::string> nlopt_algorithm_names() {
+    return {"LN_BOBYQA", "LN_COBYLA", "LN_SBPLX", "LN_NELDERMEAD", "LN_PRAXIS", "GN_CRS2_LM", "GN_ISRES",
+            "GN_ESCH", "LD_LBFGS", "LD_MMA", "LD_SLSQP", "LD_CCSAQ", "LD_TNEWTON_PRECOND_RESTART"};
+}
+
+namespace {
+
+//! State shared by the objective callbacks of one NLopt run.
+struct Run {
+    const Problem* problem = nullptr;
+    int segment = -1;  //!< >= 0: a PerSegment sub-problem
+    detail::Workspace* ws = nullptr;
+    const ProgressCallback* progress = nullptr;
+    double cubic_length = 0.0;
+    long* evaluations = nullptr;
+    std::vector<HistoryEntry>* history = nullptr;
+    double best_J = std::numeric_limits<double>::infinity();
+    double best_L = 0.0;
+    Eigen::VectorXd best_x;
+    bool interrupted = false;
+    double offset_J = 0.0, offset_L = 0.0;  //!< the other segments' contribution, for reporting
+};
+
+double objective(unsigned n, const double* x, double* grad, void* data) {
+    Run& run = *static_cast<Run*>(data);
+    Eigen::Map<const Eigen::VectorXd> xv(x, n);
+    Eigen::VectorXd none;
+    Evaluation ev;
+    if (grad) {
+        Eigen::Map<Eigen::VectorXd> g(grad, n);
+        ev = run.segment >= 0 ? run.problem->evaluate_segment(run.segment, xv, g, true, *run.ws)
+                              : run.problem->evaluate(xv, g, true, *run.ws);
+    } else {
+        ev = run.segment >= 0 ? run.problem->evaluate_segment(run.segment, xv, none, false, *run.ws)
+                              : run.problem->evaluate(xv, none, false, *run.ws);
+    }
+    const long it = ++*run.evaluations;
+    const bool improved = ev.J < run.best_J;
+    if (improved) { run.best_J = ev.J; run.best_L = ev.length; run.best_x = xv; }
+    if (run.history) {
+        const double L = run.offset_L + ev.length;
+        run.history->push_back({it, 0.0, run.offset_J + ev.J, L, ev.regularization, improved,
+                                run.cubic_length > 0 && L < run.cubic_length});
+    }
+    if (run.progress && *run.progress && !(*run.progress)(it, run.offset_J + run.best_J, run.offset_L + run.best_L)) {
+        run.interrupted = true;
+        throw nlopt::forced_stop();
+    }
+    if (!std::isfinite(ev.J)) return std::numeric_limits<double>::max();
+    return ev.J;
+}
+
+Status status_of(nlopt::result r) {
+    switch (r) {
+        case nlopt::MAXEVAL_REACHED: return Status::MaxEval;
+        case nlopt::MAXTIME_REACHED: return Status::MaxTime;
+        case nlopt::FORCED_STOP: return Status::Interrupted;
+        default: return r > 0 ? Status::Finished : Status::Failed;
+    }
+}
+
+const char* result_name(nlopt::result r) {
+    switch (r) {
+        case nlopt::SUCCESS: return "success";
+        case nlopt::STOPVAL_REACHED: return "stopval reached";
+        case nlopt::FTOL_REACHED: return "ftol_rel reached";
+        case nlopt::XTOL_REACHED: return "xtol_rel reached";
+        case nlopt::MAXEVAL_REACHED: return "maxeval reached";
+        case nlopt::MAXTIME_REACHED: return "maxtime reached";
+        case nlopt::FAILURE: return "failure";
+        case nlopt::INVALID_ARGS: return "invalid arguments";
+        case nlopt::OUT_OF_MEMORY: return "out of memory";
+        case nlopt::ROUNDOFF_LIMITED: return "roundoff limited";
+        case nlopt::FORCED_STOP: return "forced stop";
+    }
+    return "?";
+}
+
+//! One NLopt run from x0 (whole problem, or one segment when segment >= 0); returns the best point.
+nlopt::result run_one(nlopt::algorithm alg, const OptimizerOptions& o, Run& run, const Eigen::VectorXd& lo,
+                      const Eigen::VectorXd& hi, Eigen::VectorXd x, long maxeval, double maxtime) {
+    const unsigned n = static_cast<unsigned>(x.size());
+    nlopt::opt opt(alg, n);
+    std::vector<double> vlo(lo.data(), lo.data() + n), vhi(hi.data(), hi.data() + n);
+    opt.set_lower_bounds(vlo);
+    opt.set_upper_bounds(vhi);
+    opt.set_min_objective(objective, &run);
+    if (maxeval > 0) opt.set_maxeval(static_cast<int>(std::min<long>(maxeval, std::numeric_limits<int>::max())));
+    if (maxtime > 0) opt.set_maxtime(maxtime);
+    if (o.ftol_rel > 0) opt.set_ftol_rel(o.ftol_rel);
+    if (o.xtol_rel > 0) opt.set_xtol_rel(o.xtol_rel);
+    // Local derivative-free methods start with steps of delta0 rather than a fraction of the huge box.
+    const char* id = nlopt_algorithm_to_string(static_cast<nlopt_algorithm>(alg));
+    if (id && id[0] == 'L' && id[1] == 'N') opt.set_initial_step(std::max(o.delta0, 1e-6));
+    std::vector<double> xs(x.data(), x.data() + n);
+    double f = 0.0;
+    nlopt::result r;
+    try {
+        r = opt.optimize(xs, f);
+    } catch (nlopt::forced_stop&) {
+        r = nlopt::FORCED_STOP;
+    } catch (nlopt::roundoff_limited&) {
+        r = nlopt::ROUNDOFF_LIMITED;
+    } catch (std::invalid_argument& e) {
+        throw Error(std::string("NLopt rejected the options of ") + id + ": " + e.what());
+    } catch (std::runtime_error& e) {
+        r = nlopt::FAILURE;
+    }
+    if (run.interrupted) r = nlopt::FORCED_STOP;
+    return r;
+}
+
+}  // namespace
+
+OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOptions& o, const Eigen::VectorXd& x0,
+                                       double cubic_length, const ProgressCallback& progress) {
+    const std::string name = o.method.substr(6);
+    const nlopt_algorithm a = nlopt_algorithm_from_string(name.c_str());
+    if (static_cast<int>(a) < 0) {
+        std::string known;
+        for (const auto& k : nlopt_algorithm_names()) known += (known.empty() ? "" : ", ") + k;
+        throw Error("unknown NLopt algorithm '" + name + "' (e.g. " + known + ")");
+    }
+    const auto alg = static_cast<nlopt::algorithm>(a);
+    const bool is_global = name[0] == 'G';
+    if (o.maxeval <= 0 && o.maxtime <= 0 && o.ftol_rel <= 0 && o.xtol_rel <= 0)
+        throw Error("method " + o.method + " needs a stopping rule: maxeval, maxtime, ftol_rel or xtol_rel");
+    if (is_global && o.maxeval <= 0 && o.maxtime <= 0)
+        throw Error("global method " + o.method + " needs maxeval or maxtime");
+    nlopt::srand(static_cast<unsigned long>(o.seed));
+
+    OptimizerResult out;
+    out.x = x0;
+    const Eigen::VectorXd lo_all = problem.lower_bounds(), hi_all = problem.upper_bounds();
+    auto ws = problem.make_workspace();
+    std::mt19937_64 rng(o.seed);
+    std::normal_distribution<double> normal(0.0, o.restart_sigma);
+
+    const bool decompose = o.decompose && problem.options().shape == PathShape::PerSegment;
+    const int parts = decompose ? problem.num_segments() : 1;
+    const int starts = 1 + o.restarts;
+    const long maxeval = o.maxeval > 0 ? std::max<long>(1, o.maxeval / (parts * starts)) : 0;
+    const double maxtime = o.maxtime > 0 ? o.maxtime / (parts * starts) : 0.0;
+    const int nv = decompose ? problem.variables_per_segment() : problem.num_variables();
+
+    // Per-part contributions at the start, so that history rows report whole-path figures.
+    Eigen::VectorXd partJ(parts), partL(parts);
+    if (decompose) {
+        Eigen::VectorXd none;
+        for (int s = 0; s < parts; ++s) {
+            const Evaluation ev = problem.evaluate_segment(s, x0.segment(s * nv, nv), none, false, *ws);
+            partJ[s] = ev.J; partL[s] = ev.length;
+        }
+    }
+    Status status = Status::Finished;
+    std::string message;
+    for (int s = 0; s < parts; ++s) {
+        const long off = static_cast<long>(s) * nv;
+        const Eigen::VectorXd lo = lo_all.segment(off, nv), hi = hi_all.segment(off, nv);
+        double best_J = std::numeric_limits<double>::infinity(), best_L = 0;
+        Eigen::VectorXd best_x = x0.segment(off, nv);
+        for (int k = 0; k < starts; ++k) {
+            Eigen::VectorXd start = x0.segment(off, nv);
+            if (k > 0)
+                for (int i = 0; i < nv; ++i) start[i] = std::min(hi[i], std::max(lo[i], start[i] + normal(rng)));
+            Run run;
+            run.problem = &problem;
+            run.segment = decompose ? s : -1;
+            run.ws = ws.get();
+            run.progress = &progress;
+            run.cubic_length = cubic_length;
+            run.evaluations = &out.evaluations;
+            run.history = &out.history;
+            if (decompose) {
+                run.offset_J = partJ.sum() - partJ[s];
+                run.offset_L = partL.sum() - partL[s];
+            }
+            const nlopt::result r = run_one(alg, o, run, lo, hi, start, maxeval, maxtime);
+            if (run.best_J < best_J) { best_J = run.best_J; best_L = run.best_L; best_x = run.best_x; }
+            if (r == nlopt::FORCED_STOP) status = Status::Interrupted;
+            else if (status != Status::Interrupted) {
+                const Status st = status_of(r);
+                if (st == Status::Failed || status == Status::Finished) status = st;
+            }
+            message = result_name(r);
+            if (status == Status::Interrupted) break;
+        }
+        out.x.segment(off, nv) = best_x;
+        if (decompose && std::isfinite(best_J)) { partJ[s] = best_J; partL[s] = best_L; }
+        if (status == Status::Interrupted) { message = "interrupted"; break; }
+    }
+    out.status = status;
+    out.message = message;
+    return out;
+}
+
+}  // namespace pathopt

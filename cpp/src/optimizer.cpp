@@ -1,0 +1,50 @@
+#include "pathopt/optimizer.hpp"
+
+#include <algorithm>
+#include <chrono>
+
+#include "pathopt/error.hpp"
+
+namespace pathopt {
+
+std::string to_string(Status status) {
+    switch (status) {
+        case Status::Finished: return "finished";
+        case Status::MaxEval: return "maxeval";
+        case Status::MaxTime: return "maxtime";
+        case Status::Interrupted: return "interrupted";
+        case Status::Failed: return "failed";
+    }
+    return "?";
+}
+
+OptimizerResult optimize(const Problem& problem, const OptimizerOptions& options, const Eigen::VectorXd& x0_in,
+                         double cubic_length, const ProgressCallback& progress) {
+    Eigen::VectorXd x0 = x0_in.size() ? x0_in : problem.initial_nodes();
+    if (x0.size() != problem.num_variables())
+        throw Error("optimize: start has " + std::to_string(x0.size()) + " variables, the problem " +
+                    std::to_string(problem.num_variables()));
+    if (!x0.allFinite()) throw Error("optimize: start must be finite");
+    if (options.iterations < 0) throw Error("iterations must be >= 0, got " + std::to_string(options.iterations));
+    if (options.maxeval < 0) throw Error("maxeval must be >= 0");
+    if (!(options.maxtime >= 0.0)) throw Error("maxtime must be >= 0");
+    if (!(options.ftol_rel >= 0.0) || !(options.xtol_rel >= 0.0)) throw Error("ftol_rel and xtol_rel must be >= 0");
+    if (options.restarts < 0) throw Error("restarts must be >= 0");
+    // The start is clipped into the node box.
+    x0 = x0.cwiseMax(problem.lower_bounds()).cwiseMin(problem.upper_bounds());
+    const auto t0 = std::chrono::steady_clock::now();
+    OptimizerResult out;
+    if (options.method == "anneal") {
+        out = detail::anneal(problem, options, x0, cubic_length, progress);
+    } else if (options.method.rfind("nlopt:", 0) == 0) {
+        out = detail::nlopt_optimize(problem, options, x0, cubic_length, progress);
+    } else {
+        throw Error("unknown method '" + options.method + "' (expected anneal or nlopt:<ALGORITHM>, e.g. nlopt:LD_LBFGS)");
+    }
+    out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    out.best = problem.evaluate(out.x);
+    out.initial = problem.evaluate(x0);
+    return out;
+}
+
+}  // namespace pathopt

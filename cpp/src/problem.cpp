@@ -1,0 +1,366 @@
+#include "pathopt/problem.hpp"
+
+#include <cmath>
+
+#include "pathopt/error.hpp"
+
+namespace pathopt {
+
+PathShape parse_path_shape(const std::string& name) {
+    if (name == "per_segment") return PathShape::PerSegment;
+    if (name == "global") return PathShape::Global;
+    throw Error("unknown path shape '" + name + "' (expected per_segment or global)");
+}
+
+std::string to_string(PathShape shape) { return shape == PathShape::PerSegment ? "per_segment" : "global"; }
+
+namespace {
+// Stations in one spline piece, and pieces per problem.
+int piece_stations(const ProblemOptions& o, int segments) {
+    return o.shape == PathShape::PerSegment ? o.nodes + 2 : segments * (o.nodes + 1) + 1;
+}
+int piece_count(const ProblemOptions& o, int segments) { return o.shape == PathShape::PerSegment ? segments : 1; }
+}  // namespace
+
+Problem::Problem(const Robot& robot, const Eigen::Ref<const RowMatrixXd>& targets, ProblemOptions options)
+    : robot_(robot), targets_(targets), options_(options) {
+    if (targets_.rows() < 2) throw Error("a path needs at least two targets, got " + std::to_string(targets_.rows()));
+    if (targets_.cols() != robot_.dof())
+        throw Error("targets have " + std::to_string(targets_.cols()) + " joints, robot '" + robot_.name() +
+                    "' has " + std::to_string(robot_.dof()));
+    if (!targets_.allFinite()) throw Error("targets must be finite");
+    if (options_.nodes < 1) throw Error("nodes must be at least 1, got " + std::to_string(options_.nodes));
+    if (options_.density < 1) throw Error("density must be at least 1, got " + std::to_string(options_.density));
+    for (double w : {options_.creg, options_.w_travel, options_.w_smooth, options_.w_limits, options_.limit_margin})
+        if (!(std::isfinite(w) && w >= 0.0)) throw Error("objective weights and the limit margin must be finite and >= 0");
+    const int S = num_segments();
+    const double stations = static_cast<double>(piece_stations(options_, S));
+    const double samples = (stations - 1.0) * options_.density + 1.0;
+    // scratch per workspace: Q, gQ, J (3 n), P per sample
+    const double bytes = samples * (5.0 * robot_.dof() + 6.0) * sizeof(double);
+    if (bytes > 4e9)
+        throw Error("problem too large: " + std::to_string(static_cast<long long>(samples)) +
+                    " samples per spline piece would need " + std::to_string(static_cast<long long>(bytes / 1e9)) +
+                    " GB of scratch (nodes x density too large)");
+
+    const int D = options_.density;
+    h00_.resize(D + 1); h10_.resize(D + 1); h01_.resize(D + 1); h11_.resize(D + 1);
+    d00_.resize(D + 1); d10_.resize(D + 1); d01_.resize(D + 1); d11_.resize(D + 1);
+    for (int i = 0; i <= D; ++i) {
+        const double t = static_cast<double>(i) / D, t2 = t * t, t3 = t2 * t;
+        h00_[i] = 2 * t3 - 3 * t2 + 1; h10_[i] = t3 - 2 * t2 + t;
+        h01_[i] = -2 * t3 + 3 * t2;    h11_[i] = t3 - t2;
+        d00_[i] = 12 * t - 6; d10_[i] = 6 * t - 4; d01_[i] = 6 - 12 * t; d11_[i] = 6 * t - 2;
+    }
+    const int M = static_cast<int>(stations);
+    thomas_inv_.resize(M);
+    thomas_inv_[0] = 0.5;
+    for (int i = 1; i < M; ++i) thomas_inv_[i] = 1.0 / ((i == M - 1 ? 2.0 : 4.0) - thomas_inv_[i - 1]);
+}
+
+Problem::~Problem() = default;
+
+long Problem::samples_per_evaluation() const {
+    const int S = num_segments();
+    return static_cast<long>(piece_count(options_, S)) * ((piece_stations(options_, S) - 1L) * options_.density + 1L);
+}
+
+Eigen::VectorXd Problem::initial_nodes() const {
+    const int z = options_.nodes, n = dof();
+    Eigen::VectorXd x(num_variables());
+    for (int s = 0; s < num_segments(); ++s)
+        for (int k = 0; k < z; ++k) {
+            const double f = static_cast<double>(k + 1) / (z + 1);
+            for (int j = 0; j < n; ++j)
+                x[(s * z + k) * n + j] = targets_(s, j) + f * (targets_(s + 1, j) - targets_(s, j));
+        }
+    return x;
+}
+
+Eigen::VectorXd Problem::lower_bounds() const { return robot_.lower().replicate(num_segments() * options_.nodes, 1); }
+Eigen::VectorXd Problem::upper_bounds() const { return robot_.upper().replicate(num_segments() * options_.nodes, 1); }
+
+std::unique_ptr<detail::Workspace> Problem::make_workspace() const {
+    auto ws = std::make_unique<detail::Workspace>();
+    const int M = piece_stations(options_, num_segments()), n = dof();
+    const long Ns = (M - 1L) * options_.density + 1L;
+    ws->S.resize(M, n); ws->V.resize(M, n); ws->gS.resize(M, n); ws->gV.resize(M, n);
+    ws->Q.resize(Ns, n); ws->gQ.resize(Ns, n); ws->P.resize(Ns, 3);
+    return ws;
+}
+
+// x and grad point at this piece's first node (per_segment) or at the whole vector (global).
+Evaluation Problem::evaluate_piece(int piece, const double* x, double* grad, detail::Workspace& ws) const {
+    const int n = dof(), z = options_.nodes, D = options_.density, nseg = num_segments();
+    const bool per_segment = options_.shape == PathShape::PerSegment;
+    const int M = piece_stations(options_, nseg);
+    const long Ns = (M - 1L) * D + 1L;
+    RowMatrixXd& S = ws.S;
+    RowMatrixXd& V = ws.V;
+    RowMatrixXd& Q = ws.Q;
+
+    // Stations of this piece.
+    if (per_segment) {
+        S.row(0) = targets_.row(piece);
+        for (int k = 0; k < z; ++k) S.row(1 + k) = Eigen::Map<const Eigen::RowVectorXd>(x + k * n, n);
+        S.row(M - 1) = targets_.row(piece + 1);
+    } else {
+        for (int s = 0; s < nseg; ++s) {
+            S.row(s * (z + 1)) = targets_.row(s);
+            for (int k = 0; k < z; ++k)
+                S.row(s * (z + 1) + 1 + k) = Eigen::Map<const Eigen::RowVectorXd>(x + (s * z + k) * n, n);
+        }
+        S.row(M - 1) = targets_.row(nseg);
+    }
+    // Natural cubic: velocities at the stations (Thomas algorithm on the fixed tridiagonal system).
+    auto thomas = [&](RowMatrixXd& B) {
+        B.row(0) *= thomas_inv_[0];
+        for (int i = 1; i < M; ++i) B.row(i) = (B.row(i) - B.row(i - 1)) * thomas_inv_[i];
+        for (int i = M - 2; i >= 0; --i) B.row(i) -= thomas_inv_[i] * B.row(i + 1);
+    };
+    V.row(0) = 3.0 * (S.row(1) - S.row(0));
+    for (int k = 1; k < M - 1; ++k) V.row(k) = 3.0 * (S.row(k + 1) - S.row(k - 1));
+    V.row(M - 1) = 3.0 * (S.row(M - 1) - S.row(M - 2));
+    thomas(V);
+
+    // Samples.
+    for (int k = 0; k < M - 1; ++k) {
+        const double* s0 = S.row(k).data(); const double* s1 = S.row(k + 1).data();
+        const double* v0 = V.row(k).data(); const double* v1 = V.row(k + 1).data();
+        for (int i = 0; i < D; ++i) {
+            double* q = Q.row(static_cast<long>(k) * D + i).data();
+            const double a = h00_[i], b = h10_[i], c = h01_[i], d = h11_[i];
+            for (int j = 0; j < n; ++j) q[j] = a * s0[j] + b * v0[j] + c * s1[j] + d * v1[j];
+        }
+    }
+    Q.row(Ns - 1) = S.row(M - 1);
+
+    const bool want_grad = grad != nullptr;
+    if (want_grad) {
+        if (ws.J.rows() != Ns) ws.J.resize(Ns, 3 * n);
+        robot_.position_jacobians(Q, ws.P, ws.J);
+        ws.gQ.setZero();
+    } else {
+        robot_.tcp_positions(Q, ws.P);
+    }
+
+    Evaluation ev;
+    const int first_segment = per_segment ? piece : 0;
+    const int segs_here = per_segment ? 1 : nseg;
+    ev.segments = Eigen::VectorXd::Zero(segs_here);
+    const long rows_per_segment = static_cast<long>(z + 1) * D;
+    const RowMatrixX3d& P = ws.P;
+    // Length and its gradient with respect to the samples.
+    Eigen::Vector3d prev_u = Eigen::Vector3d::Zero();
+    for (long r = 0; r + 1 < Ns; ++r) {
+        const Eigen::Vector3d c = (P.row(r + 1) - P.row(r)).transpose();
+        const double len = c.norm();
+        ev.segments[static_cast<int>(r / rows_per_segment)] += len;
+        if (want_grad) {
+            const Eigen::Vector3d u = len > 0.0 ? Eigen::Vector3d(c / len) : Eigen::Vector3d::Zero();
+            const Eigen::Vector3d gp = prev_u - u;  // dL/dP_r
+            const double* Jr = ws.J.row(r).data();
+            double* g = ws.gQ.row(r).data();
+            for (int j = 0; j < n; ++j) g[j] += Jr[j] * gp[0] + Jr[n + j] * gp[1] + Jr[2 * n + j] * gp[2];
+            prev_u = u;
+        }
+    }
+    if (want_grad) {
+        const double* Jr = ws.J.row(Ns - 1).data();
+        double* g = ws.gQ.row(Ns - 1).data();
+        for (int j = 0; j < n; ++j) g[j] += Jr[j] * prev_u[0] + Jr[n + j] * prev_u[1] + Jr[2 * n + j] * prev_u[2];
+    }
+    ev.length = ev.segments.sum();
+    (void)first_segment;
+
+    // Joint travel, limits, on the samples.
+    const Eigen::VectorXd& lo = robot_.lower();
+    const Eigen::VectorXd& hi = robot_.upper();
+    const double margin = options_.limit_margin;
+    for (long r = 0; r < Ns; ++r) {
+        const double* q = Q.row(r).data();
+        for (int j = 0; j < n; ++j) {
+            ev.max_violation = std::max(ev.max_violation, std::max(q[j] - hi[j], lo[j] - q[j]));
+            const double eu = q[j] - (hi[j] - margin), el = (lo[j] + margin) - q[j];
+            if (eu > 0) {
+                ev.limit_penalty += eu * eu;
+                if (want_grad && options_.w_limits > 0) ws.gQ(r, j) += options_.w_limits * 2 * eu;
+            }
+            if (el > 0) {
+                ev.limit_penalty += el * el;
+                if (want_grad && options_.w_limits > 0) ws.gQ(r, j) -= options_.w_limits * 2 * el;
+            }
+        }
+        if (r + 1 < Ns && (options_.w_travel > 0 || ws.report_all)) {
+            const double t = (Q.row(r + 1) - Q.row(r)).norm();
+            ev.travel += t;
+            if (want_grad && options_.w_travel > 0 && t > 0) {
+                const Eigen::RowVectorXd u = (Q.row(r + 1) - Q.row(r)) * (options_.w_travel / t);
+                ws.gQ.row(r) -= u;
+                ws.gQ.row(r + 1) += u;
+            }
+        }
+    }
+
+    // Back through the Hermite map to stations and velocities.
+    RowMatrixXd& gS = ws.gS;
+    RowMatrixXd& gV = ws.gV;
+    if (want_grad) {
+        gS.setZero();
+        gV.setZero();
+        for (int k = 0; k < M - 1; ++k) {
+            double* gs0 = gS.row(k).data(); double* gs1 = gS.row(k + 1).data();
+            double* gv0 = gV.row(k).data(); double* gv1 = gV.row(k + 1).data();
+            for (int i = 0; i < D; ++i) {
+                const double* g = ws.gQ.row(static_cast<long>(k) * D + i).data();
+                const double a = h00_[i], b = h10_[i], c = h01_[i], d = h11_[i];
+                for (int j = 0; j < n; ++j) {
+                    gs0[j] += a * g[j]; gv0[j] += b * g[j]; gs1[j] += c * g[j]; gv1[j] += d * g[j];
+                }
+            }
+        }
+        gS.row(M - 1) += ws.gQ.row(Ns - 1);
+    }
+
+    // Smoothness: mean ||q''||^2 over the samples of the whole path (q'' per station interval^2).
+    if (options_.w_smooth > 0 || ws.report_all) {
+        const double total_samples = static_cast<double>(samples_per_evaluation());
+        const double wg = want_grad && options_.w_smooth > 0 ? 2.0 * options_.w_smooth / total_samples : 0.0;
+        double acc = 0.0;
+        Eigen::RowVectorXd qdd(n);
+        for (int k = 0; k < M - 1; ++k) {
+            const int iend = (k == M - 2) ? D : D - 1;  // the last interval also owns the final sample
+            for (int i = 0; i <= iend; ++i) {
+                qdd = d00_[i] * S.row(k) + d10_[i] * V.row(k) + d01_[i] * S.row(k + 1) + d11_[i] * V.row(k + 1);
+                acc += qdd.squaredNorm();
+                if (wg != 0.0) {
+                    gS.row(k) += (wg * d00_[i]) * qdd; gV.row(k) += (wg * d10_[i]) * qdd;
+                    gS.row(k + 1) += (wg * d01_[i]) * qdd; gV.row(k + 1) += (wg * d11_[i]) * qdd;
+                }
+            }
+        }
+        ev.smoothness = acc / total_samples;
+    }
+
+    // Regularisation over consecutive stations.
+    for (int k = 0; k + 1 < M; ++k) {
+        const auto dlt = S.row(k + 1) - S.row(k);
+        ev.regularization += dlt.squaredNorm();
+        if (want_grad && options_.creg > 0) {
+            gS.row(k + 1) += (2.0 * options_.creg) * dlt;
+            gS.row(k) -= (2.0 * options_.creg) * dlt;
+        }
+    }
+
+    if (want_grad) {
+        // Adjoint of the velocity solve: V = A^{-1} B S with A symmetric, so gS += B^T A^{-1} gV.
+        thomas(gV);
+        gS.row(0) -= 3.0 * gV.row(0);
+        gS.row(1) += 3.0 * gV.row(0);
+        for (int k = 1; k < M - 1; ++k) {
+            gS.row(k + 1) += 3.0 * gV.row(k);
+            gS.row(k - 1) -= 3.0 * gV.row(k);
+        }
+        gS.row(M - 1) += 3.0 * gV.row(M - 1);
+        gS.row(M - 2) -= 3.0 * gV.row(M - 1);
+        // Scatter the node rows.
+        if (per_segment) {
+            for (int k = 0; k < z; ++k)
+                Eigen::Map<Eigen::RowVectorXd>(grad + k * n, n) = gS.row(1 + k);
+        } else {
+            for (int s = 0; s < nseg; ++s)
+                for (int k = 0; k < z; ++k)
+                    Eigen::Map<Eigen::RowVectorXd>(grad + (s * z + k) * n, n) = gS.row(s * (z + 1) + 1 + k);
+        }
+    }
+
+    ev.J = ev.length + options_.creg * ev.regularization + options_.w_travel * ev.travel +
+           options_.w_smooth * ev.smoothness + options_.w_limits * ev.limit_penalty;
+    return ev;
+}
+
+Evaluation Problem::evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> grad,
+                             bool want_grad, detail::Workspace& ws) const {
+    if (x.size() != num_variables())
+        throw Error("evaluate: " + std::to_string(x.size()) + " variables given, the problem has " +
+                    std::to_string(num_variables()));
+    if (want_grad && grad.size() != num_variables()) throw Error("evaluate: gradient has the wrong size");
+    const Eigen::VectorXd xc = x;  // contiguous
+    Evaluation total;
+    total.segments = Eigen::VectorXd::Zero(num_segments());
+    const int pieces = piece_count(options_, num_segments());
+    for (int p = 0; p < pieces; ++p) {
+        const long off = options_.shape == PathShape::PerSegment ? static_cast<long>(p) * variables_per_segment() : 0;
+        Evaluation ev = evaluate_piece(p, xc.data() + off, want_grad ? grad.data() + off : nullptr, ws);
+        total.J += ev.J; total.length += ev.length; total.regularization += ev.regularization;
+        total.travel += ev.travel; total.smoothness += ev.smoothness; total.limit_penalty += ev.limit_penalty;
+        total.max_violation = std::max(total.max_violation, ev.max_violation);
+        if (options_.shape == PathShape::PerSegment) total.segments[p] = ev.segments[0];
+        else total.segments = ev.segments;
+    }
+    return total;
+}
+
+Evaluation Problem::evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::VectorXd* grad) const {
+    auto ws = make_workspace();
+    ws->report_all = true;
+    Eigen::VectorXd dummy;
+    if (grad) {
+        grad->resize(num_variables());
+        return evaluate(x, *grad, true, *ws);
+    }
+    return evaluate(x, dummy, false, *ws);
+}
+
+Evaluation Problem::evaluate_segment(int segment, const Eigen::Ref<const Eigen::VectorXd>& xs,
+                                     Eigen::Ref<Eigen::VectorXd> grad, bool want_grad, detail::Workspace& ws) const {
+    if (options_.shape != PathShape::PerSegment) throw Error("evaluate_segment needs the per_segment shape");
+    if (segment < 0 || segment >= num_segments()) throw Error("segment out of range");
+    const int nv = variables_per_segment();
+    if (xs.size() != nv) throw Error("evaluate_segment: wrong number of variables");
+    if (want_grad && grad.size() != nv) throw Error("evaluate_segment: gradient has the wrong size");
+    const Eigen::VectorXd xc = xs;
+    return evaluate_piece(segment, xc.data(), want_grad ? grad.data() : nullptr, ws);
+}
+
+RowMatrixXd Problem::stations(const Eigen::Ref<const Eigen::VectorXd>& x) const {
+    if (x.size() != num_variables()) throw Error("stations: wrong number of variables");
+    const int n = dof(), z = options_.nodes, S = num_segments();
+    RowMatrixXd out(S * (z + 1) + 1, n);
+    for (int s = 0; s < S; ++s) {
+        out.row(s * (z + 1)) = targets_.row(s);
+        for (int k = 0; k < z; ++k) out.row(s * (z + 1) + 1 + k) = x.segment((s * z + k) * n, n).transpose();
+    }
+    out.row(S * (z + 1)) = targets_.row(S);
+    return out;
+}
+
+RowMatrixXd Problem::samples(const Eigen::Ref<const Eigen::VectorXd>& x, std::vector<int>* segment_of_row,
+                             std::vector<double>* u) const {
+    if (x.size() != num_variables()) throw Error("samples: wrong number of variables");
+    auto ws = make_workspace();
+    const Eigen::VectorXd xc = x;
+    const int n = dof(), z = options_.nodes, D = options_.density, S = num_segments();
+    const long per_seg = static_cast<long>(z + 1) * D;  // intervals per segment
+    RowMatrixXd out(S * (per_seg + 1), n);
+    if (segment_of_row) segment_of_row->assign(out.rows(), 0);
+    if (u) u->assign(out.rows(), 0.0);
+    const int pieces = piece_count(options_, S);
+    for (int p = 0; p < pieces; ++p) {
+        const long off = options_.shape == PathShape::PerSegment ? static_cast<long>(p) * variables_per_segment() : 0;
+        evaluate_piece(p, xc.data() + off, nullptr, *ws);
+        const int segs = options_.shape == PathShape::PerSegment ? 1 : S;
+        for (int ls = 0; ls < segs; ++ls) {
+            const int s = options_.shape == PathShape::PerSegment ? p : ls;
+            for (long i = 0; i <= per_seg; ++i) {
+                const long row = s * (per_seg + 1) + i;
+                out.row(row) = ws->Q.row(ls * per_seg + i);
+                if (segment_of_row) (*segment_of_row)[row] = s;
+                if (u) (*u)[row] = s + static_cast<double>(i) / per_seg;
+            }
+        }
+    }
+    return out;
+}
+
+}  // namespace pathopt
