@@ -1,0 +1,26 @@
+# Sourced by the other scripts in scripts/: repository root, interpreter, PATH and logging.
+# It does not change directory; each script decides where it runs.
+# shellcheck shell=bash
+
+# shellcheck disable=SC2034  # used by the scripts that source this file
+PATHOPT_ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+
+# The Python that builds, installs and tests pathopt (pyenv's on the project machines).
+PYTHON=${PYTHON:-python}
+if ! command -v "$PYTHON" >/dev/null 2>&1; then
+  echo "error: Python interpreter '$PYTHON' not found; set PYTHON=/path/to/python" >&2
+  exit 1
+fi
+
+# Console scripts that pip installs (cmake, ninja, pathopt, pytest) come first on PATH, so
+# they are found even where no pyenv shim has been made for them yet.
+PATHOPT_PY_SCRIPTS=$("$PYTHON" -c 'import sysconfig; print(sysconfig.get_path("scripts"))')
+case ":$PATH:" in
+  *":$PATHOPT_PY_SCRIPTS:"*) ;;
+  *) PATH="$PATHOPT_PY_SCRIPTS:$PATH" ;;
+esac
+export PATH
+
+export PIP_DISABLE_PIP_VERSION_CHECK=1 PIP_NO_INPUT=1 PIP_ROOT_USER_ACTION=ignore
+
+log() { printf '[%s] %s\n' "$(basename "$0" .sh)" "$*"; }
