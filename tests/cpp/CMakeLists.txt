@@ -18,3 +18,30 @@ foreach(area robot fk spline tool_path paper bench)
   target_compile_options(test_${area} PRIVATE -Wall -Wextra)
   gtest_discover_tests(test_${area} DISCOVERY_TIMEOUT 60)
 endforeach()
+
+# The installed package works for a consumer: install into a prefix under the build tree, configure
+# and build examples/cpp_consumer against it alone, run it. Install rules exist only without Python.
+if(NOT PATHOPT_BUILD_PYTHON)
+  set(_consumer "${CMAKE_CURRENT_BINARY_DIR}/consumer")
+  set(_consumer_flags "")
+  if(PATHOPT_SANITIZE)  # the static library carries sanitizer references: the consumer must link them
+    set(_consumer_flags -DCMAKE_CXX_FLAGS=-fsanitize=address,undefined
+                        -DCMAKE_EXE_LINKER_FLAGS=-fsanitize=address,undefined)
+  endif()
+  add_test(NAME consumer.clean COMMAND ${CMAKE_COMMAND} -E rm -rf "${_consumer}")
+  add_test(NAME consumer.install
+    COMMAND ${CMAKE_COMMAND} --install "${PROJECT_BINARY_DIR}" --prefix "${_consumer}/prefix" --config $<CONFIG>)
+  add_test(NAME consumer.configure
+    COMMAND ${CMAKE_COMMAND} -S "${PROJECT_SOURCE_DIR}/examples/cpp_consumer" -B "${_consumer}/build"
+            -G "${CMAKE_GENERATOR}" -DCMAKE_BUILD_TYPE=$<CONFIG> -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER}
+            "-DCMAKE_PREFIX_PATH=${_consumer}/prefix" -DCMAKE_FIND_USE_PACKAGE_REGISTRY=OFF ${_consumer_flags})
+  add_test(NAME consumer.build COMMAND ${CMAKE_COMMAND} --build "${_consumer}/build" --config $<CONFIG>)
+  add_test(NAME consumer.run
+    COMMAND "${_consumer}/build/pathopt_consumer" "${_pathopt_reference_dir}/irb140_set1_targets.csv")
+  set_tests_properties(consumer.clean PROPERTIES FIXTURES_SETUP consumer_clean)
+  set_tests_properties(consumer.install PROPERTIES FIXTURES_REQUIRED consumer_clean FIXTURES_SETUP consumer_prefix)
+  set_tests_properties(consumer.configure PROPERTIES FIXTURES_REQUIRED consumer_prefix FIXTURES_SETUP consumer_configured)
+  set_tests_properties(consumer.build PROPERTIES FIXTURES_REQUIRED consumer_configured FIXTURES_SETUP consumer_built)
+  set_tests_properties(consumer.run PROPERTIES FIXTURES_REQUIRED consumer_built
+    PASS_REGULAR_EXPRESSION "irb140, natural cubic, 10 targets, density 320: 12\\.69[0-9]* m")
+endif()
