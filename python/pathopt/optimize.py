@@ -1,0 +1,191 @@
+"""Node optimisation from Python: run a method on a target set and write its result folder.
+
+Degrees at this boundary (``delta0_deg``, ``delta_min_deg``, ``limit_margin_deg``, every CSV),
+radians inside (``targets_rad``, the C++ problem). Lengths in metres, times in seconds.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Dict, Optional, Union
+
+import numpy as np
+
+from pathopt import _core
+from pathopt._io import atomic_write
+
+#: Defaults of ``pathopt optimize``: the paper's Table 5, plus the sampled-limit penalty.
+DEFAULTS: Dict[str, Any] = dict(
+    method="nlopt:LD_LBFGS", shape="per_segment", nodes=20, density=320, creg=1e-6,
+    w_travel=0.0, w_smooth=0.0, w_limits=1e3, limit_margin_deg=0.3,
+    iterations=100, delta0_deg=5.0, delta_min_deg=0.1, temperature=1e-3, seed=1,
+    maxeval=0, maxtime=0.0, ftol_rel=0.0, xtol_rel=0.0, restarts=0, decompose=True,
+)
+
+
+@dataclass
+class OptimizationRun:
+    """A finished optimisation: the C++ problem and result, the baselines and the settings."""
+    robot: _core.Robot
+    problem: _core.Problem
+    result: _core.OptimizerResult
+    settings: Dict[str, Any]
+    baselines: Dict[str, Dict[str, float]] = field(default_factory=dict)
+    straight_line_bound: float = 0.0
+
+    def summary(self) -> Dict[str, Any]:
+        """Everything ``summary.json`` holds (metres, degrees, seconds)."""
+        r = self.result
+        b = r.best
+        return {
+            "robot": self.robot.name,
+            **{k: v for k, v in self.settings.items()},
+            "status": r.status.name.lower(),
+            "message": r.message,
+            "length_m": b.length,
+            "J": b.J,
+            "R": b.regularization,
+            "creg_R": self.settings["creg"] * b.regularization,
+            "joint_travel_rad": b.travel,
+            "smoothness": b.smoothness,
+            "limit_penalty": b.limit_penalty,
+            "segments": [float(v) for v in b.segments],
+            "initial": {"length_m": r.initial.length, "J": r.initial.J, "R": r.initial.regularization},
+            "baselines": self.baselines,
+            "linear": self.baselines["linear"]["total_m"],
+            "cubic": self.baselines["cubic"]["total_m"],
+            "quintic": self.baselines["quintic"]["total_m"],
+            "straight_line_bound_m": self.straight_line_bound,
+            "evaluations": r.evaluations,
+            "seconds": r.seconds,
+            "max_limit_violation_deg": float(np.degrees(b.max_violation)),
+            "within_limits": bool(b.max_violation <= 1e-9),
+        }
+
+
+def _baselines(robot: _core.Robot, q: np.ndarray, density: int) -> Dict[str, Dict[str, float]]:
+    out = {}
+    for kind in ("linear", "cubic", "quintic"):
+        spline = _core.JointSpline(_core.parse_interpolation(kind), q)
+        pl = _core.path_length(robot, spline, density)
+        out[kind] = {
+            "total_m": pl.total,
+            "segments_m": [float(v) for v in pl.segments],
+            "max_limit_violation_deg": float(np.degrees(_core.max_limit_violation(robot, spline, density))),
+        }
+    return out
+
+
+def optimize_path(robot: _core.Robot, targets_rad, *, progress: Optional[Callable[[int, float, float], Any]] = None,
+                  **options: Any) -> OptimizationRun:
+    """Optimise the nodes of a path through ``targets_rad`` (N x dof, radians) on ``robot``.
+
+    ``options`` are the keys of :data:`DEFAULTS` (angles in degrees where the name says ``_deg``).
+    Baselines are measured at ``density`` samples per target segment (the paper's convention for
+    its baselines); the optimised path at ``density`` samples per station interval (the paper's
+    convention for its optimised path)."""
+    unknown = set(options) - set(DEFAULTS)
+    if unknown:
+        raise _core.Error(f"unknown option(s): {', '.join(sorted(unknown))}")
+    s = {**DEFAULTS, **options}
+    q = np.ascontiguousarray(np.asarray(targets_rad, dtype=float))
+    po = _core.ProblemOptions()
+    po.shape = _core.parse_path_shape(s["shape"])
+    po.nodes = int(s["nodes"])
+    po.density = int(s["density"])
+    po.creg = float(s["creg"])
+    po.w_travel = float(s["w_travel"])
+    po.w_smooth = float(s["w_smooth"])
+    po.w_limits = float(s["w_limits"])
+    po.limit_margin = float(np.radians(s["limit_margin_deg"]))
+    problem = _core.Problem(robot, q, po)
+    oo = _core.OptimizerOptions()
+    oo.method = str(s["method"])
+    oo.seed = int(s["seed"])
+    oo.iterations = int(s["iterations"])
+    oo.delta0 = float(np.radians(s["delta0_deg"]))
+    oo.delta_min = float(np.radians(s["delta_min_deg"]))
+    oo.temperature = float(s["temperature"])
+    oo.maxeval = int(s["maxeval"])
+    oo.maxtime = float(s["maxtime"])
+    oo.ftol_rel = float(s["ftol_rel"])
+    oo.xtol_rel = float(s["xtol_rel"])
+    oo.restarts = int(s["restarts"])
+    oo.decompose = bool(s["decompose"])
+    baselines = _baselines(robot, q, po.density)
+    result = _core.optimize(problem, oo, cubic_length=baselines["cubic"]["total_m"], progress=progress)
+    bound = _core.straight_line_bound(robot, q).total
+    return OptimizationRun(robot, problem, result, s, baselines, bound)
+
+
+def _csv(header, rows) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(header)
+    w.writerows(rows)
+    return buf.getvalue()
+
+
+def write_results(run: OptimizationRun, out_dir: Union[str, os.PathLike]) -> Path:
+    """Write summary.json, stations.csv, samples.csv and history.csv into ``out_dir`` (degrees in the
+    CSVs). Each file is written to a temporary name and renamed when complete."""
+    out = Path(out_dir)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise _core.Error(f"{out}: cannot create the output folder: {e.strerror or e}") from None
+    if not os.access(out, os.W_OK):
+        raise _core.Error(f"{out}: the output folder is not writable")
+    p = run.problem
+    x = run.result.x
+    n = p.robot.dof
+    names = [f"q{j + 1}" for j in range(n)]
+    z = p.options.nodes
+    st = np.degrees(p.stations(x))
+    st_rows = []
+    for i, row in enumerate(st):
+        seg = min(i // (z + 1), p.num_segments - 1)
+        kind = "target" if i % (z + 1) == 0 else "node"
+        st_rows.append([seg, i, kind, *[repr(float(v)) for v in row]])
+    Q, seg, u = p.samples(x)
+    Qd = np.degrees(Q)
+    sm_rows = [[s, repr(float(uu)), *[repr(float(v)) for v in row]] for s, uu, row in zip(seg, u, Qd)]
+    hist = [[h.iteration, repr(float(np.degrees(h.delta))), repr(h.J), repr(h.length), repr(h.regularization),
+             int(h.accepted), int(h.shorter)] for h in run.result.history]
+    # Everything is formatted before anything is written: an error leaves no file behind.
+    files = {
+        "stations.csv": _csv(["segment", "station", "kind", *names], st_rows),
+        "samples.csv": _csv(["segment", "u", *names], sm_rows),
+        "history.csv": _csv(["iteration", "delta_deg", "J", "length_m", "R", "accepted", "shorter_than_cubic"], hist),
+        "summary.json": json.dumps(run.summary(), indent=2) + "\n",
+    }
+    for name, text in files.items():
+        atomic_write(out / name, text)
+    return out
+
+
+def bench_optimize(robot: _core.Robot, targets_rad, repeats: int = 3) -> Dict[str, Any]:
+    """The issue's speed figures on one target set: J and dJ/dx with the paper's Table 5 settings
+    against the same work through KDL, and the paper's whole annealing run (100 iterations) against
+    100 evaluations done through KDL (FK of the same samples, in the same process)."""
+    q = np.ascontiguousarray(np.asarray(targets_rad, dtype=float))
+    po = _core.ProblemOptions()
+    problem = _core.Problem(robot, q, po)
+    ob = _core.bench_objective(problem, repeats)
+    oo = _core.OptimizerOptions()
+    oo.method = "anneal"
+    best = None
+    for _ in range(repeats):
+        r = _core.optimize(problem, oo)
+        best = r.seconds if best is None else min(best, r.seconds)
+    return {
+        "samples": ob.samples, "J": ob.J,
+        "eval_ms": ob.eval_ms, "kdl_eval_ms": ob.kdl_eval_ms,
+        "grad_ms": ob.grad_ms, "kdl_grad_ms": ob.kdl_grad_ms,
+        "anneal_s": best, "anneal_evaluations": r.evaluations,
+        "kdl_anneal_s_estimate": ob.kdl_eval_ms * r.evaluations / 1e3,
+    }
