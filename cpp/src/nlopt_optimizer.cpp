@@ -36,6 +36,7 @@ struct Run {
 
 double objective(unsigned n, const double* x, double* grad, void* data) {
     Run& run = *static_cast<Run*>(data);
+    if (run.interrupted) throw nlopt::forced_stop();  // NLopt may call again before it notices
     Eigen::Map<const Eigen::VectorXd> xv(x, n);
     Eigen::VectorXd none;
     Evaluation ev;

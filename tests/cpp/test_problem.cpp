@@ -1,0 +1,234 @@
+// The node problem and the optimisers: the paper's iteration 0, analytic gradients against central
+// finite differences, decomposition, determinism, limits, errors.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <random>
+
+#include "pathopt/pathopt.hpp"
+#include "support.hpp"
+
+using namespace pathopt;
+using pathopt::test::set1_targets_rad;
+
+namespace {
+
+ProblemOptions small_options(PathShape shape) {
+    ProblemOptions o;
+    o.shape = shape;
+    o.nodes = 3;
+    o.density = 12;
+    o.creg = 1e-3;
+    o.w_travel = 0.05;
+    o.w_smooth = 0.01;
+    o.w_limits = 10.0;
+    o.limit_margin = 0.4;
+    return o;
+}
+
+double max_rel_fd_error(const Problem& p, const Eigen::VectorXd& x) {
+    Eigen::VectorXd g;
+    p.evaluate(x, &g);
+    const double h = 1e-6;
+    double worst = 0.0;
+    for (Eigen::Index i = 0; i < x.size(); ++i) {
+        Eigen::VectorXd xp = x, xm = x;
+        xp[i] += h;
+        xm[i] -= h;
+        const double fd = (p.evaluate(xp).J - p.evaluate(xm).J) / (2 * h);
+        worst = std::max(worst, std::abs(fd - g[i]));
+    }
+    return worst / g.cwiseAbs().maxCoeff();
+}
+
+Eigen::VectorXd perturbed(const Problem& p, double sigma, std::uint64_t seed) {
+    std::mt19937_64 rng(seed);
+    std::normal_distribution<double> n(0.0, sigma);
+    Eigen::VectorXd x = p.initial_nodes();
+    for (Eigen::Index i = 0; i < x.size(); ++i) x[i] += n(rng);
+    return x;
+}
+
+}  // namespace
+
+TEST(Problem, PaperTable8IterationZero) {
+    const Problem p(Robot::irb140_paper(), set1_targets_rad(), ProblemOptions{});
+    const Evaluation ev = p.evaluate(p.initial_nodes());
+    EXPECT_NEAR(ev.length, 10.55109201, 5e-9);
+    EXPECT_NEAR(1e-6 * ev.regularization, 2.682e-5, 5e-9);
+    // The paper prints J = 10.55111891: its L there is the density-640 figure (10.55109209) plus
+    // Creg R; at density 320, as Table 5 sets, J = 10.55111883.
+    EXPECT_NEAR(ev.J, 10.55109201 + 2.682034e-5, 1e-8);
+    EXPECT_NEAR(ev.J, 10.5511189, 1e-7);
+    EXPECT_EQ(p.samples_per_evaluation(), 9L * (21 * 320 + 1));
+}
+
+TEST(Problem, CollinearNodesAreLinearInterpolation) {
+    const Robot r = Robot::irb140();
+    ProblemOptions o;
+    o.nodes = 4;
+    o.density = 10;
+    const Problem p(r, set1_targets_rad(), o);
+    const JointSpline lin(Interpolation::Linear, set1_targets_rad());
+    EXPECT_NEAR(p.evaluate(p.initial_nodes()).length, path_length(r, lin, 50).total, 1e-12);
+}
+
+TEST(Problem, GradientMatchesFiniteDifferencesPerSegmentStandard) {
+    const Problem p(Robot::irb140_paper(), set1_targets_rad(), small_options(PathShape::PerSegment));
+    EXPECT_LT(max_rel_fd_error(p, perturbed(p, 0.3, 1)), 1e-6);
+}
+TEST(Problem, GradientMatchesFiniteDifferencesPerSegmentModified) {
+    const Problem p(Robot::irb140(), set1_targets_rad(), small_options(PathShape::PerSegment));
+    EXPECT_LT(max_rel_fd_error(p, perturbed(p, 0.3, 2)), 1e-6);
+}
+TEST(Problem, GradientMatchesFiniteDifferencesGlobalStandard) {
+    const Problem p(Robot::irb140_paper(), set1_targets_rad(), small_options(PathShape::Global));
+    EXPECT_LT(max_rel_fd_error(p, perturbed(p, 0.3, 3)), 1e-6);
+}
+TEST(Problem, GradientMatchesFiniteDifferencesGlobalModified) {
+    const Problem p(Robot::irb140(), set1_targets_rad(), small_options(PathShape::Global));
+    EXPECT_LT(max_rel_fd_error(p, perturbed(p, 0.3, 4)), 1e-6);
+}
+
+TEST(Problem, SegmentsSumToTheWholePath) {
+    const Problem p(Robot::irb140(), set1_targets_rad(), small_options(PathShape::PerSegment));
+    const Eigen::VectorXd x = perturbed(p, 0.2, 5);
+    auto ws = p.make_workspace();
+    ws->report_all = true;
+    const int nv = p.variables_per_segment();
+    double J = 0.0;
+    Eigen::VectorXd g(nv), gfull;
+    const Evaluation whole = p.evaluate(x, &gfull);
+    for (int s = 0; s < p.num_segments(); ++s) {
+        J += p.evaluate_segment(s, x.segment(s * nv, nv), g, true, *ws).J;
+        EXPECT_LT((g - gfull.segment(s * nv, nv)).cwiseAbs().maxCoeff(), 1e-12);
+    }
+    EXPECT_NEAR(J, whole.J, 1e-10);
+}
+
+TEST(Problem, SamplesStartAndEndAtTheTargets) {
+    const Problem p(Robot::irb140(), set1_targets_rad(), small_options(PathShape::Global));
+    std::vector<int> seg;
+    const RowMatrixXd Q = p.samples(perturbed(p, 0.2, 6), &seg);
+    const long per = (p.options().nodes + 1) * p.options().density + 1;
+    ASSERT_EQ(Q.rows(), per * p.num_segments());
+    for (int s = 0; s < p.num_segments(); ++s) {
+        EXPECT_LT((Q.row(s * per) - p.targets().row(s)).cwiseAbs().maxCoeff(), 1e-12);
+        EXPECT_LT((Q.row(s * per + per - 1) - p.targets().row(s + 1)).cwiseAbs().maxCoeff(), 1e-12);
+        EXPECT_EQ(seg[s * per], s);
+    }
+}
+
+TEST(Problem, RejectsBadOptions) {
+    ProblemOptions o;
+    o.nodes = 0;
+    EXPECT_THROW(Problem(Robot::irb140(), set1_targets_rad(), o), Error);
+    o = ProblemOptions{};
+    o.density = 0;
+    EXPECT_THROW(Problem(Robot::irb140(), set1_targets_rad(), o), Error);
+    o = ProblemOptions{};
+    o.creg = -1;
+    EXPECT_THROW(Problem(Robot::irb140(), set1_targets_rad(), o), Error);
+    o = ProblemOptions{};
+    o.nodes = 1000000;
+    o.density = 100000;
+    EXPECT_THROW(Problem(Robot::irb140(), set1_targets_rad(), o), Error);
+    EXPECT_THROW(parse_path_shape("spiral"), Error);
+}
+
+TEST(Anneal, SameSeedSameResultBitForBit) {
+    ProblemOptions po;
+    po.density = 20;
+    const Problem p(Robot::irb140_paper(), set1_targets_rad(), po);
+    OptimizerOptions o;
+    o.method = "anneal";
+    o.iterations = 30;
+    o.temperature = 0.5;
+    const OptimizerResult a = optimize(p, o), b = optimize(p, o);
+    ASSERT_EQ(a.x.size(), b.x.size());
+    EXPECT_EQ(0, std::memcmp(a.x.data(), b.x.data(), sizeof(double) * a.x.size()));
+    ASSERT_EQ(a.history.size(), 31u);
+    for (size_t i = 0; i < a.history.size(); ++i) EXPECT_EQ(a.history[i].J, b.history[i].J);
+    o.seed = 2;
+    const OptimizerResult c = optimize(p, o);
+    EXPECT_NE(c.history[5].J, a.history[5].J);
+}
+
+TEST(Anneal, KeepsTheBestAndFollowsTheSigmaSchedule) {
+    ProblemOptions po;
+    po.density = 20;
+    const Problem p(Robot::irb140_paper(), set1_targets_rad(), po);
+    OptimizerOptions o;
+    o.method = "anneal";
+    o.iterations = 50;
+    o.temperature = 1.0;
+    const OptimizerResult r = optimize(p, o);
+    double best = r.history[0].J;
+    for (const auto& h : r.history) best = std::min(best, h.J);
+    EXPECT_DOUBLE_EQ(r.best.J, best);
+    EXPECT_DOUBLE_EQ(r.history[0].delta, o.delta0);
+    EXPECT_NEAR(r.history.back().delta, o.delta_min, 1e-15);
+    EXPECT_NEAR(r.history[25].delta, o.delta0 + (o.delta_min - o.delta0) * 0.5, 1e-15);
+    EXPECT_EQ(r.evaluations, 51);
+}
+
+TEST(Nlopt, LbfgsShortensThePathAndStaysInsideTheLimits) {
+    ProblemOptions po;
+    po.nodes = 6;
+    po.density = 16;
+    po.w_limits = 1e3;
+    po.limit_margin = 0.005;
+    const Problem p(Robot::irb140_paper(), set1_targets_rad(), po);
+    OptimizerOptions o;
+    o.method = "nlopt:LD_LBFGS";
+    o.maxeval = 4000;
+    const OptimizerResult r = optimize(p, o);
+    EXPECT_LT(r.best.length, r.initial.length - 1.0);  // linear 10.55 m -> well below
+    EXPECT_GT(r.best.length, straight_line_bound(p.robot(), p.targets()).total);
+    EXPECT_LE(r.best.max_violation, 1e-9);
+    EXPECT_LE(r.best.J, r.initial.J);
+}
+
+TEST(Nlopt, DerivativeFreeAndGlobalAlgorithmsRunByName) {
+    ProblemOptions po;
+    po.nodes = 2;
+    po.density = 8;
+    const Problem p(Robot::irb140_paper(), set1_targets_rad(), po);
+    for (const char* name : {"nlopt:LN_BOBYQA", "nlopt:LN_SBPLX", "nlopt:GN_CRS2_LM", "nlopt:LD_MMA"}) {
+        OptimizerOptions o;
+        o.method = name;
+        o.maxeval = 300;
+        const OptimizerResult r = optimize(p, o);
+        EXPECT_LE(r.best.J, r.initial.J) << name;
+        EXPECT_GT(r.evaluations, 0) << name;
+    }
+}
+
+TEST(Nlopt, ProgressCallbackStopsAndKeepsTheBest) {
+    ProblemOptions po;
+    po.nodes = 3;
+    po.density = 8;
+    const Problem p(Robot::irb140_paper(), set1_targets_rad(), po);
+    OptimizerOptions o;
+    o.method = "nlopt:LD_LBFGS";
+    o.maxeval = 100000;
+    long calls = 0;
+    const OptimizerResult r = optimize(p, o, {}, 0.0, [&](long, double, double) { return ++calls < 40; });
+    EXPECT_EQ(r.status, Status::Interrupted);
+    EXPECT_LE(r.evaluations, 41);
+    EXPECT_LE(r.best.J, r.initial.J);
+}
+
+TEST(Optimizer, RejectsUnknownNamesAndMissingStoppingRules) {
+    const Problem p(Robot::irb140_paper(), set1_targets_rad(), ProblemOptions{});
+    OptimizerOptions o;
+    o.method = "gradient-descent";
+    EXPECT_THROW(optimize(p, o), Error);
+    o.method = "nlopt:LD_NOPE";
+    o.maxeval = 10;
+    EXPECT_THROW(optimize(p, o), Error);
+    o.method = "nlopt:LD_LBFGS";
+    o.maxeval = 0;
+    EXPECT_THROW(optimize(p, o), Error);
+}
