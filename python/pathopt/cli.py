@@ -171,6 +171,82 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+
+# --------------------------------------------------------------------------------------------
+# pathopt optimize
+
+def _cmd_optimize(args: argparse.Namespace) -> int:
+    from pathopt.optimize import optimize_path, write_results
+    import numpy as np
+
+    arm = _robot(args.robot)
+    targets = read_targets(args.targets, robot=arm)
+    if args.allow_out_of_limits:
+        try:
+            check_limits(arm, targets, path=args.targets)
+        except (Error, ValueError) as e:
+            _warn(f"{_one_line(str(e))} (proceeding: --allow-out-of-limits)")
+    else:
+        check_limits(arm, targets, path=args.targets)
+    for option in ("nodes", "density", "iterations"):
+        _positive(getattr(args, option), "--" + option)
+    opts = dict(method=args.method, shape=args.shape, nodes=args.nodes, density=args.density, creg=args.creg,
+                w_travel=args.w_travel, w_smooth=args.w_smooth, w_limits=args.w_limits,
+                limit_margin_deg=args.limit_margin, iterations=args.iterations, delta0_deg=args.delta0,
+                delta_min_deg=args.delta_min, temperature=args.temperature, seed=args.seed,
+                maxeval=args.maxeval, maxtime=args.maxtime, ftol_rel=args.ftol_rel, xtol_rel=args.xtol_rel,
+                restarts=args.restarts, decompose=not args.no_decompose)
+    if args.method.startswith("nlopt:") and not (args.maxeval or args.maxtime or args.ftol_rel or args.xtol_rel):
+        opts["maxtime"] = 5.0  # a budget when none is given
+    show = sys.stderr.isatty() and not args.quiet
+
+    def progress(iteration, J, L):
+        if show:
+            print(f"\r  {args.method}: evaluation {iteration}, best J {J:.6f}, L {L:.6f} m", end="",
+                  file=sys.stderr, flush=True)
+        return True
+
+    run = optimize_path(arm, np.asarray(targets), progress=progress, **opts)
+    if show:
+        print(file=sys.stderr)
+    write_results(run, args.out)
+    s = run.summary()
+    if run.result.status.name == "Interrupted":
+        _warn("interrupted: the best result so far was written")
+    print(f"{s['method']} on {arm.name}, {s['shape']}, z = {s['nodes']}, density {s['density']} per station "
+          f"interval: {s['status']} ({s['message']}), {s['evaluations']} evaluations, {s['seconds']:.2f} s")
+    print(f"  length {s['length_m']:.6f} m   J {s['J']:.8f}   Creg*R {s['creg_R']:.3e}")
+    print(f"  baselines (density {s['density']} per segment): linear {s['linear']:.6f}  cubic {s['cubic']:.6f}  "
+          f"quintic {s['quintic']:.6f}  straight-line bound {s['straight_line_bound_m']:.6f} m")
+    gain = 100.0 * (s['cubic'] - s['length_m']) / s['cubic']
+    print(f"  {gain:.2f} % shorter than the cubic spline")
+    v = s["max_limit_violation_deg"]
+    print(f"  largest sampled joint-limit violation: {v:.4f} deg"
+          + ("" if s["within_limits"] else "  -- THIS PATH LEAVES THE JOINT LIMITS"))
+    print(f"  results in {args.out}/ (summary.json, stations.csv, samples.csv, history.csv)")
+    return 130 if run.result.status.name == "Interrupted" else 0
+
+
+def _cmd_bench_objective(args: argparse.Namespace) -> int:
+    from pathopt.optimize import bench_optimize
+    import numpy as np
+
+    arm = _robot(args.robot)
+    targets = default_targets() if args.targets is None else read_targets(args.targets, robot=arm)
+    r = bench_optimize(arm, np.asarray(targets), _positive(args.repeats, "--repeats"))
+    if args.json:
+        print(json.dumps({"robot": arm.name, **r}, indent=2))
+        return 0
+    print(f"Objective of the paper's Table 5 settings (z = 20, density 320 per station interval, "
+          f"{r['samples']} TCP positions) on {arm.name}, best of {args.repeats}, one thread")
+    print(f"  J                  pathopt {r['eval_ms']:9.2f} ms   KDL FK + chords     {r['kdl_eval_ms']:9.2f} ms"
+          f"   ratio {r['kdl_eval_ms'] / r['eval_ms']:6.1f}")
+    print(f"  J and dJ/dx        pathopt {r['grad_ms']:9.2f} ms   KDL FK + Jacobians  {r['kdl_grad_ms']:9.2f} ms"
+          f"   ratio {r['kdl_grad_ms'] / r['grad_ms']:6.1f}")
+    print(f"  annealing, {r['anneal_evaluations'] - 1} iterations: pathopt {r['anneal_s']:.3f} s   "
+          f"through KDL about {r['kdl_anneal_s_estimate']:.2f} s   (the paper: 36.7 min)")
+    return 0
+
 # --------------------------------------------------------------------------------------------
 
 def build_parser() -> argparse.ArgumentParser:
@@ -206,7 +282,55 @@ def build_parser() -> argparse.ArgumentParser:
     fk.add_argument("--robot", default="irb140", help=f"preset ({robots}) or YAML robot file")
     fk.add_argument("--json", action="store_true", help="print one JSON object")
     fk.set_defaults(func=_cmd_bench_fk)
+    ob = bsub.add_parser("objective", help="J, dJ/dx and the paper's annealing run against KDL",
+                         description="Time one evaluation of J and of J with its gradient at the paper's "
+                                     "Table 5 settings, and the paper's 100-iteration annealing run, against "
+                                     "the same work through KDL's solvers in the same process.")
+    ob.add_argument("--robot", default="irb140-paper", help=f"preset ({robots}) or YAML robot file")
+    ob.add_argument("--targets", default=None, help="CSV of targets (default: the paper's set 1)")
+    ob.add_argument("--repeats", type=int, default=5, help="repeats, the best is reported (default 5)")
+    ob.add_argument("--json", action="store_true", help="print one JSON object")
+    ob.set_defaults(func=_cmd_bench_objective)
     b.set_defaults(func=None, subparser=b)
+
+    o = sub.add_parser("optimize", help="move the internal nodes to shorten the TCP path",
+                       description="Insert NODES internal nodes per segment and move them to minimise "
+                                   "J = L + creg R (+ optional joint-travel, smoothness and sampled-limit "
+                                   "terms). L is measured with DENSITY samples per station interval (the "
+                                   "paper's convention for its optimised path); the baselines with DENSITY "
+                                   "samples per segment (its convention for the baselines). Angles in "
+                                   "degrees.")
+    o.add_argument("targets", metavar="TARGETS", help="CSV file: header q1..qn, one target per row, degrees")
+    o.add_argument("--robot", default="irb140", help=f"preset ({robots}) or YAML robot file (default irb140)")
+    o.add_argument("--method", default="nlopt:LD_LBFGS",
+                   help="anneal or nlopt:ALGORITHM, e.g. nlopt:LD_LBFGS, nlopt:LN_BOBYQA, nlopt:GN_CRS2_LM")
+    o.add_argument("--shape", default="per_segment", help="per_segment (the paper's) or global")
+    o.add_argument("--nodes", type=int, default=20, help="internal nodes per segment (default 20)")
+    o.add_argument("--density", type=int, default=320, help="samples per station interval (default 320)")
+    o.add_argument("--creg", type=float, default=1e-6, help="weight of R [m/rad^2] (default 1e-6)")
+    o.add_argument("--w-travel", type=float, default=0.0, help="weight of joint-space length [m/rad]")
+    o.add_argument("--w-smooth", type=float, default=0.0, help="weight of mean ||q''||^2 [m/rad^2]")
+    o.add_argument("--w-limits", type=float, default=1e3,
+                   help="weight of the squared sampled joint-limit excess [m/rad^2] (default 1e3)")
+    o.add_argument("--limit-margin", type=float, default=0.3,
+                   help="the limit penalty acts this far inside the limits [deg] (default 0.3)")
+    o.add_argument("--iterations", type=int, default=100, help="annealing iterations (default 100)")
+    o.add_argument("--delta0", type=float, default=5.0, help="annealing initial sigma [deg] (default 5)")
+    o.add_argument("--delta-min", type=float, default=0.1, help="annealing final sigma [deg] (default 0.1)")
+    o.add_argument("--temperature", type=float, default=1e-3, help="annealing initial temperature [m]")
+    o.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
+    o.add_argument("--maxeval", type=int, default=0, help="NLopt evaluation budget")
+    o.add_argument("--maxtime", type=float, default=0.0, help="NLopt time budget [s] (5 s if no rule is given)")
+    o.add_argument("--ftol-rel", type=float, default=0.0, help="NLopt relative tolerance on J")
+    o.add_argument("--xtol-rel", type=float, default=0.0, help="NLopt relative tolerance on x")
+    o.add_argument("--restarts", type=int, default=0, help="extra seeded random starts per segment")
+    o.add_argument("--no-decompose", action="store_true",
+                   help="per_segment: optimise all segments as one problem instead of one by one")
+    o.add_argument("--out", required=True, help="result folder")
+    o.add_argument("--quiet", action="store_true", help="no progress line")
+    o.add_argument("--allow-out-of-limits", action="store_true",
+                   help="warn instead of failing when a target is outside the joint limits")
+    o.set_defaults(func=_cmd_optimize)
 
     d = sub.add_parser("demo", help="the paper's set-1 baselines on both presets, beside its Table 4",
                        description="Linear, cubic and quintic joint interpolation of the paper's set-1 "
