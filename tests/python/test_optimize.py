@@ -1,0 +1,108 @@
+"""The optimisers from Python and the `pathopt optimize` command: result files, determinism, limits."""
+import csv
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import pathopt
+from pathopt.optimize import optimize_path, write_results
+
+SMALL = dict(nodes=3, density=10)
+
+
+def test_paper_iteration_zero_through_the_python_api():
+    run = optimize_path(pathopt.robot("irb140-paper"), np.asarray(pathopt.default_targets()), method="anneal",
+                        iterations=0)
+    s = run.summary()
+    assert s["length_m"] == pytest.approx(10.55109201, abs=5e-9)
+    assert s["creg_R"] == pytest.approx(2.682e-5, abs=5e-9)
+    assert s["cubic"] == pytest.approx(11.12497264, abs=2e-8)
+
+
+def test_anneal_same_seed_same_bits_and_never_worse_than_start():
+    arm = pathopt.robot("irb140-paper")
+    q = np.asarray(pathopt.default_targets())
+    a = optimize_path(arm, q, method="anneal", iterations=20, temperature=0.3, seed=7, **SMALL)
+    b = optimize_path(arm, q, method="anneal", iterations=20, temperature=0.3, seed=7, **SMALL)
+    assert a.result.x.tobytes() == b.result.x.tobytes()
+    assert a.result.best.J <= a.result.initial.J
+
+
+def test_lbfgs_respects_the_sampled_limits_and_beats_linear():
+    arm = pathopt.robot("irb140-paper")
+    run = optimize_path(arm, np.asarray(pathopt.default_targets()), maxeval=1500, nodes=5, density=12)
+    s = run.summary()
+    assert s["within_limits"] and s["max_limit_violation_deg"] <= 1e-7
+    assert s["length_m"] < s["linear"] - 1.0
+    assert s["length_m"] > s["straight_line_bound_m"]
+
+
+def test_result_files_are_complete(tmp_path):
+    arm = pathopt.robot("irb140")
+    run = optimize_path(arm, np.asarray(pathopt.default_targets()), maxeval=200, **SMALL)
+    write_results(run, tmp_path)
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    for key in ("method", "length_m", "J", "R", "segments", "linear", "cubic", "quintic",
+                "straight_line_bound_m", "evaluations", "seconds", "max_limit_violation_deg"):
+        assert key in summary
+    assert len(summary["segments"]) == 9
+    assert sum(summary["segments"]) == pytest.approx(summary["length_m"], rel=1e-12)
+    rows = list(csv.DictReader(open(tmp_path / "samples.csv")))
+    per = (SMALL["nodes"] + 1) * SMALL["density"] + 1
+    assert len(rows) == 9 * per
+    targets = pathopt.default_targets().degrees
+    for s in range(9):
+        first, last = rows[s * per], rows[s * per + per - 1]
+        assert int(first["segment"]) == s
+        assert [float(first[f"q{j + 1}"]) for j in range(6)] == pytest.approx(list(targets[s]), abs=1e-9)
+        assert [float(last[f"q{j + 1}"]) for j in range(6)] == pytest.approx(list(targets[s + 1]), abs=1e-9)
+    # the length re-measured from the samples file equals the reported length
+    Q = np.radians(np.array([[float(r[f"q{j + 1}"]) for j in range(6)] for r in rows]))
+    total = sum(pathopt.polyline_length(arm, Q[s * per:(s + 1) * per]) for s in range(9))
+    assert total == pytest.approx(summary["length_m"], abs=1e-9)
+    stations = list(csv.DictReader(open(tmp_path / "stations.csv")))
+    assert len(stations) == 9 * (SMALL["nodes"] + 1) + 1
+    assert len(list(csv.DictReader(open(tmp_path / "history.csv")))) == summary["evaluations"]
+
+
+def test_unknown_method_is_a_clean_error(tmp_path):
+    with pytest.raises(pathopt.Error, match="unknown NLopt algorithm"):
+        optimize_path(pathopt.robot(), np.asarray(pathopt.default_targets()), method="nlopt:LD_NOPE", maxeval=5)
+
+
+def _set1(tmp_path):
+    path = tmp_path / "set1.csv"
+    path.write_text("q1,q2,q3,q4,q5,q6\n" + "\n".join(",".join(repr(float(v)) for v in row)
+                                                     for row in pathopt.default_targets().degrees) + "\n")
+    return path
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "pathopt", *args], capture_output=True, text=True)
+
+
+def test_cli_optimize_writes_the_folder(tmp_path):
+    src = _set1(tmp_path)
+    r = _cli("optimize", str(src), "--robot", "irb140-paper", "--nodes", "3", "--density", "8",
+             "--maxeval", "300", "--out", str(tmp_path / "res"), "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert "shorter than the cubic spline" in r.stdout
+    assert json.loads((tmp_path / "res" / "summary.json").read_text())["robot"] == "irb140-paper"
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["--method", "simplex"], "unknown method"),
+    (["--method", "nlopt:LD_NOPE"], "unknown NLopt algorithm"),
+    (["--nodes", "0"], "--nodes"),
+    (["--shape", "spiral"], "unknown path shape"),
+])
+def test_cli_optimize_bad_options(tmp_path, args, needle):
+    src = _set1(tmp_path)
+    r = _cli("optimize", str(src), "--maxeval", "5", "--out", str(tmp_path / "res"), *args)
+    assert r.returncode == 2
+    assert needle in r.stderr and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "res" / "summary.json").exists()
