@@ -112,7 +112,9 @@ void bind_problem(py::module_& m) {
         .def_readwrite("xtol_rel", &OptimizerOptions::xtol_rel)
         .def_readwrite("decompose", &OptimizerOptions::decompose)
         .def_readwrite("restarts", &OptimizerOptions::restarts)
-        .def_readwrite("restart_sigma", &OptimizerOptions::restart_sigma, "[rad]");
+        .def_readwrite("restart_sigma", &OptimizerOptions::restart_sigma, "[rad]")
+        .def_readwrite("coarse_density", &OptimizerOptions::coarse_density, "coarse-to-fine: first stage density (0 off)")
+        .def_readwrite("coarse_share", &OptimizerOptions::coarse_share, "share of the budget for the coarse stage");
 
     py::class_<HistoryEntry>(m, "HistoryEntry")
         .def_readonly("iteration", &HistoryEntry::iteration)

@@ -176,7 +176,8 @@ PATHOPT_INLINE void fk_block(const KernelParams& k, const double* Q, long ldq, i
                      qsa = rotates ? k.post_sa[j] : 0.0;
         auto kind = [](double ca, double sa) { return sa == 0.0 && ca == 1.0 ? 0 : (ca == 0.0 ? 1 : 2); };
         State st{X0, X1, X2, Y0, Y1, Y2, Z0, Z1, Z2, p[0], p[1], p[2]};
-        Jac jac{zx[j], zy[j], zz[j], ox[j], oy[j], oz[j]};
+        const int jj = kJacobian ? j : 0;  // without the Jacobian the arrays have one row
+        Jac jac{zx[jj], zy[jj], zz[jj], ox[jj], oy[jj], oz[jj]};
 #define PATHOPT_PASS(A, B) joint_pass<A, B, kJacobian>(st, jac, sn, cs, m, pa, pca, psa, d, qa, qca, qsa)
         switch (3 * kind(pca, psa) + kind(qca, qsa)) {
             case 0: PATHOPT_PASS(0, 0); break;

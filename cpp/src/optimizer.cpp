@@ -37,7 +37,35 @@ OptimizerResult optimize(const Problem& problem, const OptimizerOptions& options
     if (options.method == "anneal") {
         out = detail::anneal(problem, options, x0, cubic_length, progress);
     } else if (options.method.rfind("nlopt:", 0) == 0) {
-        out = detail::nlopt_optimize(problem, options, x0, cubic_length, progress);
+        const int coarse = options.coarse_density;
+        if (coarse < 0) throw Error("coarse_density must be >= 0");
+        if (!(options.coarse_share > 0.0 && options.coarse_share < 1.0)) throw Error("coarse_share must be in (0, 1)");
+        if (coarse > 0 && coarse < problem.options().density) {
+            // Stage 1: the same problem sampled coarsely (cheaper evaluations, the same optimum to
+            // within the chord error); stage 2: polish at the requested density.
+            ProblemOptions po = problem.options();
+            po.density = coarse;
+            const Problem rough(problem.robot(), problem.targets(), po);
+            OptimizerOptions o1 = options, o2 = options;
+            o1.maxeval = static_cast<long>(options.maxeval * options.coarse_share);
+            o1.maxtime = options.maxtime * options.coarse_share;
+            o2.maxeval = options.maxeval - o1.maxeval;
+            o2.maxtime = options.maxtime - o1.maxtime;
+            o2.restarts = 0;
+            OptimizerResult first = detail::nlopt_optimize(rough, o1, x0, cubic_length, progress);
+            if (first.status == Status::Interrupted) {
+                out = std::move(first);
+            } else {
+                out = detail::nlopt_optimize(problem, o2, first.x, cubic_length, progress);
+                out.evaluations += first.evaluations;
+                first.history.insert(first.history.end(), out.history.begin(), out.history.end());
+                out.history = std::move(first.history);
+                out.message = "coarse (density " + std::to_string(coarse) + "): " + first.message +
+                              "; fine: " + out.message;
+            }
+        } else {
+            out = detail::nlopt_optimize(problem, options, x0, cubic_length, progress);
+        }
     } else {
         throw Error("unknown method '" + options.method + "' (expected anneal or nlopt:<ALGORITHM>, e.g. nlopt:LD_LBFGS)");
     }

@@ -41,6 +41,11 @@ struct OptimizerOptions {
     //! Extra starts per segment from seeded random perturbations of the initial nodes (best kept) [-].
     int restarts = 0;
     double restart_sigma = 0.5;    //!< sigma of the restart perturbations [rad]
+    //! Coarse-to-fine (NLopt methods): first search at this evaluation density, then polish at the
+    //! problem's own density; 0 = off [samples per station interval].
+    int coarse_density = 0;
+    //! Share of maxeval / maxtime the coarse stage may use [-].
+    double coarse_share = 0.7;
 };
 
 //! One row of the iteration history (the paper's Tables 8-9).
