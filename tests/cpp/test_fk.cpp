@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstring>
 #include <random>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -277,6 +278,28 @@ TEST(SincosBatch, RandomValuesInPlusMinus50) {
     std::vector<double> x(200001);
     for (double& v : x) v = u(rng);
     expect_sincos_accurate(x);
+}
+
+TEST(SincosBatch, WithinOneUlpOfLongDoubleReference) {
+    // Relative accuracy away from the zeros (random arguments): under 1 ulp of the true value,
+    // taken from sinl/cosl. glibc's std::sin stays under 0.52 ulp by the same measure.
+    std::mt19937_64 rng(14);
+    std::uniform_real_distribution<double> u(-50.0, 50.0);
+    const int n = 200000;
+    std::vector<double> x(n), s(n), c(n);
+    for (double& v : x) v = u(rng);
+    detail::sincos_batch(x.data(), s.data(), c.data(), n);
+    double worst = 0.0, at = 0.0;
+    for (int i = 0; i < n; ++i) {
+        const long double xl = x[i];
+        for (const auto& [got, truth] : {std::pair<double, long double>{s[i], std::sin(xl)}, {c[i], std::cos(xl)}}) {
+            const double t = std::abs(static_cast<double>(truth));
+            const double ulp = std::nextafter(t, 2.0) - t;
+            const double err = static_cast<double>(std::abs(static_cast<long double>(got) - truth)) / ulp;
+            if (err > worst) { worst = err; at = x[i]; }
+        }
+    }
+    EXPECT_LT(worst, 1.0) << "worst at x = " << at;
 }
 
 TEST(SincosBatch, MultiplesOfQuarterPi) {

@@ -208,6 +208,24 @@ TEST(Spline, NaturalCubicThroughTwoTargetsIsLinear) {
     }
 }
 
+TEST(Spline, NaturalQuinticThroughThreeTargetsIsTheirParabola) {
+    // A quadratic has q''' = q'''' = 0 everywhere, so it is the natural quintic through 3 points.
+    const RowMatrixXd T = random_targets(3, 4, 24);
+    const JointSpline s(Interpolation::Quintic, T);
+    for (int i = 0; i <= 200; ++i) {
+        const double u = i / 100.0;
+        const Eigen::RowVectorXd parabola =
+            T.row(0) + u * (T.row(1) - T.row(0)) + 0.5 * u * (u - 1) * (T.row(2) - 2 * T.row(1) + T.row(0));
+        EXPECT_LT(max_abs(s.evaluate(u).transpose() - parabola), 1e-13) << u;
+    }
+}
+
+TEST(SplineErrors, NaturalQuinticThroughTwoTargetsIsRejected) {
+    // With one segment, q''' = q'''' = 0 at both ends only say c3 = c4 = c5 = 0: c1, c2 are free.
+    // The library reports the singular system as an Error instead of returning an arbitrary curve.
+    EXPECT_THROW(JointSpline(Interpolation::Quintic, random_targets(2, 3, 25)), Error);
+}
+
 class DenseReference : public ::testing::TestWithParam<std::tuple<Interpolation, int>> {};
 
 TEST_P(DenseReference, CoefficientsMatchDenseSolve) {
