@@ -152,12 +152,6 @@ PATHOPT_INLINE void fk_block(const KernelParams& k, const double* Q, long ldq, i
     alignas(64) double ox[kJacobian ? kMaxDof : 1][kBlock], oy[kJacobian ? kMaxDof : 1][kBlock],
         oz[kJacobian ? kMaxDof : 1][kBlock];
 
-    for (int i = 0; i < m; ++i) {
-        R[0][i] = 1; R[1][i] = 0; R[2][i] = 0;  // column 0 (x axis): R[0..2]
-        R[3][i] = 0; R[4][i] = 1; R[5][i] = 0;  // column 1 (y axis): R[3..5]
-        R[6][i] = 0; R[7][i] = 0; R[8][i] = 1;  // column 2 (z axis): R[6..8]
-        p[0][i] = 0; p[1][i] = 0; p[2][i] = 0;
-    }
     double* X0 = R[0]; double* X1 = R[1]; double* X2 = R[2];
     double* Y0 = R[3]; double* Y1 = R[4]; double* Y2 = R[5];
     double* Z0 = R[6]; double* Z1 = R[7]; double* Z2 = R[8];
@@ -178,6 +172,26 @@ PATHOPT_INLINE void fk_block(const KernelParams& k, const double* Q, long ldq, i
         State st{X0, X1, X2, Y0, Y1, Y2, Z0, Z1, Z2, p[0], p[1], p[2]};
         const int jj = kJacobian ? j : 0;  // without the Jacobian the arrays have one row
         Jac jac{zx[jj], zy[jj], zz[jj], ox[jj], oy[jj], oz[jj]};
+        if (j == 0) {
+            // The first joint acts on the identity: its frame in closed form, no pass over the state.
+            for (int i = 0; i < m; ++i) {
+                const double c = cs[i], s = sn[i];
+                const double x0 = c, x1 = s * pca, x2 = s * psa;      // Rz applied to the pre-rotated axes
+                const double y0 = -s, y1 = c * pca, y2 = c * psa;
+                const double z0 = 0.0, z1 = -psa, z2 = pca;
+                if constexpr (kJacobian) {
+                    jac.zx[i] = z0; jac.zy[i] = z1; jac.zz[i] = z2;
+                    jac.ox[i] = pa; jac.oy[i] = 0.0; jac.oz[i] = 0.0;
+                }
+                p[0][i] = pa + qa * x0;
+                p[1][i] = d * z1 + qa * x1;
+                p[2][i] = d * z2 + qa * x2;
+                X0[i] = x0; X1[i] = x1; X2[i] = x2;
+                Y0[i] = qca * y0 + qsa * z0; Y1[i] = qca * y1 + qsa * z1; Y2[i] = qca * y2 + qsa * z2;
+                Z0[i] = qca * z0 - qsa * y0; Z1[i] = qca * z1 - qsa * y1; Z2[i] = qca * z2 - qsa * y2;
+            }
+            continue;
+        }
 #define PATHOPT_PASS(A, B) joint_pass<A, B, kJacobian>(st, jac, sn, cs, m, pa, pca, psa, d, qa, qca, qsa)
         switch (3 * kind(pca, psa) + kind(qca, qsa)) {
             case 0: PATHOPT_PASS(0, 0); break;
