@@ -18,6 +18,10 @@ Robot make_robot(DhConvention convention, std::vector<DhJoint> joints, const std
                  Eigen::VectorXd::Constant(n, kPi));
 }
 
+Robot planar_2r() {
+    return make_robot(DhConvention::Standard, {{kPlanarA1, 0, 0, 0}, {kPlanarA2, 0, 0, 0}}, "planar-2r");
+}
+
 Robot random_robot(std::mt19937_64& rng, DhConvention convention) {
     std::uniform_int_distribution<int> size(1, 8), pick(0, 7), quarter(0, 3);
     std::uniform_real_distribution<double> length(-0.6, 0.6), angle(-kPi, kPi);

@@ -22,6 +22,14 @@ constexpr double kDeg = kPi / 180.0;
 //! A robot with the given DH table, limits of +-pi on every joint and no speed limits.
 Robot make_robot(DhConvention convention, std::vector<DhJoint> joints, const std::string& name = "test");
 
+//! Link lengths of the closed-form planar 2R fixture [m].
+constexpr double kPlanarA1 = 0.7, kPlanarA2 = 0.45;
+//! The planar 2R arm in standard DH: rows (a1, 0, 0, 0), (a2, 0, 0, 0), limits +-pi.
+Robot planar_2r();
+
+//! Largest absolute entry [same unit as m].
+inline double max_abs(const Eigen::Ref<const Eigen::MatrixXd>& m) { return m.cwiseAbs().maxCoeff(); }
+
 //! A random DH table of 1..8 rows: lengths and offsets in [-0.6, 0.6] m (a quarter of them 0),
 //! twists drawn from 0, +-90, +-180, 270 deg or generic values, theta offsets 0 or generic.
 Robot random_robot(std::mt19937_64& rng, DhConvention convention);

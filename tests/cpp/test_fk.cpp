@@ -14,11 +14,12 @@ namespace pathopt {
 namespace {
 
 using test::kPi;
+using test::max_abs;
 
-constexpr double kA1 = 0.7, kA2 = 0.45;
+constexpr double kA1 = test::kPlanarA1, kA2 = test::kPlanarA2;
 
 // Planar 2R: standard DH rows (a1, 0, 0, 0), (a2, 0, 0, 0).
-Robot planar_2r_standard() { return test::make_robot(DhConvention::Standard, {{kA1, 0, 0, 0}, {kA2, 0, 0, 0}}); }
+Robot planar_2r_standard() { return test::planar_2r(); }
 // The same arm in modified DH: row i holds a_{i-1}, so link a2 needs a third row, whose joint then
 // sits at the TCP and cannot move it.
 Robot planar_2r_modified() {
@@ -44,8 +45,6 @@ std::vector<Eigen::Vector2d> planar_angles() {
     for (int i = 0; i < 50; ++i) out.emplace_back(angle(rng), angle(rng));
     return out;
 }
-
-double max_abs(const Eigen::Ref<const Eigen::MatrixXd>& m) { return m.cwiseAbs().maxCoeff(); }
 
 TEST(ClosedForm, Planar2rStandardTcp) {
     const Robot r = planar_2r_standard();

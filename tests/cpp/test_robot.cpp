@@ -11,7 +11,6 @@ namespace pathopt {
 namespace {
 
 using test::kDeg;
-using test::kPi;
 
 std::vector<DhJoint> two_rows() { return {{0.3, 0.0, 0.0, 0.0}, {0.2, 0.0, 0.0, 0.0}}; }
 Eigen::VectorXd vec(std::initializer_list<double> v) {

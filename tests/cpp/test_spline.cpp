@@ -39,7 +39,7 @@ double poly_derivative(const Eigen::VectorXd& c, int d, double t) {
     return acc;
 }
 
-double max_abs(const Eigen::Ref<const Eigen::MatrixXd>& m) { return m.cwiseAbs().maxCoeff(); }
+using test::max_abs;
 
 // Largest coefficient magnitude: the scale for rounding tolerances.
 double coeff_scale(const JointSpline& s) {

@@ -9,9 +9,9 @@
 namespace pathopt {
 namespace {
 
-constexpr double kA1 = 0.7, kA2 = 0.45, kQ2 = 0.8;
+using test::planar_2r;
 
-Robot planar_2r() { return test::make_robot(DhConvention::Standard, {{kA1, 0, 0, 0}, {kA2, 0, 0, 0}}); }
+constexpr double kA1 = test::kPlanarA1, kA2 = test::kPlanarA2, kQ2 = 0.8;
 
 // Distance of the 2R TCP from the base axis with the elbow at q2.
 double radius(double q2) { return std::sqrt(kA1 * kA1 + kA2 * kA2 + 2 * kA1 * kA2 * std::cos(q2)); }
