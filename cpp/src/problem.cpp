@@ -145,59 +145,81 @@ Evaluation Problem::evaluate_piece(int piece, const double* x, double* grad, det
     }
 
     Evaluation ev;
-    const int first_segment = per_segment ? piece : 0;
     const int segs_here = per_segment ? 1 : nseg;
     ev.segments = Eigen::VectorXd::Zero(segs_here);
     const long rows_per_segment = static_cast<long>(z + 1) * D;
-    const RowMatrixX3d& P = ws.P;
-    // Length and its gradient with respect to the samples.
-    Eigen::Vector3d prev_u = Eigen::Vector3d::Zero();
-    for (long r = 0; r + 1 < Ns; ++r) {
-        const Eigen::Vector3d c = (P.row(r + 1) - P.row(r)).transpose();
-        const double len = c.norm();
-        ev.segments[static_cast<int>(r / rows_per_segment)] += len;
-        if (want_grad) {
-            const Eigen::Vector3d u = len > 0.0 ? Eigen::Vector3d(c / len) : Eigen::Vector3d::Zero();
-            const Eigen::Vector3d gp = prev_u - u;  // dL/dP_r
-            const double* Jr = ws.J.row(r).data();
-            double* g = ws.gQ.row(r).data();
-            for (int j = 0; j < n; ++j) g[j] += Jr[j] * gp[0] + Jr[n + j] * gp[1] + Jr[2 * n + j] * gp[2];
-            prev_u = u;
+    // Length and its gradient with respect to the samples, segment by segment.
+    const double* Pd = ws.P.data();  // N x 3, row-major
+    double prev[3] = {0.0, 0.0, 0.0};  // unit chord entering the current sample
+    for (int ls = 0; ls < segs_here; ++ls) {
+        const long r0 = ls * rows_per_segment, r1 = std::min(Ns - 1, r0 + rows_per_segment);
+        double len_sum = 0.0;
+        if (!want_grad) {
+            for (long r = r0; r < r1; ++r) {
+                const double* a = Pd + 3 * r;
+                const double dx = a[3] - a[0], dy = a[4] - a[1], dz = a[5] - a[2];
+                len_sum += std::sqrt(dx * dx + dy * dy + dz * dz);
+            }
+        } else {
+            for (long r = r0; r < r1; ++r) {
+                const double* a = Pd + 3 * r;
+                const double dx = a[3] - a[0], dy = a[4] - a[1], dz = a[5] - a[2];
+                const double len = std::sqrt(dx * dx + dy * dy + dz * dz);
+                len_sum += len;
+                const double inv = len > 0.0 ? 1.0 / len : 0.0;
+                const double u0 = dx * inv, u1 = dy * inv, u2 = dz * inv;
+                const double g0 = prev[0] - u0, g1 = prev[1] - u1, g2 = prev[2] - u2;  // dL/dP_r
+                const double* Jr = ws.J.row(r).data();
+                double* g = ws.gQ.row(r).data();
+                for (int j = 0; j < n; ++j) g[j] += Jr[j] * g0 + Jr[n + j] * g1 + Jr[2 * n + j] * g2;
+                prev[0] = u0; prev[1] = u1; prev[2] = u2;
+            }
         }
+        ev.segments[ls] = len_sum;
     }
     if (want_grad) {
         const double* Jr = ws.J.row(Ns - 1).data();
         double* g = ws.gQ.row(Ns - 1).data();
-        for (int j = 0; j < n; ++j) g[j] += Jr[j] * prev_u[0] + Jr[n + j] * prev_u[1] + Jr[2 * n + j] * prev_u[2];
+        for (int j = 0; j < n; ++j) g[j] += Jr[j] * prev[0] + Jr[n + j] * prev[1] + Jr[2 * n + j] * prev[2];
     }
     ev.length = ev.segments.sum();
-    (void)first_segment;
 
-    // Joint travel, limits, on the samples.
+    // Joint limits on the samples: the range of each joint first, the penalty only where it is needed.
     const Eigen::VectorXd& lo = robot_.lower();
     const Eigen::VectorXd& hi = robot_.upper();
     const double margin = options_.limit_margin;
-    for (long r = 0; r < Ns; ++r) {
-        const double* q = Q.row(r).data();
+    {
+        double qmin[kMaxDof], qmax[kMaxDof];
+        for (int j = 0; j < n; ++j) { qmin[j] = Q(0, j); qmax[j] = Q(0, j); }
+        for (long r = 1; r < Ns; ++r) {
+            const double* q = Q.row(r).data();
+            for (int j = 0; j < n; ++j) { qmin[j] = std::min(qmin[j], q[j]); qmax[j] = std::max(qmax[j], q[j]); }
+        }
         for (int j = 0; j < n; ++j) {
-            ev.max_violation = std::max(ev.max_violation, std::max(q[j] - hi[j], lo[j] - q[j]));
-            const double eu = q[j] - (hi[j] - margin), el = (lo[j] + margin) - q[j];
-            if (eu > 0) {
-                ev.limit_penalty += eu * eu;
-                if (want_grad && options_.w_limits > 0) ws.gQ(r, j) += options_.w_limits * 2 * eu;
-            }
-            if (el > 0) {
-                ev.limit_penalty += el * el;
-                if (want_grad && options_.w_limits > 0) ws.gQ(r, j) -= options_.w_limits * 2 * el;
+            ev.max_violation = std::max(ev.max_violation, std::max(qmax[j] - hi[j], lo[j] - qmin[j]));
+            const double up = hi[j] - margin, dn = lo[j] + margin;
+            if (qmax[j] <= up && qmin[j] >= dn) continue;
+            const double w2 = want_grad && options_.w_limits > 0 ? 2.0 * options_.w_limits : 0.0;
+            for (long r = 0; r < Ns; ++r) {
+                const double q = Q(r, j);
+                const double eu = q - up, el = dn - q;
+                if (eu > 0) { ev.limit_penalty += eu * eu; ws.gQ(r, j) += w2 * eu; }
+                if (el > 0) { ev.limit_penalty += el * el; ws.gQ(r, j) -= w2 * el; }
             }
         }
-        if (r + 1 < Ns && (options_.w_travel > 0 || ws.report_all)) {
+    }
+    // Joint travel: the joint-space length of the samples.
+    if (options_.w_travel > 0 || ws.report_all) {
+        for (long r = 0; r + 1 < Ns; ++r) {
             const double t = (Q.row(r + 1) - Q.row(r)).norm();
             ev.travel += t;
             if (want_grad && options_.w_travel > 0 && t > 0) {
-                const Eigen::RowVectorXd u = (Q.row(r + 1) - Q.row(r)) * (options_.w_travel / t);
-                ws.gQ.row(r) -= u;
-                ws.gQ.row(r + 1) += u;
+                const double f = options_.w_travel / t;
+                for (int j = 0; j < n; ++j) {
+                    const double u = (Q(r + 1, j) - Q(r, j)) * f;
+                    ws.gQ(r, j) -= u;
+                    ws.gQ(r + 1, j) += u;
+                }
             }
         }
     }
