@@ -86,6 +86,7 @@ const char* result_name(nlopt::result r) {
         case nlopt::OUT_OF_MEMORY: return "out of memory";
         case nlopt::ROUNDOFF_LIMITED: return "roundoff limited";
         case nlopt::FORCED_STOP: return "forced stop";
+        default: break;
     }
     return "?";
 }
@@ -168,6 +169,7 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
     }
     Status status = Status::Finished;
     std::string message;
+    const auto t_start = std::chrono::steady_clock::now();
     for (int s = 0; s < parts; ++s) {
         const long off = static_cast<long>(s) * nv;
         const Eigen::VectorXd lo = lo_all.segment(off, nv), hi = hi_all.segment(off, nv);
@@ -189,7 +191,14 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
                 run.offset_J = partJ.sum() - partJ[s];
                 run.offset_L = partL.sum() - partL[s];
             }
-            const nlopt::result r = run_one(alg, o, run, lo, hi, start, maxeval, maxtime);
+            // Time left over by parts that converged early goes to the parts after them.
+            double budget = maxtime;
+            if (o.maxtime > 0) {
+                const double used = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+                const int left = (parts - s) * starts - k;
+                budget = std::max(1e-3, (o.maxtime - used) / left);
+            }
+            const nlopt::result r = run_one(alg, o, run, lo, hi, start, maxeval, budget);
             if (run.best_J < best_J) { best_J = run.best_J; best_L = run.best_L; best_x = run.best_x; }
             if (r == nlopt::FORCED_STOP) status = Status::Interrupted;
             else if (status != Status::Interrupted) {

@@ -136,6 +136,9 @@ JointSpline::JointSpline(Interpolation kind, const Eigen::Ref<const RowMatrixXd>
             break;
         }
         case Interpolation::Quintic: {
+            // With one segment, the third and fourth derivatives zero at both ends leave two
+            // coefficients free.
+            if (N < 3) throw Error("a quintic spline needs at least three targets, got " + std::to_string(N));
             degree_ = 5;
             // Unknowns x = (v_0, a_0, v_1, a_1, ...): knot first and second derivatives. Each Hermite
             // segment gives its third and fourth end derivatives as linear forms in (D, v0, a0, v1, a1).

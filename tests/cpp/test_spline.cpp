@@ -222,8 +222,13 @@ TEST(Spline, NaturalQuinticThroughThreeTargetsIsTheirParabola) {
 
 TEST(SplineErrors, NaturalQuinticThroughTwoTargetsIsRejected) {
     // With one segment, q''' = q'''' = 0 at both ends only say c3 = c4 = c5 = 0: c1, c2 are free.
-    // The library reports the singular system as an Error instead of returning an arbitrary curve.
-    EXPECT_THROW(JointSpline(Interpolation::Quintic, random_targets(2, 3, 25)), Error);
+    // The library refuses it up front, saying why, instead of returning an arbitrary curve.
+    try {
+        JointSpline(Interpolation::Quintic, random_targets(2, 3, 25));
+        FAIL() << "expected pathopt::Error";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("at least three targets"), std::string::npos) << e.what();
+    }
 }
 
 class DenseReference : public ::testing::TestWithParam<std::tuple<Interpolation, int>> {};
