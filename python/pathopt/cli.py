@@ -195,7 +195,8 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
                 limit_margin_deg=args.limit_margin, iterations=args.iterations, delta0_deg=args.delta0,
                 delta_min_deg=args.delta_min, temperature=args.temperature, seed=args.seed,
                 maxeval=args.maxeval, maxtime=args.maxtime, ftol_rel=args.ftol_rel, xtol_rel=args.xtol_rel,
-                restarts=args.restarts, decompose=not args.no_decompose)
+                restarts=args.restarts, restart_sigma_deg=args.restart_sigma, decompose=not args.no_decompose,
+                coarse_density=args.coarse_density)
     if args.method.startswith("nlopt:") and not (args.maxeval or args.maxtime or args.ftol_rel or args.xtol_rel):
         opts["maxtime"] = 5.0  # a budget when none is given
     show = sys.stderr.isatty() and not args.quiet
@@ -225,6 +226,37 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
           + ("" if s["within_limits"] else "  -- THIS PATH LEAVES THE JOINT LIMITS"))
     print(f"  results in {args.out}/ (summary.json, stations.csv, samples.csv, history.csv)")
     return 130 if run.result.status.name == "Interrupted" else 0
+
+
+def _cmd_bench_optimizers(args: argparse.Namespace) -> int:
+    from pathopt.optimize import compare_optimizers
+    import numpy as np
+
+    arm = _robot(args.robot)
+    targets = default_targets() if args.targets is None else read_targets(args.targets, robot=arm)
+    methods = args.methods.split(",") if args.methods else ["anneal"] + [
+        "nlopt:" + a for a in _core_nlopt_names()]
+    show = sys.stderr.isatty()
+    rows = compare_optimizers(arm, np.asarray(targets), methods, args.budget,
+                              progress=(lambda m: print(f"  running {m} ...", file=sys.stderr)) if show else None)
+    if args.json:
+        print(json.dumps({"robot": arm.name, "budget_s": args.budget, "rows": rows}, indent=2))
+        return 0
+    r0 = rows[0]
+    print(f"Set of {len(targets)} targets on {arm.name}: z = 20, density 320 per station interval, budget "
+          f"{args.budget:g} s per NLopt method (anneal: the paper's 100 iterations); cubic {r0['cubic']:.4f} m, "
+          f"linear {r0['linear']:.4f} m, straight-line bound {r0['bound']:.4f} m")
+    print(f"| method | length [m] | limit violation [deg] | evaluations | seconds |")
+    print(f"|---|---|---|---|---|")
+    for r in rows:
+        print(f"| `{r['method']}` | {r['length_m']:.4f} | {r['max_limit_violation_deg']:.3f} | "
+              f"{r['evaluations']} | {r['seconds']:.2f} |")
+    return 0
+
+
+def _core_nlopt_names():
+    from pathopt import _core
+    return _core.nlopt_algorithm_names()
 
 
 def _cmd_bench_objective(args: argparse.Namespace) -> int:
@@ -291,6 +323,16 @@ def build_parser() -> argparse.ArgumentParser:
     ob.add_argument("--repeats", type=int, default=5, help="repeats, the best is reported (default 5)")
     ob.add_argument("--json", action="store_true", help="print one JSON object")
     ob.set_defaults(func=_cmd_bench_objective)
+    oz = bsub.add_parser("optimizers", help="every optimiser on one target set, same time budget",
+                         description="Run anneal and every listed NLopt algorithm on the same targets with "
+                                     "the same time budget and print a Markdown table: length, largest "
+                                     "sampled joint-limit violation, evaluations, seconds.")
+    oz.add_argument("--robot", default="irb140-paper", help=f"preset ({robots}) or YAML robot file")
+    oz.add_argument("--targets", default=None, help="CSV of targets (default: the paper's set 1)")
+    oz.add_argument("--budget", type=float, default=5.0, help="seconds per NLopt method (default 5)")
+    oz.add_argument("--methods", default=None, help="comma-separated method names (default: all)")
+    oz.add_argument("--json", action="store_true", help="print one JSON object")
+    oz.set_defaults(func=_cmd_bench_optimizers)
     b.set_defaults(func=None, subparser=b)
 
     o = sub.add_parser("optimize", help="move the internal nodes to shorten the TCP path",
@@ -310,10 +352,10 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--creg", type=float, default=1e-6, help="weight of R [m/rad^2] (default 1e-6)")
     o.add_argument("--w-travel", type=float, default=0.0, help="weight of joint-space length [m/rad]")
     o.add_argument("--w-smooth", type=float, default=0.0, help="weight of mean ||q''||^2 [m/rad^2]")
-    o.add_argument("--w-limits", type=float, default=1e3,
-                   help="weight of the squared sampled joint-limit excess [m/rad^2] (default 1e3)")
-    o.add_argument("--limit-margin", type=float, default=0.3,
-                   help="the limit penalty acts this far inside the limits [deg] (default 0.3)")
+    o.add_argument("--w-limits", type=float, default=1e4,
+                   help="weight of the squared sampled joint-limit excess [m/rad^2] (default 1e4)")
+    o.add_argument("--limit-margin", type=float, default=0.02,
+                   help="the limit penalty acts this far inside the limits [deg] (default 0.02)")
     o.add_argument("--iterations", type=int, default=100, help="annealing iterations (default 100)")
     o.add_argument("--delta0", type=float, default=5.0, help="annealing initial sigma [deg] (default 5)")
     o.add_argument("--delta-min", type=float, default=0.1, help="annealing final sigma [deg] (default 0.1)")
@@ -323,7 +365,12 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--maxtime", type=float, default=0.0, help="NLopt time budget [s] (5 s if no rule is given)")
     o.add_argument("--ftol-rel", type=float, default=0.0, help="NLopt relative tolerance on J")
     o.add_argument("--xtol-rel", type=float, default=0.0, help="NLopt relative tolerance on x")
-    o.add_argument("--restarts", type=int, default=0, help="extra seeded random starts per segment")
+    o.add_argument("--restarts", type=int, default=0,
+                   help="extra seeded random starts per segment, the best kept (default 0)")
+    o.add_argument("--restart-sigma", type=float, default=17.0,
+                   help="sigma of the random restart perturbations [deg] (default 17)")
+    o.add_argument("--coarse-density", type=int, default=24,
+                   help="NLopt: search at this density first, then polish at --density; 0 = off (default 24)")
     o.add_argument("--no-decompose", action="store_true",
                    help="per_segment: optimise all segments as one problem instead of one by one")
     o.add_argument("--out", required=True, help="result folder")

@@ -21,9 +21,10 @@ from pathopt._io import atomic_write
 #: Defaults of ``pathopt optimize``: the paper's Table 5, plus the sampled-limit penalty.
 DEFAULTS: Dict[str, Any] = dict(
     method="nlopt:LD_LBFGS", shape="per_segment", nodes=20, density=320, creg=1e-6,
-    w_travel=0.0, w_smooth=0.0, w_limits=1e3, limit_margin_deg=0.3,
+    w_travel=0.0, w_smooth=0.0, w_limits=1e4, limit_margin_deg=0.02,
     iterations=100, delta0_deg=5.0, delta_min_deg=0.1, temperature=1e-3, seed=1,
-    maxeval=0, maxtime=0.0, ftol_rel=0.0, xtol_rel=0.0, restarts=0, decompose=True,
+    maxeval=0, maxtime=0.0, ftol_rel=0.0, xtol_rel=0.0, restarts=0, restart_sigma_deg=17.0,
+    decompose=True, coarse_density=24, coarse_share=0.85,
 )
 
 
@@ -116,6 +117,9 @@ def optimize_path(robot: _core.Robot, targets_rad, *, progress: Optional[Callabl
     oo.xtol_rel = float(s["xtol_rel"])
     oo.restarts = int(s["restarts"])
     oo.decompose = bool(s["decompose"])
+    oo.restart_sigma = float(np.radians(s["restart_sigma_deg"]))
+    oo.coarse_density = int(s["coarse_density"])
+    oo.coarse_share = float(s["coarse_share"])
     baselines = _baselines(robot, q, po.density)
     result = _core.optimize(problem, oo, cubic_length=baselines["cubic"]["total_m"], progress=progress)
     bound = _core.straight_line_bound(robot, q).total
@@ -189,3 +193,22 @@ def bench_optimize(robot: _core.Robot, targets_rad, repeats: int = 3) -> Dict[st
         "anneal_s": best, "anneal_evaluations": r.evaluations,
         "kdl_anneal_s_estimate": ob.kdl_eval_ms * r.evaluations / 1e3,
     }
+
+
+def compare_optimizers(robot: _core.Robot, targets_rad, methods, budget_s: float = 5.0,
+                       progress: Optional[Callable[[str], Any]] = None, **options: Any):
+    """Every method in ``methods`` on the same target set with the same time budget [s]
+    (annealing: its own iteration count, ``iterations``). Returns one dict per method with
+    length [m], largest sampled limit violation [deg], evaluations and seconds."""
+    rows = []
+    for method in methods:
+        if progress:
+            progress(method)
+        extra = {} if method == "anneal" else {"maxtime": budget_s}
+        run = optimize_path(robot, targets_rad, method=method, **{**options, **extra})
+        s = run.summary()
+        rows.append({"method": method, "length_m": s["length_m"], "J": s["J"],
+                     "max_limit_violation_deg": s["max_limit_violation_deg"],
+                     "evaluations": s["evaluations"], "seconds": s["seconds"], "status": s["status"],
+                     "cubic": s["cubic"], "linear": s["linear"], "bound": s["straight_line_bound_m"]})
+    return rows
