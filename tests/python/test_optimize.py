@@ -106,3 +106,75 @@ def test_cli_optimize_bad_options(tmp_path, args, needle):
     assert needle in r.stderr and "Traceback" not in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "res" / "summary.json").exists()
+
+
+def test_ctrl_c_keeps_the_best_so_far(tmp_path):
+    """SIGINT during a long search: exit 130, a complete summary.json with status interrupted."""
+    import signal
+    import time
+
+    src = _set1(tmp_path)
+    out = tmp_path / "res"
+    proc = subprocess.Popen([sys.executable, "-m", "pathopt", "optimize", str(src), "--robot", "irb140-paper",
+                             "--maxtime", "120", "--coarse-density", "0", "--out", str(out), "--quiet"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(4.0)  # import, baselines, then well into the search
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130, stderr
+    assert "Traceback" not in stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "interrupted"
+    assert summary["length_m"] < summary["linear"]  # the progress made before the interrupt is kept
+    assert summary["seconds"] < 60
+
+
+def test_progress_callback_reaches_python_and_can_stop():
+    calls = []
+
+    def progress(iteration, J, L):
+        calls.append((iteration, J, L))
+        return len(calls) < 3
+
+    run = optimize_path(pathopt.robot("irb140-paper"), np.asarray(pathopt.default_targets()), progress=progress,
+                        maxtime=60.0, coarse_density=0, nodes=20, density=40)
+    assert len(calls) == 3
+    assert run.result.status.name == "Interrupted"
+    assert run.result.seconds < 30
+    Js = [c[1] for c in calls]
+    assert Js == sorted(Js, reverse=True)  # best-so-far never gets worse
+
+
+def test_gil_is_released_while_optimising():
+    import threading
+
+    ticks = []
+    stop = threading.Event()
+
+    def ticker():
+        while not stop.is_set():
+            ticks.append(1)
+            stop.wait(0.01)
+
+    t = threading.Thread(target=ticker)
+    t.start()
+    run = optimize_path(pathopt.robot("irb140-paper"), np.asarray(pathopt.default_targets()), maxtime=1.0,
+                        coarse_density=0, nodes=20, density=40)
+    stop.set()
+    t.join()
+    assert run.result.status.name == "MaxTime"
+    assert len(ticks) > 50  # the Python thread kept running (every 10 ms) during the 1 s search
+
+
+def test_bench_commands_print_their_ratios():
+    r = _cli("bench", "objective", "--repeats", "1", "--json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["samples"] == 9 * (21 * 320 + 1)
+    assert d["J"] == pytest.approx(10.55109201 + 2.682e-5, abs=1e-8)
+    assert d["eval_ms"] > 0 and d["kdl_eval_ms"] > 0 and d["grad_ms"] > 0
+    r = _cli("bench", "optimizers", "--methods", "anneal,nlopt:LD_LBFGS", "--budget", "0.5", "--json")
+    assert r.returncode == 0, r.stderr
+    rows = json.loads(r.stdout)["rows"]
+    assert [row["method"] for row in rows] == ["anneal", "nlopt:LD_LBFGS"]
+    assert rows[1]["length_m"] < rows[0]["length_m"]
