@@ -1,0 +1,773 @@
+"""Results tables, figures and ``report.md`` from a folder of optimisation results.
+
+Layout read by :func:`write_report`::
+
+    OUT/results/<set>/<task>/summary.json   (+ history.csv, stations.csv, samples.csv)
+
+as written by :func:`pathopt.optimize.write_results` (``pathopt run``, ``pathopt reproduce``).
+``summary.json`` may carry ``set``, ``label`` (else the folder names are used), ``robot`` (a
+preset name) and ``robot_spec`` (a robot file, preferred when present).
+
+Written (each file to a temporary name, renamed when complete)::
+
+    OUT/tables/*.csv     metres, degrees, seconds; one table per file
+    OUT/figures/*.png, *.svg
+    OUT/report.md        the tables as Markdown, the figures linked
+
+Table numbers refer to the paper (Cristoiu et al., Technologies 2025, 13(11), 490): per-segment
+lengths (Tables 6, 7, 10), per set (Table 11), over all sets (Table 12), the iteration history
+(Table 8) and the iterations shorter than the cubic spline (Table 9); :func:`convergence_table`
+is Table 4. Differences are ``path - baseline`` (negative: shorter), per cent of the baseline.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from pathopt import _core
+from pathopt._io import atomic_write
+
+__all__ = ["Table", "TaskResult", "SetResult", "load_results", "convergence_table", "write_report",
+           "markdown_table", "BASELINES"]
+
+#: The joint-space baselines every summary.json carries, in the order the tables show them.
+BASELINES = ("linear", "cubic", "quintic")
+BOUND = "straight-line bound"
+#: Rows of a history shown in report.md (the CSV has all of them).
+MD_HISTORY_ROWS = 12
+
+
+# --------------------------------------------------------------------------------------------
+# Tables
+
+@dataclass
+class Table:
+    """A table: ``name`` (CSV file stem), ``title``, ``header`` and ``rows`` (numbers or text)."""
+    name: str
+    title: str
+    header: List[str]
+    rows: List[List[Any]]
+    note: str = ""
+
+    def csv_text(self) -> str:
+        buf = io.StringIO()
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(self.header)
+        for row in self.rows:
+            w.writerow([_csv_cell(v) for v in row])
+        return buf.getvalue()
+
+    def column(self, name: str) -> List[Any]:
+        i = self.header.index(name)
+        return [r[i] for r in self.rows]
+
+
+def _csv_cell(v: Any) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, bool):
+        return str(int(v))
+    if isinstance(v, (float, np.floating)):
+        return "" if not math.isfinite(float(v)) else repr(float(v))
+    if isinstance(v, np.integer):
+        return str(int(v))
+    return str(v)
+
+
+def _md_cell(v: Any, digits: int) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, (float, np.floating)):
+        v = float(v)
+        if not math.isfinite(v):
+            return ""
+        if v != 0.0 and (abs(v) < 10 ** -(digits - 1) or abs(v) >= 1e7):
+            return f"{v:.3e}"
+        return f"{v:.{digits}f}"
+    return str(v).replace("|", "\\|")
+
+
+def markdown_table(table: Table, digits: int = 6, max_rows: Optional[int] = None) -> str:
+    """``table`` as a Markdown table (floats with ``digits`` decimals); with ``max_rows``, the
+    first ``max_rows - 1`` rows and the last one, and a line saying how many were left out."""
+    rows = table.rows
+    skipped = 0
+    if max_rows is not None and len(rows) > max_rows:
+        skipped = len(rows) - max_rows
+        rows = rows[:max_rows - 1] + [["…"] * len(table.header)] + rows[-1:]
+    lines = ["| " + " | ".join(table.header) + " |", "|" + "---|" * len(table.header)]
+    for r in rows:
+        lines.append("| " + " | ".join(_md_cell(v, digits) for v in r) + " |")
+    text = "\n".join(lines) + "\n"
+    if skipped:
+        text += f"\n({skipped} rows left out here; all {len(table.rows)} in `tables/{table.name}.csv`.)\n"
+    return text
+
+
+# --------------------------------------------------------------------------------------------
+# Reading a results folder
+
+def _read_csv(path: Path) -> Tuple[List[str], np.ndarray, List[List[str]]]:
+    """Header, numeric array of the numeric columns (NaN elsewhere) and the raw rows."""
+    with open(path, newline="", encoding="utf-8") as f:
+        reader = csv.reader(f)
+        header = next(reader)
+        raw = [row for row in reader if row]
+    arr = np.full((len(raw), len(header)), np.nan)
+    for i, row in enumerate(raw):
+        for j, cell in enumerate(row):
+            try:
+                arr[i, j] = float(cell)
+            except ValueError:
+                pass
+    return header, arr, raw
+
+
+def _read_numeric(path: Path) -> Tuple[List[str], np.ndarray]:
+    """Fast path for the all-numeric CSVs (samples.csv can have 60,000 rows)."""
+    import warnings
+    with open(path, encoding="utf-8") as f:
+        header = f.readline().strip().split(",")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # an empty table is not an error
+            arr = np.loadtxt(f, delimiter=",", ndmin=2)
+    if arr.size == 0:
+        arr = np.zeros((0, len(header)))
+    return header, arr
+
+
+@dataclass
+class TaskResult:
+    """One optimisation run of a set: its folder, summary.json and (lazily) its CSVs."""
+    set_name: str
+    label: str
+    folder: Path
+    summary: Dict[str, Any]
+    _samples: Optional[np.ndarray] = field(default=None, repr=False)
+    _history: Optional[Tuple[List[str], np.ndarray]] = field(default=None, repr=False)
+    _stations: Optional[Tuple[List[str], np.ndarray, List[List[str]]]] = field(default=None, repr=False)
+
+    @property
+    def history(self) -> Tuple[List[str], np.ndarray]:
+        """history.csv: header and array (iteration, delta_deg, J, length_m, R, accepted, shorter)."""
+        if self._history is None:
+            p = self.folder / "history.csv"
+            self._history = _read_numeric(p) if p.exists() else (
+                ["iteration", "delta_deg", "J", "length_m", "R", "accepted", "shorter_than_cubic"], np.zeros((0, 7)))
+        return self._history
+
+    @property
+    def samples(self) -> Optional[np.ndarray]:
+        """samples.csv as an array: segment, u, q1..qn [deg]; None if absent."""
+        if self._samples is None:
+            p = self.folder / "samples.csv"
+            if not p.exists():
+                return None
+            self._samples = _read_numeric(p)[1]
+        return self._samples
+
+    @property
+    def targets_deg(self) -> Optional[np.ndarray]:
+        """The targets (rows of stations.csv of kind "target"), degrees; None if absent."""
+        p = self.folder / "stations.csv"
+        if not p.exists():
+            return None
+        if self._stations is None:
+            self._stations = _read_csv(p)
+        header, arr, raw = self._stations
+        k = header.index("kind")
+        rows = [i for i, r in enumerate(raw) if r[k] == "target"]
+        return arr[rows, 3:]
+
+    @property
+    def length(self) -> float:
+        return float(self.summary["length_m"])
+
+    @property
+    def seconds(self) -> float:
+        return float(self.summary.get("seconds", float("nan")))
+
+
+@dataclass
+class SetResult:
+    """All runs of one target set (same targets, same robot), and what they share."""
+    name: str
+    tasks: List[TaskResult]
+    robot: Optional[_core.Robot] = None
+    robot_error: str = ""
+
+    @property
+    def first(self) -> Dict[str, Any]:
+        return self.tasks[0].summary
+
+    @property
+    def baselines(self) -> Dict[str, Dict[str, Any]]:
+        return self.first.get("baselines", {})
+
+    @property
+    def targets_rad(self) -> Optional[np.ndarray]:
+        for t in self.tasks:
+            q = t.targets_deg
+            if q is not None and len(q) >= 2:
+                return np.ascontiguousarray(np.radians(q))
+        return None
+
+    @property
+    def num_segments(self) -> int:
+        return len(self.first.get("segments", []))
+
+    @property
+    def dof(self) -> int:
+        q = self.targets_rad
+        return 0 if q is None else q.shape[1]
+
+    def cubic(self) -> float:
+        return float(self.first.get("cubic", self.baselines.get("cubic", {}).get("total_m", float("nan"))))
+
+    def quintic(self) -> float:
+        return float(self.first.get("quintic", self.baselines.get("quintic", {}).get("total_m", float("nan"))))
+
+
+def _load_robot(summary: Dict[str, Any], base: Path) -> _core.Robot:
+    from pathopt.robot_file import robot as load_robot
+    spec = summary.get("robot_spec")
+    if spec:
+        p = Path(spec)
+        for cand in (p, base / p):
+            if cand.exists():
+                return load_robot(str(cand))
+    return load_robot(str(summary["robot"]))
+
+
+def load_results(out_dir: Union[str, os.PathLike]) -> List[SetResult]:
+    """Every ``out_dir/results/<set>/<task>/summary.json``, grouped by set (``summary["set"]``
+    or the folder name) and sorted by name; tasks labelled ``summary["label"]`` or the folder."""
+    out = Path(out_dir)
+    root = out / "results"
+    groups: Dict[str, List[TaskResult]] = {}
+    for path in sorted(root.glob("*/*/summary.json")):
+        try:
+            summary = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            continue
+        set_name = str(summary.get("set") or path.parent.parent.name)
+        label = str(summary.get("label") or path.parent.name)
+        groups.setdefault(set_name, []).append(TaskResult(set_name, label, path.parent, summary))
+    sets = []
+    for name in sorted(groups, key=_natural_key):
+        tasks = sorted(groups[name], key=lambda t: _natural_key(t.label))
+        s = SetResult(name, tasks)
+        try:
+            s.robot = _load_robot(tasks[0].summary, out)
+        except (ValueError, OSError, KeyError) as e:
+            s.robot_error = str(e)
+        sets.append(s)
+    return sets
+
+
+def _natural_key(s: str):
+    return [int(p) if p.isdigit() else p for p in re.split(r"(\d+)", s)]
+
+
+def _slug(s: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", s).strip("_") or "set"
+
+
+# --------------------------------------------------------------------------------------------
+# The tables of one set
+
+def _bound_segments(s: SetResult) -> Optional[np.ndarray]:
+    q = s.targets_rad
+    if s.robot is None or q is None:
+        return None
+    return np.asarray(_core.straight_line_bound(s.robot, q).segments)
+
+
+def segment_table(s: SetResult) -> Table:
+    """Tables 6, 7, 10: per-segment length [m] of the straight-line bound, every baseline and
+    every method (rows), segments as columns, and the total."""
+    n = s.num_segments
+    header = ["path"] + [f"{k + 1}->{k + 2}" for k in range(n)] + ["total"]
+    rows = []
+    bound = _bound_segments(s)
+    if bound is not None and len(bound) == n:
+        rows.append([BOUND, *bound.tolist(), float(bound.sum())])
+    else:
+        rows.append([BOUND, *([None] * n), float(s.first.get("straight_line_bound_m", float("nan")))])
+    for kind in BASELINES:
+        b = s.baselines.get(kind)
+        if b:
+            rows.append([kind, *b["segments_m"], float(b["total_m"])])
+    for t in s.tasks:
+        seg = [float(v) for v in t.summary.get("segments", [])]
+        rows.append([t.label, *seg, t.length])
+    return Table(f"segments_{_slug(s.name)}", f"Per-segment TCP path length [m], {s.name}", header, rows,
+                 note=f"Baselines at {s.first.get('density')} samples per segment; methods at "
+                      f"{s.first.get('density')} samples per station interval "
+                      f"({s.first.get('nodes')} nodes per segment).")
+
+
+def _diff(length: float, ref: float) -> Tuple[float, float]:
+    d = length - ref
+    return d, (100.0 * d / ref if ref else float("nan"))
+
+
+def _set_rows(s: SetResult) -> List[List[Any]]:
+    cubic, quintic = s.cubic(), s.quintic()
+    rows = []
+    entries: List[Tuple[str, float, Optional[float], Optional[float], Optional[int]]] = []
+    for kind in BASELINES:
+        b = s.baselines.get(kind)
+        if b:
+            entries.append((kind, float(b["total_m"]), None, float(b.get("max_limit_violation_deg", float("nan"))),
+                            None))
+    for t in s.tasks:
+        entries.append((t.label, t.length, t.seconds, float(t.summary.get("max_limit_violation_deg", float("nan"))),
+                        t.summary.get("evaluations")))
+    for path, length, seconds, viol, evals in entries:
+        dc, pc = _diff(length, cubic)
+        dq, pq = _diff(length, quintic)
+        rows.append([s.name, path, length, seconds, evals, dc, pc, dq, pq, viol])
+    return rows
+
+
+SET_HEADER = ["set", "path", "length_m", "seconds", "evaluations", "vs_cubic_m", "vs_cubic_pct",
+              "vs_quintic_m", "vs_quintic_pct", "max_limit_violation_deg"]
+
+
+def set_table(sets: Sequence[SetResult]) -> Table:
+    """Table 11: per set, every baseline and method: length [m], computation time [s],
+    evaluations, difference to the cubic and the quintic spline [m, %], largest limit violation."""
+    rows = [r for s in sets for r in _set_rows(s)]
+    return Table("sets", "Length, time and difference to the baselines per set (Table 11)", SET_HEADER, rows,
+                 note="vs_*: path minus baseline; negative = shorter. Time: the optimiser's wall-clock seconds.")
+
+
+def _geomean(values: Sequence[float]) -> float:
+    v = np.asarray(values, dtype=float)
+    if len(v) == 0 or np.any(v <= 0):
+        return float("nan")
+    return float(np.exp(np.mean(np.log(v))))
+
+
+TOTALS_HEADER = ["path", "sets", "total_m", "mean_m", "geomean_m", "total_seconds", "total_vs_cubic_pct",
+                 "mean_vs_cubic_pct", "geomean_ratio_to_cubic"]
+
+
+def totals_table(sets: Sequence[SetResult]) -> Table:
+    """Table 12: per path over all sets that have it: total, mean and geometric mean of the
+    lengths [m], total time [s], the total's difference to the cubic total [%], the mean of the
+    per-set differences [%] and the geometric mean of length / cubic."""
+    per: Dict[str, List[Tuple[float, float, float]]] = {}
+    order: List[str] = []
+    for s in sets:
+        for r in _set_rows(s):
+            path, length, seconds = r[1], r[2], r[3]
+            if path not in per:
+                per[path] = []
+                order.append(path)
+            per[path].append((length, float("nan") if seconds is None else seconds, s.cubic()))
+    rows = []
+    for path in order:
+        L = np.array([v[0] for v in per[path]])
+        T = np.array([v[1] for v in per[path]])
+        C = np.array([v[2] for v in per[path]])
+        total_t = None if np.all(np.isnan(T)) else float(np.nansum(T))
+        rows.append([path, len(L), float(L.sum()), float(L.mean()), _geomean(L), total_t,
+                     100.0 * (L.sum() - C.sum()) / C.sum(), float(np.mean(100.0 * (L - C) / C)), _geomean(L / C)])
+    return Table("totals", "Over all sets (Table 12)", TOTALS_HEADER, rows,
+                 note="A path's figures are over the sets that have it.")
+
+
+def history_table(t: TaskResult) -> Table:
+    """Table 8: the optimiser's history, one row per recorded evaluation (annealing: per
+    iteration): delta [deg], J, L [m], Creg·R, accepted, shorter than the cubic spline."""
+    header, h = t.history
+    creg = float(t.summary.get("creg", 0.0))
+    col = {n: i for i, n in enumerate(header)}
+    rows = []
+    for k, r in enumerate(h):
+        rows.append([k, int(r[col["iteration"]]), float(r[col["delta_deg"]]), float(r[col["J"]]),
+                     float(r[col["length_m"]]), creg * float(r[col["R"]]), bool(r[col["accepted"]]),
+                     bool(r[col["shorter_than_cubic"]])])
+    return Table(f"history_{_slug(t.set_name)}_{_slug(t.label)}", f"History of {t.label}, {t.set_name} (Table 8)",
+                 ["evaluation", "iteration", "delta_deg", "J", "length_m", "creg_R", "accepted", "shorter_than_cubic"],
+                 rows)
+
+
+def beats_cubic_table(t: TaskResult, cubic: float) -> Table:
+    """Table 9: the recorded evaluations whose path is shorter than the cubic spline, with the
+    gain [m, %] and whether the evaluation improved on the best J so far."""
+    header, h = t.history
+    col = {n: i for i, n in enumerate(header)}
+    rows = []
+    best = math.inf
+    for k, r in enumerate(h):
+        J, L = float(r[col["J"]]), float(r[col["length_m"]])
+        improved = J < best
+        best = min(best, J)
+        if bool(r[col["shorter_than_cubic"]]):
+            d, p = _diff(L, cubic)
+            rows.append([k, int(r[col["iteration"]]), L, J, d, p, improved])
+    return Table(f"beats_cubic_{_slug(t.set_name)}_{_slug(t.label)}",
+                 f"Evaluations of {t.label} shorter than the cubic spline, {t.set_name} (Table 9)",
+                 ["evaluation", "iteration", "length_m", "J", "vs_cubic_m", "vs_cubic_pct", "new_best"], rows)
+
+
+def _travel_deg(samples: np.ndarray) -> np.ndarray:
+    """Per joint, sum of |dq| over consecutive samples within each segment [deg]."""
+    seg = samples[:, 0]
+    q = samples[:, 2:]
+    d = np.abs(np.diff(q, axis=0))
+    same = seg[1:] == seg[:-1]
+    return d[same].sum(axis=0)
+
+
+def joints_table(s: SetResult) -> Table:
+    """Joint travel per joint [deg] (baselines: sampled at the set's density per segment;
+    methods: from samples.csv) and the largest sampled joint-limit violation [deg]."""
+    n = s.dof
+    header = ["path"] + [f"travel_q{j + 1}_deg" for j in range(n)] + ["travel_total_deg", "max_limit_violation_deg"]
+    rows = []
+    q = s.targets_rad
+    density = int(s.first.get("density", 320))
+    for kind in BASELINES:
+        b = s.baselines.get(kind)
+        if not b:
+            continue
+        if q is not None and not (kind == "quintic" and len(q) < 3):
+            tr = np.degrees(_core.joint_travel(_core.JointSpline(_core.parse_interpolation(kind), q), density))
+            rows.append([kind, *tr.tolist(), float(tr.sum()), float(b.get("max_limit_violation_deg", float("nan")))])
+    for t in s.tasks:
+        smp = t.samples
+        if smp is None:
+            continue
+        tr = _travel_deg(smp)
+        rows.append([t.label, *tr.tolist(), float(tr.sum()), float(t.summary.get("max_limit_violation_deg", float("nan")))])
+    return Table(f"joints_{_slug(s.name)}", f"Joint travel and joint limits, {s.name}", header, rows,
+                 note="Travel: sum of |dq| over the sampled path, per joint. Violation: how far the sampled path "
+                      "leaves the joint limits (0 = inside).")
+
+
+def convergence_table(robot: _core.Robot, targets, densities: Sequence[int] = (80, 160, 320, 640),
+                      nodes: int = 20) -> Table:
+    """Table 4: total length [m] against the evaluation density of the cubic, quintic and
+    linear spline through ``targets`` (N x n, RADIANS; density = samples per segment) and of the
+    paper's "optimised" path with ``nodes`` collinear internal nodes per segment (= linear joint
+    interpolation, density = samples per station interval, i.e. ``density * (nodes + 1)`` per
+    segment)."""
+    q = np.ascontiguousarray(np.asarray(targets, dtype=float))
+    splines = {k: _core.JointSpline(_core.parse_interpolation(k), q) for k in BASELINES
+               if not (k == "quintic" and len(q) < 3)}
+    rows = []
+    for d in densities:
+        row = [int(d)]
+        for k in ("cubic", "quintic", "linear"):
+            row.append(_core.path_length(robot, splines[k], int(d)).total if k in splines else None)
+        row.append(_core.path_length(robot, splines["linear"], int(d) * (nodes + 1)).total)
+        rows.append(row)
+    return Table(f"convergence_{_slug(robot.name)}", f"Length against density, {robot.name} (Table 4)",
+                 ["density", "cubic_m", "quintic_m", "linear_m", "optimized_paper_m"], rows,
+                 note=f"density: samples per segment (cubic, quintic, linear); per station interval for the paper's "
+                      f"\"optimized\" path ({nodes} collinear nodes per segment = linear joint interpolation).")
+
+
+# --------------------------------------------------------------------------------------------
+# Figures
+
+_COLORS = {"cubic": "#1f77b4", "quintic": "#ff7f0e", "linear": "#7f7f7f", BOUND: "#000000"}
+_METHOD_COLORS = ["#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22"]
+
+
+def _method_color(i: int) -> str:
+    return _METHOD_COLORS[i % len(_METHOD_COLORS)]
+
+
+def _new_figure(w: float, h: float):
+    from matplotlib.figure import Figure
+    return Figure(figsize=(w, h), dpi=110, layout="constrained")
+
+
+def _save(fig, stem: Path) -> List[Path]:
+    out = []
+    for fmt in ("png", "svg"):
+        buf = io.BytesIO()
+        meta = {"Software": "pathopt"} if fmt == "png" else {"Date": None}
+        fig.savefig(buf, format=fmt, metadata=meta)
+        out.append(atomic_write(stem.with_suffix("." + fmt), buf.getvalue()))
+    return out
+
+
+def _thin(n: int, max_points: int) -> np.ndarray:
+    if n <= max_points:
+        return np.arange(n)
+    return np.unique(np.linspace(0, n - 1, max_points).round().astype(int))
+
+
+def _joint_origins(robot: _core.Robot, q: np.ndarray) -> np.ndarray:
+    """(n + 1) x 3: the base and the origin of every frame 1..n at configuration q [rad]
+    (frame k's origin = the TCP of the chain truncated to its first k DH rows)."""
+    pts = [np.zeros(3)]
+    lower, upper = np.asarray(robot.lower), np.asarray(robot.upper)
+    joints = list(robot.joints)
+    for k in range(1, robot.dof + 1):
+        sub = _core.Robot(f"{robot.name}[:{k}]", robot.convention, joints[:k], lower[:k], upper[:k])
+        pts.append(np.asarray(sub.tcp_positions(np.ascontiguousarray(q[None, :k])))[0])
+    return np.array(pts)
+
+
+def _set_axes_equal(ax, pts: np.ndarray) -> None:
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    c = (lo + hi) / 2
+    r = max(float((hi - lo).max()) / 2, 1e-3) * 1.05
+    ax.set_xlim(c[0] - r, c[0] + r)
+    ax.set_ylim(c[1] - r, c[1] + r)
+    ax.set_zlim(c[2] - r, c[2] + r)
+    ax.set_box_aspect((1, 1, 1))
+
+
+def figure_paths_3d(s: SetResult, stem: Path, max_points: int = 1500) -> List[Path]:
+    """3D TCP paths of the cubic and quintic spline and every method, the targets numbered and
+    the robot as a stick figure at each target; equal axis scales."""
+    import mpl_toolkits.mplot3d  # noqa: F401  (registers the 3d projection)
+    q = s.targets_rad
+    if s.robot is None or q is None:
+        return []
+    robot = s.robot
+    fig = _new_figure(8.0, 7.0)
+    ax = fig.add_subplot(projection="3d")
+    allpts = []
+    per_seg = max(8, min(200, int(s.first.get("density", 320)) * (int(s.first.get("nodes", 20)) + 1)))
+    for kind in ("cubic", "quintic"):
+        if kind == "quintic" and len(q) < 3:
+            continue
+        spline = _core.JointSpline(_core.parse_interpolation(kind), q)
+        u = np.linspace(0.0, len(q) - 1.0, per_seg * (len(q) - 1) + 1)
+        P = np.asarray(robot.tcp_positions(np.ascontiguousarray(spline.evaluate(u))))
+        allpts.append(P)
+        ax.plot(P[:, 0], P[:, 1], P[:, 2], color=_COLORS[kind], lw=1.2, ls="--",
+                label=f"{kind} ({s.baselines.get(kind, {}).get('total_m', float('nan')):.3f} m)")
+    for i, t in enumerate(s.tasks):
+        smp = t.samples
+        if smp is None:
+            continue
+        idx = _thin(len(smp), max_points)
+        P = np.asarray(robot.tcp_positions(np.ascontiguousarray(np.radians(smp[idx, 2:]))))
+        allpts.append(P)
+        ax.plot(P[:, 0], P[:, 1], P[:, 2], color=_method_color(i), lw=1.8, label=f"{t.label} ({t.length:.3f} m)")
+    T = np.asarray(robot.tcp_positions(q))
+    for k, qk in enumerate(q):
+        O = _joint_origins(robot, qk)
+        allpts.append(O)
+        ax.plot(O[:, 0], O[:, 1], O[:, 2], color="0.55", lw=1.0, alpha=0.45, marker="o", ms=2)
+    ax.scatter(T[:, 0], T[:, 1], T[:, 2], color="k", s=18, depthshade=False, label="targets")
+    for k, p in enumerate(T):
+        ax.text(p[0], p[1], p[2], f" {k + 1}", fontsize=9, fontweight="bold")
+    _set_axes_equal(ax, np.vstack(allpts))
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.set_title(f"TCP paths, {s.name} ({robot.name}); grey: the arm at each target")
+    ax.legend(loc="upper left", fontsize=8)
+    return _save(fig, stem)
+
+
+def figure_convergence(s: SetResult, stem: Path) -> List[Path]:
+    """J against the recorded evaluation for every method (best so far as a line, every
+    evaluation as dots), cubic and linear lengths for reference; log x axis."""
+    fig = _new_figure(8.0, 4.8)
+    ax = fig.add_subplot()
+    ys = []
+    for i, t in enumerate(s.tasks):
+        header, h = t.history
+        if len(h) == 0:
+            continue
+        J = h[:, header.index("J")]
+        x = np.arange(1, len(J) + 1)
+        ax.plot(x, J, ".", color=_method_color(i), ms=2, alpha=0.35)
+        ax.plot(x, np.minimum.accumulate(J), color=_method_color(i), lw=1.8, label=f"{t.label}: best J so far")
+        ys.append(J)
+    for kind in ("cubic", "linear"):
+        b = s.baselines.get(kind)
+        if b:
+            ax.axhline(b["total_m"], color=_COLORS[kind], ls="--", lw=1, label=f"{kind} length")
+    bound = s.first.get("straight_line_bound_m")
+    if bound:
+        ax.axhline(bound, color="k", ls=":", lw=1, label=BOUND)
+    ax.set_xscale("log")
+    if ys:
+        allJ = np.concatenate(ys)
+        lo = min(float(np.min(allJ)), bound or np.inf)
+        hi = max(float(np.percentile(allJ, 99)), s.cubic() if math.isfinite(s.cubic()) else 0)
+        pad = 0.05 * (hi - lo if hi > lo else 1.0)
+        ax.set_ylim(lo - pad, hi + pad)
+    ax.set_xlabel("evaluation (1-based; annealing: iteration + 1)")
+    ax.set_ylabel("J = L + Creg R [m]")
+    ax.set_title(f"Convergence, {s.name}")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    return _save(fig, stem)
+
+
+def figure_segments(s: SetResult, stem: Path) -> List[Path]:
+    """Grouped bars: per-segment length of the bound, the baselines and every method."""
+    tab = segment_table(s)
+    n = s.num_segments
+    fig = _new_figure(max(7.0, 0.9 * n + 2), 4.5)
+    ax = fig.add_subplot()
+    rows = [r for r in tab.rows if r[1] is not None]
+    w = 0.8 / max(1, len(rows))
+    x = np.arange(n)
+    mi = 0
+    for i, r in enumerate(rows):
+        name = r[0]
+        if name in _COLORS:
+            c = _COLORS[name]
+        else:
+            c = _method_color(mi)
+            mi += 1
+        ax.bar(x + (i - (len(rows) - 1) / 2) * w, r[1:1 + n], w, color=c, label=f"{name} ({r[-1]:.3f} m)")
+    ax.set_xticks(x, tab.header[1:1 + n])
+    ax.set_xlabel("segment (target -> target)")
+    ax.set_ylabel("TCP path length [m]")
+    ax.set_title(f"Length per segment, {s.name}")
+    ax.grid(True, axis="y", alpha=0.3)
+    ax.legend(fontsize=8)
+    return _save(fig, stem)
+
+
+def figure_joints(s: SetResult, stem: Path, max_points: int = 2000) -> List[Path]:
+    """Joint angles [deg] against the path parameter (target k at u = k) for every method, the
+    cubic and quintic spline thin, the joint limits as red lines."""
+    q = s.targets_rad
+    n = s.dof
+    if n == 0:
+        return []
+    cols = 3 if n > 4 else 2 if n > 1 else 1
+    nrows = int(math.ceil(n / cols))
+    fig = _new_figure(4.0 * cols, 2.8 * nrows)
+    axes = fig.subplots(nrows, cols, squeeze=False)
+    lower = upper = None
+    if s.robot is not None:
+        lower, upper = np.degrees(np.asarray(s.robot.lower)), np.degrees(np.asarray(s.robot.upper))
+    U = np.linspace(0.0, len(q) - 1.0, 100 * (len(q) - 1) + 1)
+    base = {}
+    for kind in ("cubic", "quintic"):
+        if not (kind == "quintic" and len(q) < 3):
+            base[kind] = np.degrees(_core.JointSpline(_core.parse_interpolation(kind), q).evaluate(U))
+    for j in range(nrows * cols):
+        ax = axes[j // cols][j % cols]
+        if j >= n:
+            ax.set_visible(False)
+            continue
+        for kind, Q in base.items():
+            ax.plot(U, Q[:, j], color=_COLORS[kind], lw=0.9, ls="--", label=kind)
+        for i, t in enumerate(s.tasks):
+            smp = t.samples
+            if smp is None:
+                continue
+            idx = _thin(len(smp), max_points)
+            ax.plot(smp[idx, 0] + smp[idx, 1], smp[idx, 2 + j], color=_method_color(i), lw=1.4, label=t.label)
+        ax.plot(np.arange(len(q)), np.degrees(q[:, j]), "k.", ms=5)
+        if lower is not None:
+            ax.axhline(lower[j], color="red", lw=1.2)
+            ax.axhline(upper[j], color="red", lw=1.2, label="joint limits")
+        ax.set_title(f"q{j + 1}", fontsize=10)
+        ax.set_xlabel("path parameter u (target k at u = k-1)", fontsize=8)
+        ax.set_ylabel("deg", fontsize=8)
+        ax.grid(True, alpha=0.3)
+        if j == 0:
+            ax.legend(fontsize=7)
+    fig.suptitle(f"Joint angles along the path, {s.name}")
+    return _save(fig, stem)
+
+
+# --------------------------------------------------------------------------------------------
+# The report
+
+def _section_for_set(s: SetResult, tables: List[Table], figs: Dict[str, List[Path]], out: Path) -> str:
+    parts = [f"## {s.name}\n"]
+    robot = s.first.get("robot", "?")
+    nt = len(s.targets_rad) if s.targets_rad is not None else "?"
+    parts.append(f"Robot `{robot}`, {nt} targets, {len(s.tasks)} method(s): "
+                 + ", ".join(f"`{t.label}` ({t.summary.get('method', '?')})" for t in s.tasks) + ".")
+    if s.robot_error:
+        parts.append(f"\n(The robot could not be loaded, so no figures and no per-segment bound: {s.robot_error})")
+    parts.append("")
+    for tab in tables:
+        parts.append(f"### {tab.title}\n")
+        if tab.note:
+            parts.append(tab.note + "\n")
+        parts.append(markdown_table(tab, max_rows=MD_HISTORY_ROWS if tab.name.startswith(("history_", "beats_")) else None))
+    if figs:
+        parts.append("### Figures\n")
+        for kind, paths in figs.items():
+            png = [p for p in paths if p.suffix == ".png"]
+            if png:
+                rel = png[0].relative_to(out).as_posix()
+                svg = rel[:-4] + ".svg"
+                parts.append(f"![{kind}, {s.name}]({rel}) ([SVG]({svg}))\n")
+    return "\n".join(parts)
+
+
+def write_report(out_dir: Union[str, os.PathLike], *, title: str = "pathopt results",
+                 sections: Sequence[str] = (), extra_tables: Sequence[Table] = (),
+                 figures: bool = True) -> Path:
+    """Read ``out_dir/results/<set>/<task>/``, write ``out_dir/tables/*.csv``,
+    ``out_dir/figures/*.png|svg`` and ``out_dir/report.md``; returns the path of report.md.
+
+    ``sections``: Markdown put after the title (e.g. what a study found); ``extra_tables`` are
+    written to ``tables/`` too (the caller embeds them in ``sections`` if it wants them shown).
+    """
+    out = Path(out_dir)
+    sets = load_results(out)
+    tdir, fdir = out / "tables", out / "figures"
+    tdir.mkdir(parents=True, exist_ok=True)
+    if figures:
+        fdir.mkdir(parents=True, exist_ok=True)
+    for tab in extra_tables:
+        atomic_write(tdir / f"{tab.name}.csv", tab.csv_text())
+    md = [f"# {title}\n"]
+    md.extend(sec.rstrip() + "\n" for sec in sections)
+    if not sets:
+        md.append(f"No results found under `{out / 'results'}` (expected `<set>/<task>/summary.json`).\n")
+    for s in sets:
+        tables = [segment_table(s), set_table([s]), joints_table(s)]
+        tables[1].name = f"set_{_slug(s.name)}"
+        tables[1].title = f"Length, time and difference to the baselines, {s.name} (Table 11)"
+        for t in s.tasks:
+            tables.append(history_table(t))
+            tables.append(beats_cubic_table(t, s.cubic()))
+        for tab in tables:
+            atomic_write(tdir / f"{tab.name}.csv", tab.csv_text())
+        figs: Dict[str, List[Path]] = {}
+        if figures:
+            slug = _slug(s.name)
+            for kind, prefix, fn in (("TCP paths", "paths3d", figure_paths_3d),
+                                     ("convergence", "convergence", figure_convergence),
+                                     ("length per segment", "segments", figure_segments),
+                                     ("joint angles", "joints", figure_joints)):
+                figs[kind] = fn(s, fdir / f"{prefix}_{slug}")
+        md.append(_section_for_set(s, tables, figs, out))
+    if sets:
+        st, tt = set_table(sets), totals_table(sets)
+        for tab in (st, tt):
+            atomic_write(tdir / f"{tab.name}.csv", tab.csv_text())
+        md.append("## All sets\n")
+        for tab in (st, tt):
+            md.append(f"### {tab.title}\n")
+            if tab.note:
+                md.append(tab.note + "\n")
+            md.append(markdown_table(tab))
+    return atomic_write(out / "report.md", "\n".join(md))
