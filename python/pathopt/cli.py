@@ -6,6 +6,7 @@ Subcommands::
                            [--allow-out-of-limits]
     pathopt bench fk [--samples N] [--repeats R] [--robot NAME] [--json]
     pathopt demo
+    pathopt run EXPERIMENT.yaml [--workers N] [--resume] [--out DIR]
 
 Files and options are in degrees and the tables in metres (lengths) and degrees (joints).
 Bad input prints one line ``pathopt: error: FILE:LINE: field: message`` on stderr and exits 2;
@@ -24,6 +25,7 @@ from pathopt._core import Error, Robot, bench_fk, interpolation_names
 from pathopt._data import paper_tables
 from pathopt._io import InputError
 from pathopt.robot_file import robot as load_robot_arg
+from pathopt.program import read_program
 from pathopt.targets import check_limits, default_targets, read_targets
 from pathopt.tool_path import interpolation_name, tool_path_length
 
@@ -70,7 +72,7 @@ def _cmd_length(args: argparse.Namespace) -> int:
     density = _positive(args.density, "--density")
     interp = _interp(args.interp)
     arm = _robot(args.robot)
-    targets = read_targets(args.targets, robot=arm)
+    targets = read_program(args.targets, robot=arm)
     try:
         check_limits(arm, targets)
     except InputError as e:
@@ -180,7 +182,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     import numpy as np
 
     arm = _robot(args.robot)
-    targets = read_targets(args.targets, robot=arm)
+    targets = read_program(args.targets, robot=arm)
     if args.allow_out_of_limits:
         try:
             check_limits(arm, targets, path=args.targets)
@@ -294,7 +296,7 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Interpolate the targets in joint space and print the length of the "
                                    "TCP path per segment, the total, the straight-line bound and their "
                                    "ratio (metres), and the largest joint-limit violation (degrees).")
-    p.add_argument("targets", metavar="TARGETS", help="CSV file: header q1..qn, one target per row, degrees")
+    p.add_argument("targets", metavar="TARGETS", help="targets: CSV (header q1..qn, degrees), JSON or RAPID module (.mod/.modx/.prg)")
     p.add_argument("--robot", default="irb140", help=f"preset ({robots}) or YAML robot file (default irb140)")
     p.add_argument("--interp", default="cubic",
                    help=f"joint interpolation: {', '.join(interpolation_names())} (default cubic)")
@@ -342,7 +344,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "paper's convention for its optimised path); the baselines with DENSITY "
                                    "samples per segment (its convention for the baselines). Angles in "
                                    "degrees.")
-    o.add_argument("targets", metavar="TARGETS", help="CSV file: header q1..qn, one target per row, degrees")
+    o.add_argument("targets", metavar="TARGETS", help="targets: CSV (header q1..qn, degrees), JSON or RAPID module (.mod/.modx/.prg)")
     o.add_argument("--robot", default="irb140", help=f"preset ({robots}) or YAML robot file (default irb140)")
     o.add_argument("--method", default="nlopt:LD_LBFGS",
                    help="anneal or nlopt:ALGORITHM, e.g. nlopt:LD_LBFGS, nlopt:LN_BOBYQA, nlopt:GN_CRS2_LM")
@@ -379,11 +381,23 @@ def build_parser() -> argparse.ArgumentParser:
                    help="warn instead of failing when a target is outside the joint limits")
     o.set_defaults(func=_cmd_optimize)
 
+    from pathopt import export as _export
+    _export.add_command(sub)
+
     d = sub.add_parser("demo", help="the paper's set-1 baselines on both presets, beside its Table 4",
                        description="Linear, cubic and quintic joint interpolation of the paper's set-1 "
                                    "targets at densities 320 and 640 and the straight-line bound, on "
                                    "irb140 and irb140-paper, with the paper's Table 4 figures.")
     d.set_defaults(func=_cmd_demo)
+    rp = sub.add_parser("reproduce", help="the paper's case study on set 1: tables, figures, report.md",
+                        description="Tables 4 and 6-12 and the figures of the paper's set-1 study on irb140-paper "
+                                    "and irb140 (the paper's annealing and L-BFGS, 5 s), beside the paper's "
+                                    "printed figures, into OUT/results, OUT/tables, OUT/figures and OUT/report.md.")
+    rp.add_argument("--out", default="reproduction", help="output folder (default ./reproduction)")
+    rp.set_defaults(func=lambda a: __import__("pathopt.reproduce", fromlist=["run_cli"]).run_cli(a))
+
+    from pathopt.runner import add_parser as add_run_parser  # pathopt run EXPERIMENT.yaml
+    add_run_parser(sub)
     parser.set_defaults(func=None, subparser=parser)
     return parser
 

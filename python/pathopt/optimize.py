@@ -11,7 +11,7 @@ import json
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Dict, Optional, Union
+from typing import Any, Callable, Dict, Optional, Sequence, Union
 
 import numpy as np
 
@@ -38,11 +38,14 @@ class OptimizationRun:
     baselines: Dict[str, Dict[str, float]] = field(default_factory=dict)
     straight_line_bound: float = 0.0
 
-    def summary(self) -> Dict[str, Any]:
-        """Everything ``summary.json`` holds (metres, degrees, seconds)."""
+    def summary(self, extra: Optional[Dict[str, Any]] = None) -> Dict[str, Any]:
+        """Everything ``summary.json`` holds (metres, degrees, seconds); ``extra`` (e.g. the
+        experiment's set id, method label, seed, robot spec) is merged in last. The totals of the
+        baselines linear, cubic and quintic are top-level keys when they were measured (see
+        :func:`optimize_path`)."""
         r = self.result
         b = r.best
-        return {
+        out = {
             "robot": self.robot.name,
             **{k: v for k, v in self.settings.items()},
             "status": r.status.name.lower(),
@@ -57,20 +60,25 @@ class OptimizationRun:
             "segments": [float(v) for v in b.segments],
             "initial": {"length_m": r.initial.length, "J": r.initial.J, "R": r.initial.regularization},
             "baselines": self.baselines,
-            "linear": self.baselines["linear"]["total_m"],
-            "cubic": self.baselines["cubic"]["total_m"],
-            "quintic": self.baselines["quintic"]["total_m"],
+            **{k: self.baselines[k]["total_m"] for k in BASELINES if k in self.baselines},
             "straight_line_bound_m": self.straight_line_bound,
             "evaluations": r.evaluations,
             "seconds": r.seconds,
             "max_limit_violation_deg": float(np.degrees(b.max_violation)),
             "within_limits": bool(b.max_violation <= 1e-9),
         }
+        out.update(extra or {})
+        return out
 
 
-def _baselines(robot: _core.Robot, q: np.ndarray, density: int) -> Dict[str, Dict[str, float]]:
+#: Baselines measured by default (cubic is always measured: the optimisers compare against it).
+BASELINES = ("linear", "cubic", "quintic")
+
+
+def _baselines(robot: _core.Robot, q: np.ndarray, density: int,
+               kinds: Sequence[str] = BASELINES) -> Dict[str, Dict[str, float]]:
     out = {}
-    for kind in ("linear", "cubic", "quintic"):
+    for kind in dict.fromkeys([*kinds, "cubic"]):
         spline = _core.JointSpline(_core.parse_interpolation(kind), q)
         pl = _core.path_length(robot, spline, density)
         out[kind] = {
@@ -82,13 +90,14 @@ def _baselines(robot: _core.Robot, q: np.ndarray, density: int) -> Dict[str, Dic
 
 
 def optimize_path(robot: _core.Robot, targets_rad, *, progress: Optional[Callable[[int, float, float], Any]] = None,
-                  **options: Any) -> OptimizationRun:
+                  baselines: Sequence[str] = BASELINES, **options: Any) -> OptimizationRun:
     """Optimise the nodes of a path through ``targets_rad`` (N x dof, radians) on ``robot``.
 
     ``options`` are the keys of :data:`DEFAULTS` (angles in degrees where the name says ``_deg``).
     Baselines are measured at ``density`` samples per target segment (the paper's convention for
     its baselines); the optimised path at ``density`` samples per station interval (the paper's
-    convention for its optimised path)."""
+    convention for its optimised path). ``baselines``: the interpolations measured for comparison
+    (``pathopt.interpolation_names()``; cubic is always measured)."""
     unknown = set(options) - set(DEFAULTS)
     if unknown:
         raise _core.Error(f"unknown option(s): {', '.join(sorted(unknown))}")
@@ -120,10 +129,10 @@ def optimize_path(robot: _core.Robot, targets_rad, *, progress: Optional[Callabl
     oo.restart_sigma = float(np.radians(s["restart_sigma_deg"]))
     oo.coarse_density = int(s["coarse_density"])
     oo.coarse_share = float(s["coarse_share"])
-    baselines = _baselines(robot, q, po.density)
-    result = _core.optimize(problem, oo, cubic_length=baselines["cubic"]["total_m"], progress=progress)
+    measured = _baselines(robot, q, po.density, baselines)
+    result = _core.optimize(problem, oo, cubic_length=measured["cubic"]["total_m"], progress=progress)
     bound = _core.straight_line_bound(robot, q).total
-    return OptimizationRun(robot, problem, result, s, baselines, bound)
+    return OptimizationRun(robot, problem, result, s, measured, bound)
 
 
 def _csv(header, rows) -> str:
@@ -134,9 +143,11 @@ def _csv(header, rows) -> str:
     return buf.getvalue()
 
 
-def write_results(run: OptimizationRun, out_dir: Union[str, os.PathLike]) -> Path:
+def write_results(run: OptimizationRun, out_dir: Union[str, os.PathLike],
+                  extra: Optional[Dict[str, Any]] = None) -> Path:
     """Write summary.json, stations.csv, samples.csv and history.csv into ``out_dir`` (degrees in the
-    CSVs). Each file is written to a temporary name and renamed when complete."""
+    CSVs). Each file is written to a temporary name and renamed when complete. ``extra`` is merged
+    into summary.json (see :meth:`OptimizationRun.summary`)."""
     out = Path(out_dir)
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -165,7 +176,7 @@ def write_results(run: OptimizationRun, out_dir: Union[str, os.PathLike]) -> Pat
         "stations.csv": _csv(["segment", "station", "kind", *names], st_rows),
         "samples.csv": _csv(["segment", "u", *names], sm_rows),
         "history.csv": _csv(["iteration", "delta_deg", "J", "length_m", "R", "accepted", "shorter_than_cubic"], hist),
-        "summary.json": json.dumps(run.summary(), indent=2) + "\n",
+        "summary.json": json.dumps(run.summary(extra), indent=2) + "\n",
     }
     for name, text in files.items():
         atomic_write(out / name, text)

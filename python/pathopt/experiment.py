@@ -1,0 +1,449 @@
+"""Experiment files: one YAML file naming a robot, target sets, methods and seeds.
+
+An experiment file (see ``examples/paper_case_study.yaml``)::
+
+    robot: irb140-paper                # preset name or robot YAML file (relative: to this file)
+    targets: sets.csv                  # one CSV, or a list of CSVs (relative: to this file)
+    baselines: [linear, cubic, quintic]  # default; any of linear, cubic, quintic, clamped
+    methods:                           # one entry per method, its label unique
+      - {name: anneal, method: anneal, nodes: 20, density: 320, iterations: 100}
+      - {name: lbfgs, method: "nlopt:LD_LBFGS", maxtime: 3}
+    seeds: [1, 2, 3]                   # default [1]
+    output: ../results/study           # result folder (relative: to this file)
+
+A method entry takes ``name`` (its label: letters, digits, ``._-``), ``method`` (``anneal`` or
+``nlopt:ALGORITHM``) and any option of :data:`pathopt.optimize.DEFAULTS` except ``method`` and
+``seed`` (the seed comes from ``seeds``), in the units of ``pathopt optimize`` (degrees where the
+name says ``_deg``). Numbers may be written ``1e-6`` (plain YAML 1.1 would read that as text).
+
+A targets CSV holds degrees. Either one set (header ``q1..qn``; the set id is the file's stem) or
+many: a first column ``set`` (header ``set,q1..qn``), each set's rows together, the set id being
+the cell. Every (set, method, seed) is one task of ``pathopt run`` (:mod:`pathopt.runner`).
+
+Every problem is a :class:`pathopt.InputError` naming the file, the line and the key path:
+``study.yaml:7: methods[1].nodes: Input should be a valid integer (got 'many')``.
+"""
+from __future__ import annotations
+
+import csv
+import hashlib
+import io
+import json
+import os
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any, Dict, List, Literal, Optional, Tuple, Type, Union
+
+import numpy as np
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictInt, StrictStr, ValidationError, create_model, \
+    field_validator
+
+from pathopt._core import Error, Robot, interpolation_names, nlopt_algorithm_names, parse_path_shape
+from pathopt._io import InputError
+from pathopt.optimize import BASELINES, DEFAULTS
+from pathopt.robot_file import _check_duplicate_keys, _describe, _format_loc, _line, _node_line
+from pathopt.robot_file import robot as load_robot_arg
+from pathopt.targets import Targets, check_limits, parse_targets
+
+__all__ = ["Experiment", "ExperimentFile", "MethodSpec", "TargetSet", "Task", "load_experiment",
+           "parse_experiment_yaml", "read_target_sets"]
+
+#: Set ids and method labels become folder names: letters, digits, ``.``, ``_``, ``-``.
+_LABEL_PATTERN = r"^[A-Za-z0-9_][A-Za-z0-9._-]*$"
+_LABEL = re.compile(_LABEL_PATTERN[:-1] + r"\Z")
+
+#: Lower bounds of the numeric options (``ge``), so that a bad value fails when the file is read.
+_AT_LEAST = dict(nodes=1, density=1, creg=0, w_travel=0, w_smooth=0, w_limits=0, limit_margin_deg=0,
+                 iterations=0, delta0_deg=0, delta_min_deg=0, temperature=0, maxeval=0, maxtime=0,
+                 ftol_rel=0, xtol_rel=0, restarts=0, restart_sigma_deg=0, coarse_density=0, coarse_share=0)
+
+Label = Annotated[StrictStr, Field(pattern=_LABEL_PATTERN)]
+
+
+def _option_type(name: str, default: Any) -> Any:
+    if isinstance(default, bool):
+        return Optional[StrictBool]
+    if isinstance(default, int):
+        return Optional[Annotated[StrictInt, Field(ge=_AT_LEAST.get(name))]]
+    if isinstance(default, float):
+        return Optional[Annotated[float, Field(ge=_AT_LEAST.get(name), allow_inf_nan=False)]]
+    return Optional[StrictStr]
+
+
+class _MethodBase(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True)
+
+    name: Label
+    method: StrictStr
+
+    @field_validator("method")
+    @classmethod
+    def _known_method(cls, method: str) -> str:
+        if method == "anneal":
+            return method
+        if method.startswith("nlopt:"):
+            algorithms = list(nlopt_algorithm_names())
+            if method[len("nlopt:"):] in algorithms:
+                return method
+            raise ValueError(f"unknown NLopt algorithm '{method[len('nlopt:'):]}' (known: {', '.join(algorithms)})")
+        raise ValueError(f"unknown method '{method}' (anneal or nlopt:ALGORITHM, e.g. nlopt:LD_LBFGS)")
+
+    @field_validator("shape", check_fields=False)
+    @classmethod
+    def _known_shape(cls, shape: Optional[str]) -> Optional[str]:
+        if shape is not None:
+            try:
+                parse_path_shape(shape)
+            except Error as e:
+                raise ValueError(str(e)) from None
+        return shape
+
+    def options(self) -> Dict[str, Any]:
+        """The options given for this method (keys of DEFAULTS), ``method`` included."""
+        out = {k: v for k, v in self.model_dump().items() if k != "name" and v is not None}
+        return out
+
+
+#: One method of an experiment: ``name``, ``method`` and any option of DEFAULTS but ``seed``.
+MethodSpec: Type[_MethodBase] = create_model(
+    "MethodSpec", __base__=_MethodBase,
+    **{k: (_option_type(k, v), None) for k, v in DEFAULTS.items() if k not in ("method", "seed")})
+
+Baseline = Literal[tuple(interpolation_names())]  # type: ignore[valid-type]
+
+
+class ExperimentFile(BaseModel):
+    """The content of an experiment file (validated; see the module docstring for the format)."""
+
+    model_config = ConfigDict(extra="forbid", strict=True)
+
+    robot: Annotated[StrictStr, Field(min_length=1)] = "irb140"
+    targets: Annotated[List[Annotated[StrictStr, Field(min_length=1)]], Field(min_length=1)]
+    baselines: List[Baseline] = list(BASELINES)
+    methods: Annotated[List[MethodSpec], Field(min_length=1)]  # type: ignore[valid-type]
+    seeds: Annotated[List[StrictInt], Field(min_length=1)] = [1]
+    output: Optional[Annotated[StrictStr, Field(min_length=1)]] = None
+
+    @field_validator("targets", mode="before")
+    @classmethod
+    def _one_file_is_a_list(cls, value: Any) -> Any:
+        return [value] if isinstance(value, str) else value
+
+    @field_validator("baselines", "seeds")
+    @classmethod
+    def _no_repeats(cls, values: List[Any]) -> List[Any]:
+        repeated = sorted({str(v) for v in values if values.count(v) > 1})
+        if repeated:
+            raise ValueError(f"repeated: {', '.join(repeated)}")
+        return values
+
+    @field_validator("methods")
+    @classmethod
+    def _unique_labels(cls, methods: List[Any]) -> List[Any]:
+        names = [m.name for m in methods]
+        repeated = sorted({n for n in names if names.count(n) > 1})
+        if repeated:
+            raise ValueError(f"method name(s) used twice: {', '.join(repeated)} (each name labels a result folder)")
+        return methods
+
+
+# --------------------------------------------------------------------------------------------
+# YAML: 1e-6 is a number here too
+
+class _Loader(yaml.SafeLoader):
+    """SafeLoader that also reads ``1e-6`` / ``5E3`` (no dot) as floats, as people write them."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"))
+
+
+def _reason(err: dict) -> str:
+    loc = tuple(err["loc"])
+    if err["type"] == "too_short" and len(loc) == 1:
+        return "must not be empty"
+    if err["type"] == "string_pattern_mismatch":
+        return (f"{err.get('input')!r} is not a valid label (letters, digits, '.', '_', '-'; "
+                f"it names a result folder)")
+    return _describe(err)
+
+
+def parse_experiment_yaml(text: str, path: str = "<experiment>") -> Tuple[ExperimentFile, yaml.Node]:
+    """Parse and validate the YAML text of an experiment file; ``path`` names it in messages.
+
+    Returns the validated file and its YAML node tree (for the lines of later errors). Raises
+    :class:`pathopt.InputError` (``path:line: key: what``) for a YAML syntax error or the first
+    validation error in file order (the message counts the others).
+    """
+    loader = _Loader(text)
+    try:
+        try:
+            root = loader.get_single_node()
+            if root is None:
+                raise InputError("the experiment file is empty (expected robot, targets, methods, ...)",
+                                 path=path, line=1)
+            _check_duplicate_keys(root, path)
+            data = loader.construct_document(root)
+        except yaml.MarkedYAMLError as e:
+            mark = e.problem_mark or e.context_mark
+            what = " ".join(str(x) for x in (e.context, e.problem) if x)
+            raise InputError(f"malformed YAML: {what}", path=path,
+                             line=None if mark is None else mark.line + 1) from None
+        except yaml.YAMLError as e:
+            raise InputError(f"malformed YAML: {e}", path=path) from None
+    finally:
+        loader.dispose()
+    if not isinstance(data, dict):
+        raise InputError(f"expected a mapping of robot, targets, methods, ...; got {type(data).__name__}",
+                         path=path, line=_line(root))
+    try:
+        return ExperimentFile.model_validate(data), root
+    except ValidationError as e:
+        errors = []
+        for err in e.errors():
+            loc = tuple(err["loc"])
+            line = _node_line(root, loc, key_line=err["type"] == "extra_forbidden")
+            errors.append((line, loc, err))
+        errors.sort(key=lambda t: t[0])
+        line, loc, err = errors[0]
+        more = len(errors) - 1
+        reason = _reason(err) + (f" (and {more} more error{'s' if more > 1 else ''})" if more else "")
+        raise InputError(reason, path=path, line=line, field=_format_loc(loc) if loc else None) from None
+
+
+# --------------------------------------------------------------------------------------------
+# Target sets
+
+@dataclass(frozen=True)
+class TargetSet:
+    """One target set of an experiment: its id (a folder name) and its targets (radians in ``.q``,
+    the file and the original file line of every row)."""
+
+    id: str
+    targets: Targets
+
+
+def _cells(line: str) -> List[str]:
+    return [c.strip() for c in next(csv.reader([line]))]
+
+
+def _join(cells: List[str]) -> str:
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="").writerow(cells)
+    return buf.getvalue()
+
+
+def _split_sets(text: str, path: str, robot: Optional[Robot]) -> Optional[List[TargetSet]]:
+    """The sets of a CSV whose first column is ``set``; None when the file has no set column."""
+    lines = text.splitlines()
+    header_at = None
+    for i, raw in enumerate(lines):
+        s = raw.strip()
+        if s and not s.startswith("#"):
+            header_at = i
+            break
+    if header_at is None:
+        return None
+    header = _cells(lines[header_at].strip())
+    if not header or header[0] != "set":
+        return None
+    if len(header) < 2:
+        raise InputError("the set column needs joint columns q1..qn after it", path=path, line=header_at + 1,
+                         field="header")
+    order: List[str] = []
+    rows: Dict[str, List[Tuple[int, List[str]]]] = {}
+    for i in range(header_at + 1, len(lines)):
+        s = lines[i].strip()
+        if not s or s.startswith("#"):
+            continue
+        cells = _cells(s)
+        if len(cells) != len(header):
+            raise InputError(f"{len(cells)} fields, the header (line {header_at + 1}) has {len(header)} "
+                             f"({', '.join(header)})", path=path, line=i + 1, field="row")
+        sid = cells[0]
+        if not sid:
+            raise InputError("empty set id", path=path, line=i + 1, field="set")
+        if not _LABEL.match(sid):
+            raise InputError(f"set id {sid!r} is not a valid label (letters, digits, '.', '_', '-'; it names a "
+                             f"result folder)", path=path, line=i + 1, field="set")
+        if sid in rows and order[-1] != sid:
+            first = rows[sid][0][0]
+            raise InputError(f"set {sid!r} appears again after set {order[-1]!r} (its rows start on line {first}; "
+                             f"keep each set's rows together)", path=path, line=i + 1, field="set")
+        if sid not in rows:
+            order.append(sid)
+            rows[sid] = []
+        rows[sid].append((i + 1, cells[1:]))
+    if not order:
+        raise InputError("a header and no targets", path=path, line=header_at + 1, field="targets")
+    out = []
+    for sid in order:
+        # The set's own CSV with every row on its original line: parse_targets then names the
+        # file's real lines.
+        own = [""] * len(lines)
+        own[header_at] = _join(header[1:])
+        for number, cells in rows[sid]:
+            own[number - 1] = _join(cells)
+        try:
+            targets = parse_targets("\n".join(own), path, robot)
+        except InputError as e:
+            field = e.field if e.field in (None, "header") else f"set {sid}, {e.field}"
+            raise InputError(e.reason, path=e.path, line=e.line, field=field) from None
+        out.append(TargetSet(sid, targets))
+    return out
+
+
+def read_target_sets(path: Union[str, os.PathLike], robot: Optional[Robot] = None) -> List[TargetSet]:
+    """The target sets of one CSV file (DEGREES in the file, radians in ``.targets.q``).
+
+    With a first column ``set`` (header ``set,q1..qn``) the file holds many sets, each set's rows
+    together, in file order; otherwise it is one set whose id is the file's stem. Errors are
+    :class:`pathopt.InputError` naming the file, its line and the field, as
+    :func:`pathopt.read_targets` does.
+    """
+    name = os.fspath(path)
+    try:
+        with open(name, encoding="utf-8-sig", newline="") as f:
+            text = f.read()
+    except UnicodeDecodeError as e:
+        raise InputError(f"cannot read targets: not UTF-8 text ({e.reason} at byte {e.start})", path=name) from None
+    except OSError as e:
+        raise InputError(f"cannot read targets: {e.strerror or e}", path=name) from None
+    sets = _split_sets(text, name, robot)
+    if sets is not None:
+        return sets
+    sid = Path(name).stem
+    if not _LABEL.match(sid):
+        raise InputError(f"the file name gives the set id {sid!r}, not a valid label (letters, digits, '.', '_', "
+                         f"'-')", path=name)
+    return [TargetSet(sid, parse_targets(text, name, robot))]
+
+
+# --------------------------------------------------------------------------------------------
+# The experiment
+
+@dataclass(frozen=True)
+class Task:
+    """One (set, method, seed) of an experiment: what a worker needs to run it (picklable).
+
+    ``targets_rad``: the set's targets in RADIANS (N x n nested tuples, as read from the file);
+    ``options``: keyword options of :func:`pathopt.optimize.optimize_path` (seed included);
+    ``folder``: the result folder relative to ``OUT/results``; ``fingerprint``: a hash of
+    everything the result depends on (robot, targets, options, baselines), stored in
+    summary.json so that ``--resume`` can tell a finished task from a stale one."""
+
+    set_id: str
+    label: str
+    seed: int
+    robot_spec: str
+    targets_rad: Tuple[Tuple[float, ...], ...]
+    options: Tuple[Tuple[str, Any], ...]
+    baselines: Tuple[str, ...]
+    folder: str
+    fingerprint: str
+
+    @property
+    def key(self) -> str:
+        """``<set>/<folder name>``: the task's name in messages."""
+        return self.folder
+
+    def extra(self) -> Dict[str, Any]:
+        """What summary.json gets besides the run's own figures."""
+        return {"set": self.set_id, "label": self.folder.split("/", 1)[1], "method_label": self.label,
+                "seed": self.seed, "robot_spec": self.robot_spec, "task": self.folder,
+                "task_fingerprint": self.fingerprint}
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """A loaded experiment: the validated file, its robot, its target sets and its tasks."""
+
+    path: str
+    spec: ExperimentFile
+    robot: Robot
+    robot_spec: str
+    sets: Tuple[TargetSet, ...]
+    tasks: Tuple[Task, ...]
+    output: Optional[Path]
+
+
+def _resolve(base: Path, name: str) -> Path:
+    p = Path(os.path.expanduser(name))
+    return p if p.is_absolute() else base / p
+
+
+def _robot_identity(spec: str) -> str:
+    """What the robot's results depend on: the preset name, or the robot file's content."""
+    if spec in Robot.preset_names():
+        return "preset:" + spec
+    with open(spec, "rb") as f:
+        return "file:" + hashlib.sha256(f.read()).hexdigest()
+
+
+def load_experiment(path: Union[str, os.PathLike]) -> Experiment:
+    """Read and check an experiment file: the schema, the robot, every targets file (inside the
+    joint limits) and the task list. Raises :class:`pathopt.InputError` naming the file, line and
+    key (an error inside a targets or robot file names that file's line instead)."""
+    name = os.fspath(path)
+    try:
+        with open(name, encoding="utf-8-sig") as f:
+            text = f.read()
+    except UnicodeDecodeError as e:
+        raise InputError(f"cannot read experiment file: not UTF-8 text ({e.reason} at byte {e.start})",
+                         path=name) from None
+    except OSError as e:
+        raise InputError(f"cannot read experiment file: {e.strerror or e}", path=name) from None
+    spec, root = parse_experiment_yaml(text, name)
+    base = Path(name).resolve().parent
+
+    def where(*loc: Any) -> Dict[str, Any]:
+        return dict(path=name, line=_node_line(root, loc, key_line=False), field=_format_loc(loc))
+
+    if spec.robot in Robot.preset_names():
+        robot_spec = spec.robot
+    else:
+        robot_spec = str(_resolve(base, spec.robot))
+        if not os.path.isfile(robot_spec):
+            raise InputError(f"unknown robot '{spec.robot}' (presets: {', '.join(Robot.preset_names())}; or a "
+                             f"robot YAML file: {robot_spec} does not exist)", **where("robot"))
+    try:
+        robot = load_robot_arg(robot_spec)
+    except InputError:
+        raise
+    except Error as e:
+        raise InputError(str(e), **where("robot")) from None
+
+    sets: List[TargetSet] = []
+    for i, t in enumerate(spec.targets):
+        file = _resolve(base, t)
+        if not file.is_file():
+            raise InputError(f"targets file {str(file)!r} does not exist", **where("targets", i))
+        for s in read_target_sets(file, robot):
+            clash = next((o for o in sets if o.id == s.id), None)
+            if clash is not None:
+                raise InputError(f"set id {s.id!r} of {s.targets.path} is also a set of {clash.targets.path} "
+                                 f"(set ids name result folders)", **where("targets", i))
+            check_limits(robot, s.targets)
+            sets.append(s)
+
+    robot_id = _robot_identity(robot_spec)
+    suffix = len(spec.seeds) > 1
+    tasks = []
+    for s in sets:
+        q = tuple(tuple(float(v) for v in row) for row in s.targets.q)
+        for m in spec.methods:
+            for seed in spec.seeds:
+                options = {**m.options(), "seed": seed}
+                folder = f"{s.id}/{m.name}" + (f"-seed{seed}" if suffix else "")
+                blob = json.dumps({"robot": robot_id, "targets_rad": q, "options": {**DEFAULTS, **options},
+                                   "baselines": list(spec.baselines)}, sort_keys=True)
+                tasks.append(Task(set_id=s.id, label=m.name, seed=seed, robot_spec=robot_spec, targets_rad=q,
+                                  options=tuple(sorted(options.items())), baselines=tuple(spec.baselines),
+                                  folder=folder, fingerprint=hashlib.sha256(blob.encode()).hexdigest()))
+    output = None if spec.output is None else _resolve(base, spec.output)
+    return Experiment(path=name, spec=spec, robot=robot, robot_spec=robot_spec, sets=tuple(sets),
+                      tasks=tuple(tasks), output=output)

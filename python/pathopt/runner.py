@@ -1,0 +1,393 @@
+"""``pathopt run``: every (set, method, seed) task of an experiment in worker processes.
+
+Each task writes ``OUT/results/<set>/<method label>[-seed<k>]/`` (the seed suffix when the
+experiment has more than one seed) with :func:`pathopt.optimize.write_results`; the folder is
+built under a temporary name beside it and renamed when complete, so a task folder is either
+complete or absent. ``--resume`` skips tasks whose folder holds a summary.json with the same task
+fingerprint (robot, targets, options, baselines). Each task seeds its optimiser from its own seed,
+so the numbers do not depend on the worker count or the order the tasks ran in (methods with a
+time budget, ``maxtime``, stop where the clock says and are the exception).
+
+Workers are ``spawn``ed processes (``concurrent.futures.ProcessPoolExecutor``); they ignore
+SIGINT, report progress through a ``multiprocessing.Manager().Queue()`` and stop their search
+when the main process sets the stop event (Ctrl-C). A worker that dies costs only the task it was
+running: after a broken pool the tasks that were in flight are re-run one at a time to find it.
+
+Exit codes: 0 all tasks done, 1 some task failed (the others are kept), 130 interrupted.
+"""
+from __future__ import annotations
+
+import concurrent.futures as cf
+import csv
+import importlib.util
+import io
+import json
+import multiprocessing
+import os
+import queue as queue_module
+import shutil
+import signal
+import sys
+import time
+import traceback
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass, field
+from multiprocessing.managers import SyncManager
+from pathlib import Path
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
+
+from pathopt._io import InputError, atomic_write
+from pathopt.experiment import Experiment, Task, load_experiment
+
+__all__ = ["RunReport", "SUMMARY_COLUMNS", "run_experiment", "task_is_complete", "write_summary_csv"]
+
+#: Columns of the minimal ``OUT/summary.csv`` (written when ``pathopt.report`` is not there).
+SUMMARY_COLUMNS = ("set", "method", "seed", "length_m", "J", "evaluations", "seconds", "max_limit_violation_deg",
+                   "cubic", "quintic", "linear")
+
+#: Seconds between two progress messages of one worker.
+_PROGRESS_EVERY = 0.25
+
+
+# --------------------------------------------------------------------------------------------
+# In the worker
+
+def _ignore_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _replace_dir(tmp: Path, final: Path) -> None:
+    """Put the complete folder ``tmp`` at ``final``, replacing an old one."""
+    old = None
+    if final.exists():
+        old = final.with_name(f".{final.name}.old-{os.getpid()}")
+        os.replace(final, old)
+    os.replace(tmp, final)
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
+
+
+def run_task(task: Task, results_dir: str, events: Any = None, stop: Any = None) -> Dict[str, Any]:
+    """Run one task and write its result folder under ``results_dir``; returns
+    ``{"status": "done", "summary": {...}}`` or ``{"status": "interrupted"}`` (``stop`` was set:
+    nothing is written). ``events`` (a queue or None) receives ``("start", key, pid)`` and
+    ``("progress", key, evaluations, best J, its length [m])``."""
+    import numpy as np
+
+    from pathopt.optimize import optimize_path, write_results
+    from pathopt.robot_file import robot as load_robot
+
+    if events is not None:
+        events.put(("start", task.key, os.getpid()))
+    arm = load_robot(task.robot_spec)
+    last = [0.0]
+    stopped = [False]
+
+    def progress(iteration: int, J: float, L: float) -> bool:
+        now = time.monotonic()
+        if now - last[0] >= _PROGRESS_EVERY:
+            last[0] = now
+            if stop is not None and stop.is_set():
+                stopped[0] = True
+                return False
+            if events is not None:
+                events.put(("progress", task.key, int(iteration), float(J), float(L)))
+        return True
+
+    run = optimize_path(arm, np.array(task.targets_rad, dtype=float), progress=progress,
+                        baselines=task.baselines, **dict(task.options))
+    if stopped[0] or (stop is not None and stop.is_set()):
+        return {"status": "interrupted"}
+    final = Path(results_dir) / task.folder
+    final.parent.mkdir(parents=True, exist_ok=True)
+    tmp = final.with_name(f".{final.name}.tmp-{os.getpid()}")
+    shutil.rmtree(tmp, ignore_errors=True)
+    try:
+        write_results(run, tmp, extra=task.extra())
+        _replace_dir(tmp, final)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return {"status": "done", "summary": run.summary(task.extra())}
+
+
+def _worker(fn: Callable[..., Dict[str, Any]], task: Task, results_dir: str, events: Any,
+            stop: Any) -> Dict[str, Any]:
+    try:
+        return fn(task, results_dir, events, stop)
+    except Exception as e:  # the task failed; the worker lives on
+        detail = " ".join(str(e).split()) or type(e).__name__
+        return {"status": "failed", "error": f"{type(e).__name__}: {detail}",
+                "traceback": traceback.format_exc()}
+
+
+# --------------------------------------------------------------------------------------------
+# In the main process
+
+def task_is_complete(task: Task, results_dir: Path) -> bool:
+    """True when the task's folder holds a summary.json written for this very task."""
+    try:
+        s = json.loads((results_dir / task.folder / "summary.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    return isinstance(s, dict) and s.get("task_fingerprint") == task.fingerprint
+
+
+@dataclass
+class RunReport:
+    """What ``run_experiment`` did: task keys done, skipped (complete already), failed (with the
+    reason), and whether it was interrupted."""
+
+    done: List[str] = field(default_factory=list)
+    skipped: List[str] = field(default_factory=list)
+    failed: Dict[str, str] = field(default_factory=dict)
+    interrupted: bool = False
+    summaries: Dict[str, Dict[str, Any]] = field(default_factory=dict)
+
+    @property
+    def exit_code(self) -> int:
+        return 130 if self.interrupted else (1 if self.failed else 0)
+
+
+class _Display:
+    """The progress bar (tqdm on stderr when it is a terminal) and the per-task lines."""
+
+    def __init__(self, total: int, initial: int, show_bar: Optional[bool]):
+        from tqdm import tqdm
+
+        self._tqdm = tqdm
+        self.bar = tqdm(total=total, initial=initial, unit="task", dynamic_ncols=True, file=sys.stderr,
+                        disable=(None if show_bar is None else not show_bar),
+                        bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} tasks [{elapsed}<{remaining}]{postfix}")
+        self.best: Dict[str, float] = {}
+
+    def progress(self, key: str, J: float) -> None:
+        self.best[key] = J
+        self._postfix()
+
+    def _postfix(self) -> None:
+        text = "  ".join(f"{k} J {v:.5f}" for k, v in sorted(self.best.items()))
+        self.bar.set_postfix_str(text, refresh=True)
+
+    def finished(self, key: str, line: str) -> None:
+        self.best.pop(key, None)
+        self._tqdm.write(line, file=sys.stdout)
+        self.bar.update(1)
+        self._postfix()
+
+    def say(self, line: str) -> None:
+        self._tqdm.write(line, file=sys.stdout)
+
+    def close(self) -> None:
+        self.bar.close()
+
+
+def _done_line(key: str, s: Dict[str, Any]) -> str:
+    return (f"done {key}: L {s['length_m']:.6f} m, J {s['J']:.8f}, {s['evaluations']} evaluations, "
+            f"{s['seconds']:.2f} s, largest limit violation {s['max_limit_violation_deg']:.4f} deg")
+
+
+def _run_pool(tasks: Sequence[Task], workers: int, ctx, fn, results_dir: str, events, stop, report: RunReport,
+              display: _Display) -> Tuple[List[Task], List[Task]]:
+    """Run ``tasks`` on ``workers`` processes. Returns (in flight, not started) when the pool broke
+    (a worker died), else ([], [])."""
+    started: Dict[str, int] = {}
+    by_key = {t.key: t for t in tasks}
+
+    def drain() -> None:
+        while True:
+            try:
+                msg = events.get_nowait()
+            except (queue_module.Empty, EOFError, OSError):
+                return
+            if msg[0] == "start":
+                started[msg[1]] = msg[2]
+            elif msg[0] == "progress" and msg[1] in by_key and msg[1] not in report.done:
+                display.progress(msg[1], msg[3])
+
+    ex = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_ignore_sigint)
+    futures: Dict[cf.Future, Task] = {}
+    finished: set = set()
+
+    def collect(fut: cf.Future) -> bool:
+        """Book a finished future; False when it carries the broken pool."""
+        t = futures[fut]
+        if fut.cancelled():
+            return True
+        if fut.exception() is not None:
+            if isinstance(fut.exception(), BrokenProcessPool):
+                return False
+            r = {"status": "failed", "error": f"{type(fut.exception()).__name__}: {fut.exception()}"}
+        else:
+            r = fut.result()
+        finished.add(t.key)
+        if r["status"] == "done":
+            report.done.append(t.key)
+            report.summaries[t.key] = r["summary"]
+            display.finished(t.key, _done_line(t.key, r["summary"]))
+        elif r["status"] == "failed":
+            report.failed[t.key] = r["error"]
+            display.finished(t.key, f"FAILED {t.key}: {r['error']}")
+        return True
+
+    broken = False
+    try:
+        for t in tasks:
+            futures[ex.submit(_worker, fn, t, results_dir, events, stop)] = t
+        pending = set(futures)
+        while pending:
+            done, pending = cf.wait(pending, timeout=0.2, return_when=cf.FIRST_COMPLETED)
+            drain()
+            for fut in done:
+                broken = not collect(fut) or broken
+            if broken:
+                # every other future completes now (the executor fails them): keep what finished
+                for fut in cf.wait(pending)[0]:
+                    collect(fut)
+                break
+    except KeyboardInterrupt:
+        report.interrupted = True
+        stop.set()
+        for fut in futures:
+            fut.cancel()
+        display.say("interrupted: stopping the running tasks (finished task folders are kept)")
+        ex.shutdown(wait=True, cancel_futures=True)
+        for fut, t in futures.items():  # tasks that finished while we were stopping are kept
+            if fut.done() and t.key not in finished:
+                collect(fut)
+        return [], []
+    ex.shutdown(wait=True, cancel_futures=True)
+    if not broken:
+        return [], []
+    drain()
+    left = [t for t in tasks if t.key not in finished]
+    in_flight = [t for t in left if t.key in started]
+    not_started = [t for t in left if t.key not in started]
+    return in_flight, not_started
+
+
+def run_experiment(exp: Experiment, out: Path, workers: Optional[int] = None, resume: bool = False,
+                   task_fn: Callable[..., Dict[str, Any]] = run_task, show_bar: Optional[bool] = None) -> RunReport:
+    """Run every task of ``exp`` into ``out/results`` on ``workers`` processes (default
+    ``os.cpu_count()``); with ``resume`` the complete task folders are kept and their tasks
+    skipped. ``task_fn(task, results_dir, events, stop)`` runs one task in a worker (a picklable
+    module-level function; default :func:`run_task`). ``show_bar``: None = when stderr is a
+    terminal."""
+    results = out / "results"
+    report = RunReport()
+    todo: List[Task] = []
+    for t in exp.tasks:
+        if resume and task_is_complete(t, results):
+            report.skipped.append(t.key)
+        else:
+            todo.append(t)
+    workers = max(1, min(workers or os.cpu_count() or 1, len(todo) or 1))
+    display = _Display(len(exp.tasks), len(report.skipped), show_bar)
+    if report.skipped:
+        display.say(f"resume: {len(report.skipped)} of {len(exp.tasks)} tasks complete already, skipped")
+    if not todo:
+        display.close()
+        return report
+    results.mkdir(parents=True, exist_ok=True)
+    ctx = multiprocessing.get_context("spawn")
+    manager = SyncManager(ctx=ctx)
+    manager.start(_ignore_sigint)
+    try:
+        events = manager.Queue()
+        stop = manager.Event()
+        queue_: List[Tuple[List[Task], int]] = [(todo, workers)]
+        while queue_ and not report.interrupted:
+            tasks, n = queue_.pop(0)
+            in_flight, not_started = _run_pool(tasks, n, ctx, task_fn, str(results), events, stop, report, display)
+            if len(in_flight) == 1 or (in_flight and n == 1):
+                for t in in_flight:
+                    report.failed[t.key] = "the worker process died while running it"
+                    display.finished(t.key, f"FAILED {t.key}: the worker process died while running it")
+            else:
+                # which one killed its worker is not known: each runs again alone
+                queue_[:0] = [([t], 1) for t in in_flight]
+            if not_started:
+                queue_.append((not_started, min(n, len(not_started))))
+    except KeyboardInterrupt:
+        report.interrupted = True
+    finally:
+        display.close()
+        try:
+            manager.shutdown()
+        except Exception:
+            pass
+    return report
+
+
+def write_summary_csv(exp: Experiment, out: Path) -> Path:
+    """``out/summary.csv``: one row per complete task of ``exp`` (columns :data:`SUMMARY_COLUMNS`;
+    metres, seconds, degrees)."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(SUMMARY_COLUMNS)
+    for t in exp.tasks:
+        try:
+            s = json.loads((out / "results" / t.folder / "summary.json").read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            continue
+        if s.get("task_fingerprint") != t.fingerprint:
+            continue
+        row = {**s, "set": t.set_id, "method": t.label, "seed": t.seed}
+        w.writerow(["" if row.get(c) is None else (repr(row[c]) if isinstance(row[c], float) else row[c])
+                    for c in SUMMARY_COLUMNS])
+    return atomic_write(out / "summary.csv", buf.getvalue())
+
+
+def _cmd_run(args) -> int:
+    """The ``pathopt run`` subcommand (see :func:`add_parser`)."""
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"must be at least 1, got {args.workers}", field="--workers")
+    exp = load_experiment(args.experiment)
+    if args.out is not None:
+        out = Path(args.out)
+    elif exp.output is not None:
+        out = exp.output
+    else:
+        raise InputError("no output folder: set 'output' in the experiment file or give --out", path=exp.path)
+    print(f"{exp.path}: robot {exp.robot.name}, {len(exp.sets)} set(s) x {len(exp.spec.methods)} method(s) x "
+          f"{len(exp.spec.seeds)} seed(s) = {len(exp.tasks)} tasks -> {out}/results/", flush=True)
+    t0 = time.monotonic()
+    report = run_experiment(exp, out, workers=args.workers, resume=args.resume)
+    seconds = time.monotonic() - t0
+    print(f"{len(exp.tasks)} tasks: {len(report.done)} run, {len(report.skipped)} skipped (complete), "
+          f"{len(report.failed)} failed, {len(exp.tasks) - len(report.done) - len(report.skipped) - len(report.failed)} "
+          f"not run; {seconds:.1f} s")
+    for key, why in report.failed.items():
+        print(f"{'pathopt'}: error: task {key} failed: {why}", file=sys.stderr)
+    if report.interrupted:
+        print(f"pathopt: interrupted: finished task folders are in {out}/results/ (--resume runs the rest)",
+              file=sys.stderr)
+        return 130
+    if importlib.util.find_spec("pathopt.report") is not None:
+        from pathopt.report import write_report  # another module's: present in this installation
+        try:
+            where = write_report(out)
+        except Exception as e:
+            print(f"pathopt: warning: the report failed ({type(e).__name__}: {' '.join(str(e).split())}); "
+                  f"writing {out}/summary.csv instead", file=sys.stderr)
+            print(f"summary: {write_summary_csv(exp, out)}")
+            return 1
+        print(f"report: {where}")
+    else:
+        print(f"results in {out}/results/<set>/<method>/; summary: {write_summary_csv(exp, out)}")
+    return report.exit_code
+
+
+def add_parser(sub) -> None:
+    """Register ``pathopt run`` on the subparsers ``sub`` of the pathopt command line."""
+    r = sub.add_parser("run", help="run an experiment file: every (set, method, seed) in worker processes",
+                       description="Run every (target set, method, seed) task of an experiment YAML file in "
+                                   "worker processes; each writes OUT/results/<set>/<method>[-seed<k>]/ "
+                                   "(summary.json, stations.csv, samples.csv, history.csv). Exit 0 when all "
+                                   "tasks are done, 1 when some failed (the others are kept), 130 on Ctrl-C.")
+    r.add_argument("experiment", metavar="EXPERIMENT", help="experiment YAML file")
+    r.add_argument("--workers", type=int, default=None, help="worker processes (default: the CPU count)")
+    r.add_argument("--resume", action="store_true",
+                   help="skip tasks whose result folder is complete (same settings)")
+    r.add_argument("--out", default=None, help="output folder (default: the file's 'output', relative to it)")
+    r.set_defaults(func=_cmd_run)
