@@ -60,7 +60,7 @@ def _walk(text: str, pos: int, decoder: json.JSONDecoder, path: str):
         if text[pos:pos + 1] == "}":
             return out, pos + 1, starts
         while True:
-            key, pos = decoder.raw_decode(text, pos)
+            key, pos = decoder.raw_decode(text, _WS.match(text, pos).end())
             pos = _WS.match(text, pos).end()
             pos += 1  # ':' (the whole text already parsed as JSON)
             vstart = _WS.match(text, pos).end()
