@@ -92,7 +92,7 @@ def _md_cell(v: Any, digits: int) -> str:
         v = float(v)
         if not math.isfinite(v):
             return ""
-        if v != 0.0 and (abs(v) < 10 ** -(digits - 1) or abs(v) >= 1e7):
+        if v != 0.0 and (abs(v) < 1e-3 or abs(v) >= 1e7):
             return f"{v:.3e}"
         return f"{v:.{digits}f}"
     return str(v).replace("|", "\\|")
@@ -487,7 +487,7 @@ def convergence_table(robot: _core.Robot, targets, densities: Sequence[int] = (8
 # Figures
 
 _COLORS = {"cubic": "#1f77b4", "quintic": "#ff7f0e", "linear": "#7f7f7f", BOUND: "#000000"}
-_METHOD_COLORS = ["#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22"]
+_METHOD_COLORS = ["#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22", "#d62728"]  # red: limits
 
 
 def _method_color(i: int) -> str:
@@ -513,6 +513,15 @@ def _thin(n: int, max_points: int) -> np.ndarray:
     if n <= max_points:
         return np.arange(n)
     return np.unique(np.linspace(0, n - 1, max_points).round().astype(int))
+
+
+def _path_parameter(samples: np.ndarray) -> np.ndarray:
+    """The global path parameter of samples.csv rows (target k at u = k): its ``u`` column when
+    that is already global (segment s spans u = s..s+1), else segment + u."""
+    seg, u = samples[:, 0], samples[:, 1]
+    if np.all(u >= seg - 1e-9) and np.all(u <= seg + 1 + 1e-9):
+        return u
+    return seg + u
 
 
 def _joint_origins(robot: _core.Robot, q: np.ndarray) -> np.ndarray:
@@ -583,7 +592,7 @@ def figure_paths_3d(s: SetResult, stem: Path, max_points: int = 1500) -> List[Pa
     return _save(fig, stem)
 
 
-def figure_convergence(s: SetResult, stem: Path) -> List[Path]:
+def figure_convergence(s: SetResult, stem: Path, max_points: int = 2500) -> List[Path]:
     """J against the recorded evaluation for every method (best so far as a line, every
     evaluation as dots), cubic and linear lengths for reference; log x axis."""
     fig = _new_figure(8.0, 4.8)
@@ -595,8 +604,10 @@ def figure_convergence(s: SetResult, stem: Path) -> List[Path]:
             continue
         J = h[:, header.index("J")]
         x = np.arange(1, len(J) + 1)
-        ax.plot(x, J, ".", color=_method_color(i), ms=2, alpha=0.35)
-        ax.plot(x, np.minimum.accumulate(J), color=_method_color(i), lw=1.8, label=f"{t.label}: best J so far")
+        idx = _thin(len(J), max_points)  # SVG size: thousands of NLopt evaluations
+        ax.plot(x[idx], J[idx], ".", color=_method_color(i), ms=2, alpha=0.35)
+        ax.plot(x[idx], np.minimum.accumulate(J)[idx], color=_method_color(i), lw=1.8,
+                label=f"{t.label}: best J so far ({len(J)} evaluations)")
         ys.append(J)
     for kind in ("cubic", "linear"):
         b = s.baselines.get(kind)
@@ -678,13 +689,13 @@ def figure_joints(s: SetResult, stem: Path, max_points: int = 2000) -> List[Path
             if smp is None:
                 continue
             idx = _thin(len(smp), max_points)
-            ax.plot(smp[idx, 0] + smp[idx, 1], smp[idx, 2 + j], color=_method_color(i), lw=1.4, label=t.label)
+            ax.plot(_path_parameter(smp)[idx], smp[idx, 2 + j], color=_method_color(i), lw=1.4, label=t.label)
         ax.plot(np.arange(len(q)), np.degrees(q[:, j]), "k.", ms=5)
         if lower is not None:
             ax.axhline(lower[j], color="red", lw=1.2)
             ax.axhline(upper[j], color="red", lw=1.2, label="joint limits")
         ax.set_title(f"q{j + 1}", fontsize=10)
-        ax.set_xlabel("path parameter u (target k at u = k-1)", fontsize=8)
+        ax.set_xlabel("path parameter u (target k at u = k - 1)", fontsize=8)
         ax.set_ylabel("deg", fontsize=8)
         ax.grid(True, alpha=0.3)
         if j == 0:
