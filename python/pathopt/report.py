@@ -243,10 +243,14 @@ def _load_robot(summary: Dict[str, Any], base: Path) -> _core.Robot:
     from pathopt.robot_file import robot as load_robot
     spec = summary.get("robot_spec")
     if spec:
-        p = Path(spec)
+        p = Path(str(spec))
         for cand in (p, base / p):
             if cand.exists():
                 return load_robot(str(cand))
+        try:
+            return load_robot(str(spec))  # a preset name
+        except (ValueError, OSError):
+            pass
     return load_robot(str(summary["robot"]))
 
 
@@ -267,6 +271,10 @@ def load_results(out_dir: Union[str, os.PathLike]) -> List[SetResult]:
     sets = []
     for name in sorted(groups, key=_natural_key):
         tasks = sorted(groups[name], key=lambda t: _natural_key(t.label))
+        labels = [t.label for t in tasks]
+        for t in tasks:  # the same label twice in a set (seeds): tell them apart
+            if labels.count(t.label) > 1:
+                t.label = f"{t.label} ({t.folder.name})"
         s = SetResult(name, tasks)
         try:
             s.robot = _load_robot(tasks[0].summary, out)

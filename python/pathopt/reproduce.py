@@ -165,8 +165,8 @@ def reproduce(out_dir: Union[str, os.PathLike] = "reproduction", *, maxtime: flo
                 opts["maxtime"] = float(maxtime)
             say(f"{name}: {label} ({opts['method']})")
             run = optimize_path(arm, q, **opts)
-            run.settings.update(set=f"{name}-{SET}", label=label)
-            write_results(run, out / "results" / f"{name}-{SET}" / label)
+            write_results(run, out / "results" / f"{name}-{SET}" / label,
+                          extra={"set": f"{name}-{SET}", "label": label})
             runs[label] = run
         s = runs["lbfgs"].summary()
         facts[name] = dict(
