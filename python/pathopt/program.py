@@ -1,6 +1,6 @@
 """Robot programs in: one reader for every target format, chosen by the file's ending.
 
-- ``.csv``: the targets CSV (:func:`pathopt.read_targets`; degrees).
+- ``.csv`` (and any ending not listed here): the targets CSV (:func:`pathopt.read_targets`; degrees).
 - ``.json``: the JSON targets file below (degrees or radians, as it says).
 - ``.mod``, ``.modx``, ``.prg``, ``.sys``: an ABB RAPID module (:mod:`pathopt.rapid`; degrees).
 
@@ -195,8 +195,8 @@ def read_json_targets(path: Union[str, os.PathLike], robot: Optional[Robot] = No
 
 
 def read_program(path: Union[str, os.PathLike], robot: Optional[Robot] = None, **options) -> Targets:
-    """Read the targets of a robot program, by the file's ending: ``.csv`` (targets CSV, degrees),
-    ``.json`` (JSON targets, ``"unit"`` says), ``.mod``/``.modx``/``.prg``/``.sys`` (ABB RAPID
+    """Read the targets of a robot program, by the file's ending: ``.csv`` or any other ending not
+    listed here (targets CSV, degrees), ``.json`` (JSON targets, ``"unit"`` says), ``.mod``/``.modx``/``.prg``/``.sys`` (ABB RAPID
     module, degrees; ``options``: ``proc=``, ``external_axes=`` of :func:`pathopt.rapid.read_rapid`).
 
     Returns :class:`pathopt.Targets` with the joint angles in RADIANS in ``.q`` and each target's
@@ -209,9 +209,6 @@ def read_program(path: Union[str, os.PathLike], robot: Optional[Robot] = None, *
         return read_rapid(name, robot, **options)
     if options:
         raise InputError(f"options {', '.join(sorted(options))} apply to RAPID modules only", path=name)
-    if suffix == ".csv":
-        return read_targets(name, robot)
     if suffix == ".json":
         return read_json_targets(name, robot)
-    raise InputError(f"unknown program format '{suffix or name}': expected one of {', '.join(PROGRAM_SUFFIXES)}",
-                     path=name)
+    return read_targets(name, robot)  # .csv, and any other ending, as before read_program existed
