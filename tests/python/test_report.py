@@ -1,0 +1,247 @@
+"""pathopt.report (tables, figures, report.md from a results folder) and `pathopt reproduce`."""
+from __future__ import annotations
+
+import csv
+import json
+import math
+import shutil
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import pathopt
+from pathopt.optimize import optimize_path, write_results
+from pathopt.report import BOUND, convergence_table, load_results, write_report
+
+SETS = {"setA": slice(0, 4), "setB": slice(4, 8)}
+METHODS = {"anneal": dict(method="anneal", iterations=5, seed=1),
+           "lbfgs": dict(method="nlopt:LD_LBFGS", maxeval=30, coarse_density=0)}
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+def read_table(path: Path):
+    with open(path, newline="", encoding="utf-8") as f:
+        rows = list(csv.reader(f))
+    return rows[0], rows[1:]
+
+
+def num(cell: str) -> float:
+    return float(cell) if cell != "" else math.nan
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory):
+    """2 sets x 2 methods on irb140-paper (z = 3, density 8, tiny budgets) in the layout of
+    `pathopt run`, and the report written over them."""
+    out = tmp_path_factory.mktemp("report")
+    arm = pathopt.robot("irb140-paper")
+    q = np.asarray(pathopt.default_targets())
+    for set_name, rows in SETS.items():
+        for label, opts in METHODS.items():
+            run = optimize_path(arm, q[rows], nodes=3, density=8, **opts)
+            write_results(run, out / "results" / set_name / label, extra={"set": set_name, "label": label})
+    report = write_report(out)
+    return out, report
+
+
+def summaries(out: Path):
+    return {(s, m): json.loads((out / "results" / s / m / "summary.json").read_text())
+            for s in SETS for m in METHODS}
+
+
+def test_report_and_tables_exist(results):
+    out, report = results
+    assert report == out / "report.md" and report.is_file()
+    names = {p.name for p in (out / "tables").glob("*.csv")}
+    for s in SETS:
+        assert {f"segments_{s}.csv", f"set_{s}.csv", f"joints_{s}.csv"} <= names
+        for m in METHODS:
+            assert {f"history_{s}_{m}.csv", f"beats_cubic_{s}_{m}.csv"} <= names
+    assert {"sets.csv", "totals.csv"} <= names
+    assert not list(out.rglob(".*.tmp")), "a temporary file was left behind"
+    text = report.read_text()
+    for s in SETS:
+        assert f"## {s}" in text
+        assert f"figures/paths3d_{s}.png" in text
+
+
+def test_segment_table_rows_columns_and_sums(results):
+    out, _ = results
+    S = summaries(out)
+    for s in SETS:
+        header, rows = read_table(out / "tables" / f"segments_{s}.csv")
+        n = len(S[s, "anneal"]["segments"])
+        assert n == 3
+        assert header == ["path", "1->2", "2->3", "3->4", "total"]
+        assert [r[0] for r in rows] == [BOUND, "linear", "cubic", "quintic", *METHODS]
+        for r in rows:
+            seg = [num(c) for c in r[1:1 + n]]
+            assert sum(seg) == pytest.approx(num(r[-1]), rel=1e-12)
+        by = {r[0]: r for r in rows}
+        for m in METHODS:
+            assert num(by[m][-1]) == pytest.approx(S[s, m]["length_m"], rel=1e-14)
+            assert [num(c) for c in by[m][1:1 + n]] == pytest.approx(S[s, m]["segments"], rel=1e-14)
+        for kind in ("linear", "cubic", "quintic"):
+            assert num(by[kind][-1]) == pytest.approx(S[s, "anneal"]["baselines"][kind]["total_m"], rel=1e-14)
+        assert num(by[BOUND][-1]) == pytest.approx(S[s, "anneal"]["straight_line_bound_m"], rel=1e-12)
+        # the bound is below every path, segment by segment
+        for r in rows[1:]:
+            assert all(num(b) <= num(c) + 1e-12 for b, c in zip(by[BOUND][1:], r[1:]))
+
+
+def test_set_table_differences_to_the_baselines(results):
+    out, _ = results
+    S = summaries(out)
+    header, rows = read_table(out / "tables" / "sets.csv")
+    col = {h: i for i, h in enumerate(header)}
+    assert len(rows) == len(SETS) * (3 + len(METHODS))
+    for r in rows:
+        s, path = r[col["set"]], r[col["path"]]
+        first = S[s, "anneal"]
+        cubic, quintic = first["cubic"], first["quintic"]
+        L = S[s, path]["length_m"] if path in METHODS else first["baselines"][path]["total_m"]
+        assert num(r[col["length_m"]]) == pytest.approx(L, rel=1e-14)
+        assert num(r[col["vs_cubic_m"]]) == pytest.approx(L - cubic, abs=1e-12)
+        assert num(r[col["vs_cubic_pct"]]) == pytest.approx(100.0 * (L - cubic) / cubic, rel=1e-9, abs=1e-12)
+        assert num(r[col["vs_quintic_pct"]]) == pytest.approx(100.0 * (L - quintic) / quintic, rel=1e-9, abs=1e-12)
+        if path in METHODS:
+            assert num(r[col["seconds"]]) == pytest.approx(S[s, path]["seconds"])
+            assert int(r[col["evaluations"]]) == S[s, path]["evaluations"]
+            assert num(r[col["max_limit_violation_deg"]]) == pytest.approx(S[s, path]["max_limit_violation_deg"])
+        else:
+            assert r[col["seconds"]] == ""
+    # one set's own table is its slice of sets.csv
+    h1, r1 = read_table(out / "tables" / "set_setA.csv")
+    assert h1 == header and r1 == [r for r in rows if r[0] == "setA"]
+
+
+def test_totals_table_sum_mean_geometric_mean(results):
+    out, _ = results
+    S = summaries(out)
+    header, rows = read_table(out / "tables" / "totals.csv")
+    col = {h: i for i, h in enumerate(header)}
+    by = {r[0]: r for r in rows}
+    assert set(by) == {"linear", "cubic", "quintic", *METHODS}
+    cub = np.array([S[s, "anneal"]["cubic"] for s in SETS])
+    for m in METHODS:
+        L = np.array([S[s, m]["length_m"] for s in SETS])
+        r = by[m]
+        assert int(r[col["sets"]]) == 2
+        assert num(r[col["total_m"]]) == pytest.approx(L.sum(), rel=1e-12)
+        assert num(r[col["mean_m"]]) == pytest.approx(L.mean(), rel=1e-12)
+        assert num(r[col["geomean_m"]]) == pytest.approx(math.sqrt(L[0] * L[1]), rel=1e-12)
+        assert num(r[col["total_seconds"]]) == pytest.approx(sum(S[s, m]["seconds"] for s in SETS))
+        assert num(r[col["total_vs_cubic_pct"]]) == pytest.approx(100 * (L.sum() - cub.sum()) / cub.sum(), rel=1e-9)
+        assert num(r[col["geomean_ratio_to_cubic"]]) == pytest.approx(math.sqrt((L[0] / cub[0]) * (L[1] / cub[1])),
+                                                                      rel=1e-12)
+    assert num(by["cubic"][col["total_vs_cubic_pct"]]) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_history_and_beats_cubic_tables(results):
+    out, _ = results
+    for s in SETS:
+        for m in METHODS:
+            folder = out / "results" / s / m
+            hh, hist = read_table(folder / "history.csv")
+            header, rows = read_table(out / "tables" / f"history_{s}_{m}.csv")
+            assert header == ["evaluation", "iteration", "delta_deg", "J", "length_m", "creg_R", "accepted",
+                              "shorter_than_cubic"]
+            assert len(rows) == len(hist) > 0
+            creg = json.loads((folder / "summary.json").read_text())["creg"]
+            for r, h in zip(rows, hist):
+                assert num(r[3]) == float(h[2]) and num(r[4]) == float(h[3])
+                assert num(r[5]) == pytest.approx(creg * float(h[4]), rel=1e-14)
+            bh, beats = read_table(out / "tables" / f"beats_cubic_{s}_{m}.csv")
+            assert [int(b[0]) for b in beats] == [k for k, h in enumerate(hist) if h[6] == "1"]
+    # annealing, 5 iterations: iteration 0..5
+    _, rows = read_table(out / "tables" / "history_setA_anneal.csv")
+    assert [int(r[1]) for r in rows] == list(range(6))
+
+
+def test_joint_travel_from_the_samples(results):
+    out, _ = results
+    arm = pathopt.robot("irb140-paper")
+    q = np.asarray(pathopt.default_targets())
+    for s, sl in SETS.items():
+        header, rows = read_table(out / "tables" / f"joints_{s}.csv")
+        assert header[0] == "path" and header[-2:] == ["travel_total_deg", "max_limit_violation_deg"]
+        assert len(header) == 1 + 6 + 2
+        by = {r[0]: r for r in rows}
+        for m in METHODS:
+            smp = np.loadtxt(out / "results" / s / m / "samples.csv", delimiter=",", skiprows=1)
+            expect = np.zeros(6)
+            for seg in np.unique(smp[:, 0]):
+                Q = smp[smp[:, 0] == seg, 2:]
+                expect += np.abs(np.diff(Q, axis=0)).sum(axis=0)
+            assert [num(c) for c in by[m][1:7]] == pytest.approx(expect.tolist(), rel=1e-9)
+            assert num(by[m][7]) == pytest.approx(expect.sum(), rel=1e-9)
+        for kind in ("linear", "cubic", "quintic"):
+            ref = pathopt.tool_path_length(arm, q[sl], kind, 8)
+            assert [num(c) for c in by[kind][1:7]] == pytest.approx(ref.joint_travel_deg.tolist(), rel=1e-6)
+            assert num(by[kind][8]) == pytest.approx(ref.max_limit_violation_deg, abs=1e-9)
+
+
+def test_figures_are_png_and_svg(results):
+    out, _ = results
+    for s in SETS:
+        for kind in ("paths3d", "convergence", "segments", "joints"):
+            png = out / "figures" / f"{kind}_{s}.png"
+            svg = out / "figures" / f"{kind}_{s}.svg"
+            assert png.read_bytes()[:8] == PNG_MAGIC, png
+            root = ET.parse(svg).getroot()
+            assert root.tag.endswith("svg"), svg
+
+
+def test_folder_names_when_summary_has_no_set_or_label(results, tmp_path):
+    out, _ = results
+    src = out / "results" / "setA" / "anneal"
+    dst = tmp_path / "results" / "folder-set" / "folder-label"
+    shutil.copytree(src, dst)
+    s = json.loads((dst / "summary.json").read_text())
+    del s["set"], s["label"]
+    (dst / "summary.json").write_text(json.dumps(s))
+    sets = load_results(tmp_path)
+    assert [x.name for x in sets] == ["folder-set"] and [t.label for t in sets[0].tasks] == ["folder-label"]
+    write_report(tmp_path, figures=False)
+    assert (tmp_path / "tables" / "segments_folder-set.csv").is_file()
+    assert "folder-label" in (tmp_path / "report.md").read_text()
+
+
+def test_empty_results_folder(tmp_path):
+    report = write_report(tmp_path)
+    assert "No results found" in report.read_text()
+
+
+def test_convergence_table_is_table4(reference):
+    paper = json.loads(reference("paper_tables.json").read_text())["table4_convergence"]
+    tab = convergence_table(pathopt.robot("irb140-paper"), pathopt.default_targets().q)
+    assert tab.header == ["density", "cubic_m", "quintic_m", "linear_m", "optimized_paper_m"]
+    assert [r[0] for r in tab.rows] == [80, 160, 320, 640]
+    for d, cubic, quintic, linear, opt in tab.rows:
+        assert cubic == pytest.approx(paper["cubic"][str(d)], abs=2e-7)
+        assert quintic == pytest.approx(paper["quintic"][str(d)], abs=2e-7)
+        assert opt == pytest.approx(paper["optimized"][str(d)], abs=2e-7)
+        assert linear < cubic
+
+
+def test_reproduce_command(run_cli, tmp_path):
+    proc = run_cli("reproduce", "--out", tmp_path / "repro")
+    assert proc.returncode == 0, proc.stderr
+    out = tmp_path / "repro"
+    text = (out / "report.md").read_text()
+    assert str(out / "report.md") in proc.stdout
+    # the paper's Table 4 cubic at density 320 and its Table 8 row 0 (delta 5, J, L, Creg*R)
+    for figure in ("11.12497264", "10.55111891", "10.55109209", "2.68e-05"):
+        assert figure in text, figure
+    assert "| delta [deg] | 5 |" in text
+    for robot in ("irb140-paper", "irb140"):
+        for label in ("anneal", "lbfgs"):
+            s = json.loads((out / "results" / f"{robot}-set1" / label / "summary.json").read_text())
+            assert s["robot"] == robot and s["set"] == f"{robot}-set1" and s["label"] == label
+            assert s["within_limits"]
+        assert (out / "figures" / f"paths3d_{robot}-set1.png").read_bytes()[:8] == PNG_MAGIC
+    anneal = json.loads((out / "results" / "irb140-paper-set1" / "anneal" / "summary.json").read_text())
+    assert anneal["length_m"] == pytest.approx(10.55109201, abs=1e-7)  # = linear joint interpolation
+    assert "What the reproduction found" in text
