@@ -93,11 +93,9 @@ def _tokenize(text: str, path: str) -> List[_Tok]:
     out: List[_Tok] = []
     line = 1
     skipping = False  # between %%% header markers of old .prg files
-    pos = 0
-    lines = text.split("\n")
     # Drop the %%% ... %%% header blocks line-wise first (they are not RAPID).
     kept = []
-    for raw in lines:
+    for raw in text.split("\n"):
         if raw.strip() == "%%%":
             skipping = not skipping
             kept.append("")
@@ -114,7 +112,6 @@ def _tokenize(text: str, path: str) -> List[_Tok]:
             raise InputError("unterminated string", path=path, line=line)
         else:
             out.append(_Tok(kind, m.group(), line))
-        pos = m.end()
     out.append(_Tok("end", "end of file", line))
     return out
 
@@ -435,9 +432,9 @@ def parse_rapid(text: str, path: str = "<rapid>", robot: Optional[Robot] = None,
             raise InputError(f"PROC {chosen[0]} has no MoveAbsJ instruction", path=path, line=chosen[1],
                              field=chosen[0])
     else:
-        chosen = next((e for e in procs if e[2]), None)
+        chosen = next((e for e in procs if e[0] and e[2]), None)  # PROCs only, not FUNC/TRAP
         if chosen is None:
-            cartesian = next((e for e in procs if e[3]), None)
+            cartesian = next((e for e in procs if e[0] and e[3]), None)
             if cartesian is not None:
                 chosen = cartesian
     if chosen is not None and chosen[3]:

@@ -304,3 +304,26 @@ def test_cli_length_and_optimize_read_rapid_and_json(run_cli, tmp_path):
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert proc.stderr.splitlines() == [proc.stderr.strip()]
     assert proc.stderr.startswith(f"pathopt: error: {bad}:3: MoveL: ") and "Cartesian robtargets" in proc.stderr
+
+
+def test_trap_and_func_bodies_are_not_the_program(tmp_path):
+    text = f"""MODULE M
+  CONST jointtarget a := [[1,0,0,0,0,0],{EXT}];
+  CONST jointtarget b := [[2,0,0,0,0,0],{EXT}];
+  TRAP on_stop
+    MoveAbsJ b, v100, fine, tool0;
+  ENDTRAP
+  FUNC num twice(num x)
+    RETURN 2 * x;
+  ENDFUNC
+  PROC main()
+    TPWrite "go! now";
+    MoveAbsJ a, v100, fine, tool0;
+    MoveAbsJ b, v100, fine, tool0;
+    MoveAbsJ a, v100, fine, tool0;
+  ENDPROC
+ENDMODULE
+"""
+    p = parse_rapid(text)
+    assert p.proc == "main" and p.target_names == ("a", "b", "a")
+    np.testing.assert_allclose(p.targets.degrees[:, 0], [1, 2, 1], atol=1e-12)
