@@ -70,15 +70,13 @@ def _replace_dir(tmp: Path, final: Path) -> None:
 def run_task(task: Task, results_dir: str, events: Any = None, stop: Any = None) -> Dict[str, Any]:
     """Run one task and write its result folder under ``results_dir``; returns
     ``{"status": "done", "summary": {...}}`` or ``{"status": "interrupted"}`` (``stop`` was set:
-    nothing is written). ``events`` (a queue or None) receives ``("start", key, pid)`` and
+    nothing is written). ``events`` (a queue or None) receives
     ``("progress", key, evaluations, best J, its length [m])``."""
     import numpy as np
 
     from pathopt.optimize import optimize_path, write_results
     from pathopt.robot_file import robot as load_robot
 
-    if events is not None:
-        events.put(("start", task.key, os.getpid()))
     arm = load_robot(task.robot_spec)
     last = [0.0]
     stopped = [False]
@@ -114,6 +112,8 @@ def run_task(task: Task, results_dir: str, events: Any = None, stop: Any = None)
 def _worker(fn: Callable[..., Dict[str, Any]], task: Task, results_dir: str, events: Any,
             stop: Any) -> Dict[str, Any]:
     try:
+        if events is not None:
+            events.put(("start", task.key, os.getpid()))
         return fn(task, results_dir, events, stop)
     except Exception as e:  # the task failed; the worker lives on
         detail = " ".join(str(e).split()) or type(e).__name__
@@ -263,6 +263,8 @@ def _run_pool(tasks: Sequence[Task], workers: int, ctx, fn, results_dir: str, ev
     left = [t for t in tasks if t.key not in finished]
     in_flight = [t for t in left if t.key in started]
     not_started = [t for t in left if t.key not in started]
+    if not in_flight:  # no start message came: every task left is a suspect
+        in_flight, not_started = not_started, []
     return in_flight, not_started
 
 

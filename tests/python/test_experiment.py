@@ -1,0 +1,337 @@
+"""Experiment files and `pathopt run`: schema errors with file:line:key, multi-set CSVs, tasks in
+worker processes (same numbers whatever the worker count), --resume, Ctrl-C, a dying worker."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+import pathopt
+from pathopt.experiment import load_experiment, parse_experiment_yaml, read_target_sets
+from pathopt.runner import SUMMARY_COLUMNS, run_experiment, run_task, write_summary_csv
+
+SET1 = pathopt.default_targets().degrees
+
+
+def _rows(q, start=0):
+    return "\n".join(",".join(repr(float(v)) for v in row) for row in q[start:])
+
+
+def _multi_set_csv(path: Path) -> Path:
+    """Two sets: 'a' is set 1's first four targets, 'b' its last four (degrees)."""
+    lines = ["# two sets", "set,q1,q2,q3,q4,q5,q6"]
+    lines += ["a," + ",".join(repr(float(v)) for v in row) for row in SET1[:4]]
+    lines += ["", "# the second set"]
+    lines += ["b," + ",".join(repr(float(v)) for v in row) for row in SET1[6:]]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+TINY = """\
+robot: irb140
+targets: sets.csv
+methods:
+  - {name: sa, method: anneal, nodes: 3, density: 8, iterations: 15, temperature: 0.05}
+  - {name: lbfgs, method: "nlopt:LD_LBFGS", nodes: 3, density: 8, maxeval: 40, coarse_density: 4}
+seeds: [1]
+output: out
+"""
+
+
+@pytest.fixture
+def tiny(tmp_path):
+    _multi_set_csv(tmp_path / "sets.csv")
+    exp = tmp_path / "tiny.yaml"
+    exp.write_text(TINY)
+    return exp
+
+
+def _error(tmp_path, text, name="exp.yaml"):
+    path = tmp_path / name
+    path.write_text(text)
+    with pytest.raises(pathopt.InputError) as e:
+        load_experiment(path)
+    return e.value
+
+
+# --------------------------------------------------------------------------------------------
+# schema errors name the file, the line and the key
+
+def test_unknown_key_names_file_line_and_key_path(tmp_path, tiny):
+    e = _error(tmp_path, TINY.replace("nodes: 3, density: 8, maxeval", "nodes: 3, densty: 8, maxeval"))
+    assert e.path == str(tmp_path / "exp.yaml") and e.line == 5
+    assert e.field == "methods[1].densty"
+    assert str(e).startswith(f"{tmp_path / 'exp.yaml'}:5: methods[1].densty: unknown key")
+
+
+def test_unknown_top_level_key(tmp_path, tiny):
+    e = _error(tmp_path, TINY + "workers: 3\n")
+    assert (e.line, e.field, e.reason) == (8, "workers", "unknown key")
+
+
+def test_wrong_type_names_the_element(tmp_path, tiny):
+    e = _error(tmp_path, TINY.replace("seeds: [1]", "seeds:\n  - 1\n  - two"))
+    assert (e.line, e.field) == (8, "seeds[1]")
+    assert "valid integer" in e.reason and "'two'" in e.reason
+
+
+def test_option_below_its_bound(tmp_path, tiny):
+    e = _error(tmp_path, TINY.replace("nodes: 3, density: 8, iterations", "nodes: 0, density: 8, iterations"))
+    assert (e.line, e.field) == (4, "methods[0].nodes")
+    assert "greater than or equal to 1" in e.reason
+
+
+def test_unknown_method_and_algorithm(tmp_path, tiny):
+    e = _error(tmp_path, TINY.replace('"nlopt:LD_LBFGS"', '"nlopt:LD_LBFGZ"'))
+    assert (e.line, e.field) == (5, "methods[1].method")
+    assert "unknown NLopt algorithm 'LD_LBFGZ'" in e.reason and "LD_LBFGS" in e.reason
+    e = _error(tmp_path, TINY.replace("method: anneal", "method: annealing"))
+    assert (e.line, e.field) == (4, "methods[0].method") and "unknown method 'annealing'" in e.reason
+
+
+def test_repeated_method_name(tmp_path, tiny):
+    e = _error(tmp_path, TINY.replace("name: lbfgs", "name: sa"))
+    assert e.field == "methods" and "sa" in e.reason
+
+
+def test_method_name_must_be_a_folder_name(tmp_path, tiny):
+    e = _error(tmp_path, TINY.replace("name: lbfgs", "name: ../x"))
+    assert (e.line, e.field) == (5, "methods[1].name") and "label" in e.reason
+
+
+def test_missing_targets_file_names_the_experiment_line(tmp_path, tiny):
+    e = _error(tmp_path, TINY.replace("targets: sets.csv", "targets:\n  - sets.csv\n  - nowhere.csv"))
+    assert (e.path, e.line, e.field) == (str(tmp_path / "exp.yaml"), 4, "targets[1]")
+    assert "nowhere.csv" in e.reason and "does not exist" in e.reason
+
+
+def test_missing_methods_and_unknown_robot(tmp_path, tiny):
+    e = _error(tmp_path, "robot: irb140\ntargets: sets.csv\n")
+    assert e.field == "methods" and "required" in e.reason
+    e = _error(tmp_path, TINY.replace("robot: irb140", "robot: irb999"))
+    assert (e.line, e.field) == (1, "robot") and "unknown robot 'irb999'" in e.reason
+
+
+def test_numbers_written_1e_minus_6_are_floats(tmp_path):
+    spec, _ = parse_experiment_yaml("targets: x.csv\nmethods:\n  - {name: a, method: anneal, creg: 1e-6}\n")
+    assert spec.methods[0].creg == 1e-6
+
+
+def test_relative_paths_are_resolved_against_the_experiment_file(tmp_path, tiny):
+    exp = load_experiment(tiny)
+    assert exp.output == tmp_path / "out"
+    assert [s.id for s in exp.sets] == ["a", "b"]
+    assert len(exp.tasks) == 4 and {t.folder for t in exp.tasks} == {"a/sa", "a/lbfgs", "b/sa", "b/lbfgs"}
+
+
+def test_seed_suffix_when_several_seeds(tmp_path, tiny):
+    tiny.write_text(TINY.replace("seeds: [1]", "seeds: [1, 7]"))
+    exp = load_experiment(tiny)
+    assert len(exp.tasks) == 8
+    assert "a/sa-seed7" in {t.folder for t in exp.tasks}
+    assert {dict(t.options)["seed"] for t in exp.tasks} == {1, 7}
+
+
+# --------------------------------------------------------------------------------------------
+# multi-set CSV
+
+def test_multi_set_csv_keeps_each_set_and_its_file_lines(tmp_path):
+    sets = read_target_sets(_multi_set_csv(tmp_path / "sets.csv"))
+    assert [s.id for s in sets] == ["a", "b"]
+    assert sets[0].targets.degrees == pytest.approx(SET1[:4], abs=1e-12)
+    assert sets[1].targets.degrees == pytest.approx(SET1[6:], abs=1e-12)
+    assert sets[0].targets.lines == (3, 4, 5, 6)
+    assert sets[1].targets.lines == (9, 10, 11, 12)
+
+
+def test_multi_set_csv_error_names_the_original_line(tmp_path):
+    path = _multi_set_csv(tmp_path / "sets.csv")
+    text = path.read_text().splitlines()
+    text[9] = text[9].replace(text[9].split(",")[3], "abc")  # line 10: set b, q3
+    path.write_text("\n".join(text) + "\n")
+    with pytest.raises(pathopt.InputError) as e:
+        read_target_sets(path)
+    assert (e.value.line, e.value.field) == (10, "set b, q3") and "abc" in e.value.reason
+
+
+def test_multi_set_csv_rejects_a_split_set_and_a_one_target_set(tmp_path):
+    path = tmp_path / "s.csv"
+    path.write_text("set,q1,q2\na,0,0\na,1,1\nb,2,2\nb,3,3\na,4,4\n")
+    with pytest.raises(pathopt.InputError) as e:
+        read_target_sets(path)
+    assert e.value.line == 6 and "appears again" in e.value.reason
+    path.write_text("set,q1,q2\na,0,0\na,1,1\nb,2,2\n")
+    with pytest.raises(pathopt.InputError) as e:
+        read_target_sets(path)
+    assert e.value.line == 4 and "at least two" in e.value.reason
+    path.write_text("set,q1,q2\na,0,0,5\n")
+    with pytest.raises(pathopt.InputError) as e:
+        read_target_sets(path)
+    assert (e.value.line, e.value.field) == (2, "row") and "4 fields" in e.value.reason
+
+
+def test_single_set_file_is_one_set_named_by_its_stem(tmp_path, reference):
+    sets = read_target_sets(reference("irb140_set1_targets.csv"))
+    assert [s.id for s in sets] == ["irb140_set1_targets"]
+    assert sets[0].targets.degrees == pytest.approx(SET1, abs=1e-12)
+
+
+def test_shipped_examples_load(reference):
+    root = Path(__file__).resolve().parents[2] / "examples"
+    paper = load_experiment(root / "paper_case_study.yaml")
+    assert paper.robot.name == "irb140-paper" and len(paper.tasks) == 1
+    opts = dict(paper.tasks[0].options)
+    assert (opts["method"], opts["nodes"], opts["density"], opts["creg"], opts["iterations"], opts["delta0_deg"],
+            opts["delta_min_deg"]) == ("anneal", 20, 320, 1e-6, 100, 5, 0.1)
+    assert paper.sets[0].targets.degrees == pytest.approx(read_target_sets(reference("irb140_set1_targets.csv"))[0]
+                                                          .targets.degrees, abs=0)
+    cmp = load_experiment(root / "compare_optimisers.yaml")
+    assert [dict(t.options)["method"] for t in cmp.tasks] == ["anneal", "nlopt:LD_LBFGS", "nlopt:LD_SLSQP",
+                                                             "nlopt:LN_BOBYQA"]
+
+
+# --------------------------------------------------------------------------------------------
+# pathopt run
+
+_VOLATILE = {"seconds", "robot_spec", "message"}
+
+
+def _numbers(out: Path):
+    res = {}
+    for p in sorted((out / "results").glob("*/*/summary.json")):
+        s = json.loads(p.read_text())
+        res[str(p.relative_to(out))] = {k: v for k, v in s.items() if k not in _VOLATILE}
+    return res
+
+
+def test_run_same_numbers_with_one_and_two_workers(tmp_path, tiny, run_cli):
+    r1 = run_cli("run", tiny, "--workers", "1", "--out", tmp_path / "w1")
+    assert r1.returncode == 0, r1.stderr
+    r2 = run_cli("run", tiny, "--workers", "2", "--out", tmp_path / "w2")
+    assert r2.returncode == 0, r2.stderr
+    a, b = _numbers(tmp_path / "w1"), _numbers(tmp_path / "w2")
+    assert len(a) == 4 and a.keys() == b.keys()
+    assert a == b
+    s = a["results/a/sa/summary.json"]
+    assert (s["set"], s["method_label"], s["seed"], s["method"], s["nodes"]) == ("a", "sa", 1, "anneal", 3)
+    assert s["task"] == "a/sa" and len(s["task_fingerprint"]) == 64
+    assert "4 run, 0 skipped" in r1.stdout
+    for out in ("w1", "w2"):
+        leftovers = [p.name for p in (tmp_path / out / "results").glob("*/.*")]
+        assert leftovers == []
+        assert (tmp_path / out / "results" / "b" / "lbfgs" / "history.csv").is_file()
+
+
+def test_resume_reruns_only_the_missing_task(tmp_path, tiny, run_cli):
+    out = tmp_path / "out"
+    assert run_cli("run", tiny, "--workers", "2").returncode == 0  # output: from the file
+    before = {p: p.stat().st_mtime_ns for p in (out / "results").glob("*/*/summary.json")}
+    assert len(before) == 4
+    import shutil
+    shutil.rmtree(out / "results" / "b" / "sa")
+    time.sleep(0.05)
+    r = run_cli("run", tiny, "--workers", "2", "--resume")
+    assert r.returncode == 0, r.stderr
+    assert "1 run, 3 skipped" in r.stdout
+    after = {p: p.stat().st_mtime_ns for p in (out / "results").glob("*/*/summary.json")}
+    assert after.keys() == before.keys()
+    changed = [str(p.relative_to(out)) for p in after if after[p] != before[p]]
+    assert changed == ["results/b/sa/summary.json"]
+
+
+def test_resume_reruns_a_task_whose_settings_changed(tmp_path, tiny, run_cli):
+    assert run_cli("run", tiny, "--workers", "2").returncode == 0
+    tiny.write_text(TINY.replace("iterations: 15", "iterations: 16"))
+    r = run_cli("run", tiny, "--workers", "2", "--resume")
+    assert r.returncode == 0, r.stderr
+    assert "2 run, 2 skipped" in r.stdout
+    assert json.loads((tiny.parent / "out" / "results" / "a" / "sa" / "summary.json").read_text())["iterations"] == 16
+
+
+def test_bad_experiment_file_exits_2_with_one_line(tmp_path, tiny, run_cli):
+    tiny.write_text(TINY.replace('"nlopt:LD_LBFGS"', '"nlopt:NOPE"'))
+    r = run_cli("run", tiny)
+    assert r.returncode == 2
+    assert "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert f"pathopt: error: {tiny}:5: methods[1].method: unknown NLopt algorithm 'NOPE'" in r.stderr
+    assert not (tmp_path / "out").exists()
+    tiny.write_text("robot: [irb140\n")
+    r = run_cli("run", tiny)
+    assert r.returncode == 2 and "malformed YAML" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    r = run_cli("run", tmp_path / "missing.yaml")
+    assert r.returncode == 2 and "missing.yaml" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_bad_targets_inside_the_csv_name_the_csv_line(tmp_path, tiny, run_cli):
+    path = tmp_path / "sets.csv"
+    text = path.read_text().splitlines()
+    cells = text[8].split(",")
+    cells[1] = "900"  # q1 of line 9 outside the limits
+    text[8] = ",".join(cells)
+    path.write_text("\n".join(text) + "\n")
+    r = run_cli("run", tiny)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert f"{path}:9: q1: 900 deg is outside the joint limits" in r.stderr
+
+
+def test_ctrl_c_keeps_finished_task_folders_and_exits_130(tmp_path, run_cli):
+    _multi_set_csv(tmp_path / "sets.csv")
+    exp = tmp_path / "long.yaml"
+    exp.write_text("targets: sets.csv\nmethods:\n"
+                   "  - {name: quick, method: anneal, nodes: 3, density: 8, iterations: 5}\n"
+                   "  - {name: slow, method: \"nlopt:LN_SBPLX\", maxtime: 120}\noutput: out\n")
+    proc = subprocess.Popen([sys.executable, "-m", "pathopt", "run", str(exp), "--workers", "1"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
+    quick = tmp_path / "out" / "results" / "a" / "quick" / "summary.json"
+    deadline = time.monotonic() + 60
+    while not quick.exists() and time.monotonic() < deadline:
+        time.sleep(0.1)
+    time.sleep(1.0)  # well into the slow task
+    t0 = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130, stderr
+    assert time.monotonic() - t0 < 20
+    assert "Traceback" not in stderr
+    assert quick.is_file()
+    assert not (tmp_path / "out" / "results" / "a" / "slow").exists()
+    assert [p.name for p in (tmp_path / "out" / "results" / "a").iterdir()] == ["quick"]  # no temp folder left
+    assert "1 run, 0 skipped (complete), 0 failed, 3 not run" in stdout
+
+
+def _dies_on_b_lbfgs(task, results_dir, events=None, stop=None):
+    """A task function whose worker process dies (no exception, no cleanup) on task b/lbfgs."""
+    if task.folder == "b/lbfgs":
+        os._exit(3)
+    return run_task(task, results_dir, events, stop)
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_dying_worker_costs_only_its_task(tmp_path, tiny, workers):
+    exp = load_experiment(tiny)
+    out = tmp_path / f"crash{workers}"
+    report = run_experiment(exp, out, workers=workers, task_fn=_dies_on_b_lbfgs, show_bar=False)
+    assert list(report.failed) == ["b/lbfgs"] and "died" in report.failed["b/lbfgs"]
+    assert sorted(report.done) == ["a/lbfgs", "a/sa", "b/sa"]
+    assert report.exit_code == 1
+    assert sorted(str(p.parent.relative_to(out / "results")) for p in (out / "results").glob("*/*/summary.json")) \
+        == ["a/lbfgs", "a/sa", "b/sa"]
+
+
+def test_summary_csv_has_one_row_per_complete_task(tmp_path, tiny):
+    exp = load_experiment(tiny)
+    out = tmp_path / "o"
+    report = run_experiment(exp, out, workers=1, show_bar=False)
+    assert report.exit_code == 0
+    import csv
+    rows = list(csv.DictReader(open(write_summary_csv(exp, out))))
+    assert tuple(rows[0].keys()) == SUMMARY_COLUMNS
+    assert [(r["set"], r["method"], r["seed"]) for r in rows] == [("a", "sa", "1"), ("a", "lbfgs", "1"),
+                                                                 ("b", "sa", "1"), ("b", "lbfgs", "1")]
+    s = json.loads((out / "results" / "b" / "lbfgs" / "summary.json").read_text())
+    assert float(rows[3]["length_m"]) == s["length_m"] and float(rows[3]["cubic"]) == s["cubic"]
+    assert int(rows[3]["evaluations"]) == s["evaluations"]
