@@ -7,6 +7,7 @@ Subcommands::
     pathopt bench fk [--samples N] [--repeats R] [--robot NAME] [--json]
     pathopt demo
     pathopt run EXPERIMENT.yaml [--workers N] [--resume] [--out DIR]
+    pathopt export RESULT_DIR [--format rapid|csv|json] [--out FILE] [--speed v1000 --zone z10 ...]
 
 Files and options are in degrees and the tables in metres (lengths) and degrees (joints).
 Bad input prints one line ``pathopt: error: FILE:LINE: field: message`` on stderr and exits 2;
