@@ -365,7 +365,7 @@ def _cmd_run(args) -> int:
         print(f"pathopt: interrupted: finished task folders are in {out}/results/ (--resume runs the rest)",
               file=sys.stderr)
         return 130
-    if importlib.util.find_spec("pathopt.report") is not None:
+    if not args.no_report and importlib.util.find_spec("pathopt.report") is not None:
         from pathopt.report import write_report  # another module's: present in this installation
         try:
             where = write_report(out)
@@ -392,4 +392,6 @@ def add_parser(sub) -> None:
     r.add_argument("--resume", action="store_true",
                    help="skip tasks whose result folder is complete (same settings)")
     r.add_argument("--out", default=None, help="output folder (default: the file's 'output', relative to it)")
+    r.add_argument("--no-report", action="store_true",
+                   help="write only OUT/summary.csv, not the report (tables, figures, report.md)")
     r.set_defaults(func=_cmd_run)

@@ -209,8 +209,9 @@ def _numbers(out: Path):
 
 
 def test_run_same_numbers_with_one_and_two_workers(tmp_path, tiny, run_cli):
-    r1 = run_cli("run", tiny, "--workers", "1", "--out", tmp_path / "w1")
+    r1 = run_cli("run", tiny, "--workers", "1", "--out", tmp_path / "w1", "--no-report")
     assert r1.returncode == 0, r1.stderr
+    assert (tmp_path / "w1" / "summary.csv").is_file() and not (tmp_path / "w1" / "report.md").exists()
     r2 = run_cli("run", tiny, "--workers", "2", "--out", tmp_path / "w2")
     assert r2.returncode == 0, r2.stderr
     a, b = _numbers(tmp_path / "w1"), _numbers(tmp_path / "w2")
@@ -220,6 +221,7 @@ def test_run_same_numbers_with_one_and_two_workers(tmp_path, tiny, run_cli):
     assert (s["set"], s["method_label"], s["seed"], s["method"], s["nodes"]) == ("a", "sa", 1, "anneal", 3)
     assert s["task"] == "a/sa" and len(s["task_fingerprint"]) == 64
     assert "4 run, 0 skipped" in r1.stdout
+    assert (tmp_path / "w2" / "report.md").is_file()  # pathopt.report is part of this installation
     for out in ("w1", "w2"):
         leftovers = [p.name for p in (tmp_path / out / "results").glob("*/.*")]
         assert leftovers == []
@@ -228,13 +230,13 @@ def test_run_same_numbers_with_one_and_two_workers(tmp_path, tiny, run_cli):
 
 def test_resume_reruns_only_the_missing_task(tmp_path, tiny, run_cli):
     out = tmp_path / "out"
-    assert run_cli("run", tiny, "--workers", "2").returncode == 0  # output: from the file
+    assert run_cli("run", tiny, "--workers", "2", "--no-report").returncode == 0  # output: from the file
     before = {p: p.stat().st_mtime_ns for p in (out / "results").glob("*/*/summary.json")}
     assert len(before) == 4
     import shutil
     shutil.rmtree(out / "results" / "b" / "sa")
     time.sleep(0.05)
-    r = run_cli("run", tiny, "--workers", "2", "--resume")
+    r = run_cli("run", tiny, "--workers", "2", "--resume", "--no-report")
     assert r.returncode == 0, r.stderr
     assert "1 run, 3 skipped" in r.stdout
     after = {p: p.stat().st_mtime_ns for p in (out / "results").glob("*/*/summary.json")}
@@ -244,9 +246,9 @@ def test_resume_reruns_only_the_missing_task(tmp_path, tiny, run_cli):
 
 
 def test_resume_reruns_a_task_whose_settings_changed(tmp_path, tiny, run_cli):
-    assert run_cli("run", tiny, "--workers", "2").returncode == 0
+    assert run_cli("run", tiny, "--workers", "2", "--no-report").returncode == 0
     tiny.write_text(TINY.replace("iterations: 15", "iterations: 16"))
-    r = run_cli("run", tiny, "--workers", "2", "--resume")
+    r = run_cli("run", tiny, "--workers", "2", "--resume", "--no-report")
     assert r.returncode == 0, r.stderr
     assert "2 run, 2 skipped" in r.stdout
     assert json.loads((tiny.parent / "out" / "results" / "a" / "sa" / "summary.json").read_text())["iterations"] == 16
@@ -284,7 +286,7 @@ def test_ctrl_c_keeps_finished_task_folders_and_exits_130(tmp_path, run_cli):
     exp.write_text("targets: sets.csv\nmethods:\n"
                    "  - {name: quick, method: anneal, nodes: 3, density: 8, iterations: 5}\n"
                    "  - {name: slow, method: \"nlopt:LN_SBPLX\", maxtime: 120}\noutput: out\n")
-    proc = subprocess.Popen([sys.executable, "-m", "pathopt", "run", str(exp), "--workers", "1"],
+    proc = subprocess.Popen([sys.executable, "-m", "pathopt", "run", str(exp), "--workers", "1", "--no-report"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
     quick = tmp_path / "out" / "results" / "a" / "quick" / "summary.json"
     deadline = time.monotonic() + 60
