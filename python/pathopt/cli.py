@@ -6,6 +6,7 @@ Subcommands::
                            [--allow-out-of-limits]
     pathopt bench fk [--samples N] [--repeats R] [--robot NAME] [--json]
     pathopt demo
+    pathopt reproduce [--out DIR]
     pathopt run EXPERIMENT.yaml [--workers N] [--resume] [--out DIR]
     pathopt export RESULT_DIR [--format rapid|csv|json] [--out FILE] [--speed v1000 --zone z10 ...]
 
