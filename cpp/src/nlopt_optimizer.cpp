@@ -28,10 +28,10 @@ struct Run {
     long* evaluations = nullptr;
     std::vector<HistoryEntry>* history = nullptr;
     double best_J = std::numeric_limits<double>::infinity();
-    double best_L = 0.0;
+    double best_L = 0.0, best_R = 0.0;
     Eigen::VectorXd best_x;
     bool interrupted = false;
-    double offset_J = 0.0, offset_L = 0.0;  //!< the other segments' contribution, for reporting
+    double offset_J = 0.0, offset_L = 0.0, offset_R = 0.0;  //!< the other segments' part, for reporting
 };
 
 double objective(unsigned n, const double* x, double* grad, void* data) {
@@ -50,10 +50,10 @@ double objective(unsigned n, const double* x, double* grad, void* data) {
     }
     const long it = ++*run.evaluations;
     const bool improved = ev.J < run.best_J;
-    if (improved) { run.best_J = ev.J; run.best_L = ev.length; run.best_x = xv; }
+    if (improved) { run.best_J = ev.J; run.best_L = ev.length; run.best_R = ev.regularization; run.best_x = xv; }
     if (run.history) {
         const double L = run.offset_L + ev.length;
-        run.history->push_back({it, 0.0, run.offset_J + ev.J, L, ev.regularization, improved,
+        run.history->push_back({it, 0.0, run.offset_J + ev.J, L, run.offset_R + ev.regularization, improved,
                                 run.cubic_length > 0 && L < run.cubic_length});
     }
     if (run.progress && *run.progress && !(*run.progress)(it, run.offset_J + run.best_J, run.offset_L + run.best_L)) {
@@ -159,12 +159,12 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
     const int nv = decompose ? problem.variables_per_segment() : problem.num_variables();
 
     // Per-part contributions at the start, so that history rows report whole-path figures.
-    Eigen::VectorXd partJ(parts), partL(parts);
+    Eigen::VectorXd partJ(parts), partL(parts), partR(parts);
     if (decompose) {
         Eigen::VectorXd none;
         for (int s = 0; s < parts; ++s) {
             const Evaluation ev = problem.evaluate_segment(s, x0.segment(s * nv, nv), none, false, *ws);
-            partJ[s] = ev.J; partL[s] = ev.length;
+            partJ[s] = ev.J; partL[s] = ev.length; partR[s] = ev.regularization;
         }
     }
     Status status = Status::Finished;
@@ -173,7 +173,7 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
     for (int s = 0; s < parts; ++s) {
         const long off = static_cast<long>(s) * nv;
         const Eigen::VectorXd lo = lo_all.segment(off, nv), hi = hi_all.segment(off, nv);
-        double best_J = std::numeric_limits<double>::infinity(), best_L = 0;
+        double best_J = std::numeric_limits<double>::infinity(), best_L = 0, best_R = 0;
         Eigen::VectorXd best_x = x0.segment(off, nv);
         for (int k = 0; k < starts; ++k) {
             Eigen::VectorXd start = x0.segment(off, nv);
@@ -190,6 +190,7 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
             if (decompose) {
                 run.offset_J = partJ.sum() - partJ[s];
                 run.offset_L = partL.sum() - partL[s];
+                run.offset_R = partR.sum() - partR[s];
             }
             // Time left over by parts that converged early goes to the parts after them.
             double budget = maxtime;
@@ -199,7 +200,7 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
                 budget = std::max(1e-3, (o.maxtime - used) / left);
             }
             const nlopt::result r = run_one(alg, o, run, lo, hi, start, maxeval, budget);
-            if (run.best_J < best_J) { best_J = run.best_J; best_L = run.best_L; best_x = run.best_x; }
+            if (run.best_J < best_J) { best_J = run.best_J; best_L = run.best_L; best_R = run.best_R; best_x = run.best_x; }
             if (r == nlopt::FORCED_STOP) status = Status::Interrupted;
             else if (status != Status::Interrupted) {
                 const Status st = status_of(r);
@@ -209,7 +210,7 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
             if (status == Status::Interrupted) break;
         }
         out.x.segment(off, nv) = best_x;
-        if (decompose && std::isfinite(best_J)) { partJ[s] = best_J; partL[s] = best_L; }
+        if (decompose && std::isfinite(best_J)) { partJ[s] = best_J; partL[s] = best_L; partR[s] = best_R; }
         if (status == Status::Interrupted) { message = "interrupted"; break; }
     }
     out.status = status;

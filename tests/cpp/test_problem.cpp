@@ -232,3 +232,25 @@ TEST(Optimizer, RejectsUnknownNamesAndMissingStoppingRules) {
     o.maxeval = 0;
     EXPECT_THROW(optimize(p, o), Error);
 }
+
+TEST(Nlopt, DecomposedHistoryReportsWholePathFigures) {
+    ProblemOptions po;
+    po.nodes = 3;
+    po.density = 8;
+    const Problem p(Robot::irb140_paper(), set1_targets_rad(), po);
+    OptimizerOptions o;
+    o.method = "nlopt:LD_LBFGS";
+    o.maxeval = 900;
+    const OptimizerResult r = optimize(p, o);
+    ASSERT_FALSE(r.history.empty());
+    // The first row is segment 0's start: the whole path at the initial nodes.
+    EXPECT_NEAR(r.history.front().J, r.initial.J, 1e-9);
+    EXPECT_NEAR(r.history.front().regularization, r.initial.regularization, 1e-9);
+    // The best row is the whole path at the result.
+    double bestJ = r.history.front().J, bestR = 0.0, bestL = 0.0;
+    for (const auto& h : r.history)
+        if (h.J <= bestJ) { bestJ = h.J; bestR = h.regularization; bestL = h.length; }
+    EXPECT_NEAR(bestJ, r.best.J, 1e-9);
+    EXPECT_NEAR(bestL, r.best.length, 1e-9);
+    EXPECT_NEAR(bestR, r.best.regularization, 1e-9);
+}
