@@ -193,7 +193,11 @@ def parse_robot_yaml(text: str, path: str = "<robot>") -> RobotFile:
     Raises :class:`pathopt.InputError` (``path:line: key: what``) for a YAML syntax error or the
     first validation error in file order (the message counts the others).
     """
-    loader = yaml.SafeLoader(text)
+    try:
+        # The reader rejects unprintable characters as soon as it is made: inside the try.
+        loader = yaml.SafeLoader(text)
+    except yaml.YAMLError as e:
+        raise InputError(f"malformed YAML: {e}", path=path) from None
     try:
         try:
             root = loader.get_single_node()
