@@ -428,6 +428,10 @@ def load_experiment(path: Union[str, os.PathLike]) -> Experiment:
                 raise InputError(f"set id {s.id!r} of {s.targets.path} is also a set of {clash.targets.path} "
                                  f"(set ids name result folders)", **where("targets", i))
             check_limits(robot, s.targets)
+            if "quintic" in spec.baselines and len(s.targets) < 3:
+                raise InputError(f"set {s.id!r} has {len(s.targets)} targets; the quintic baseline needs at least "
+                                 f"three (leave quintic out of 'baselines')", path=s.targets.path,
+                                 line=s.targets.lines[-1], field="targets")
             sets.append(s)
 
     robot_id = _robot_identity(robot_spec)

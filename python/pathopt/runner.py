@@ -291,6 +291,9 @@ def run_experiment(exp: Experiment, out: Path, workers: Optional[int] = None, re
         display.close()
         return report
     results.mkdir(parents=True, exist_ok=True)
+    for set_dir in {(results / t.folder).parent for t in todo}:  # leftovers of a killed run
+        for stale in list(set_dir.glob(".*.tmp-*")) + list(set_dir.glob(".*.old-*")):
+            shutil.rmtree(stale, ignore_errors=True)
     ctx = multiprocessing.get_context("spawn")
     manager = SyncManager(ctx=ctx)
     manager.start(_ignore_sigint)

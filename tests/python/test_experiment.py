@@ -121,6 +121,15 @@ def test_numbers_written_1e_minus_6_are_floats(tmp_path):
     assert spec.methods[0].creg == 1e-6
 
 
+def test_two_target_set_and_the_quintic_baseline(tmp_path):
+    (tmp_path / "two.csv").write_text("q1,q2,q3,q4,q5,q6\n0,0,0,0,0,0\n10,0,0,0,0,0\n")
+    text = "targets: two.csv\nmethods:\n  - {name: a, method: anneal}\n"
+    e = _error(tmp_path, text)
+    assert (e.path, e.line) == (str(tmp_path / "two.csv"), 3) and "quintic baseline needs at least three" in e.reason
+    (tmp_path / "exp.yaml").write_text(text + "baselines: [linear, cubic]\n")
+    assert len(load_experiment(tmp_path / "exp.yaml").tasks) == 1
+
+
 def test_relative_paths_are_resolved_against_the_experiment_file(tmp_path, tiny):
     exp = load_experiment(tiny)
     assert exp.output == tmp_path / "out"
@@ -197,7 +206,7 @@ def test_shipped_examples_load(reference):
 # --------------------------------------------------------------------------------------------
 # pathopt run
 
-_VOLATILE = {"seconds", "robot_spec", "message"}
+_VOLATILE = {"seconds"}
 
 
 def _numbers(out: Path):
@@ -217,6 +226,10 @@ def test_run_same_numbers_with_one_and_two_workers(tmp_path, tiny, run_cli):
     a, b = _numbers(tmp_path / "w1"), _numbers(tmp_path / "w2")
     assert len(a) == 4 and a.keys() == b.keys()
     assert a == b
+    for task in ("a/sa", "b/lbfgs"):
+        for name in ("stations.csv", "history.csv"):
+            assert (tmp_path / "w1" / "results" / task / name).read_bytes() == \
+                (tmp_path / "w2" / "results" / task / name).read_bytes()
     s = a["results/a/sa/summary.json"]
     assert (s["set"], s["method_label"], s["seed"], s["method"], s["nodes"]) == ("a", "sa", 1, "anneal", 3)
     assert s["task"] == "a/sa" and len(s["task_fingerprint"]) == 64
@@ -322,6 +335,20 @@ def test_a_dying_worker_costs_only_its_task(tmp_path, tiny, workers):
     assert report.exit_code == 1
     assert sorted(str(p.parent.relative_to(out / "results")) for p in (out / "results").glob("*/*/summary.json")) \
         == ["a/lbfgs", "a/sa", "b/sa"]
+
+
+def _raises_on_a_sa(task, results_dir, events=None, stop=None):
+    if task.folder == "a/sa":
+        raise RuntimeError("no luck\non two lines")
+    return run_task(task, results_dir, events, stop)
+
+
+def test_a_failing_task_is_reported_and_the_others_kept(tmp_path, tiny):
+    exp = load_experiment(tiny)
+    report = run_experiment(exp, tmp_path / "o", workers=2, task_fn=_raises_on_a_sa, show_bar=False)
+    assert report.failed == {"a/sa": "RuntimeError: no luck on two lines"}
+    assert sorted(report.done) == ["a/lbfgs", "b/lbfgs", "b/sa"] and report.exit_code == 1
+    assert not (tmp_path / "o" / "results" / "a" / "sa").exists()
 
 
 def test_summary_csv_has_one_row_per_complete_task(tmp_path, tiny):
