@@ -116,6 +116,29 @@ def test_missing_methods_and_unknown_robot(tmp_path, tiny):
     assert (e.line, e.field) == (1, "robot") and "unknown robot 'irb999'" in e.reason
 
 
+def test_robot_file_relative_to_the_experiment_and_its_errors(tmp_path, tiny):
+    import shutil
+    src = Path(pathopt.__file__).parent / "data" / "irb140.yaml"
+    (tmp_path / "arms").mkdir()
+    shutil.copy(src, tmp_path / "arms" / "arm.yaml")
+    tiny.write_text(TINY.replace("robot: irb140", "robot: arms/arm.yaml"))
+    exp = load_experiment(tiny)
+    assert exp.robot_spec == str(tmp_path / "arms" / "arm.yaml") and exp.tasks[0].robot_spec == exp.robot_spec
+    text = (tmp_path / "arms" / "arm.yaml").read_text().replace("convention: modified", "convention: sideways")
+    (tmp_path / "arms" / "arm.yaml").write_text(text)
+    with pytest.raises(pathopt.InputError) as e:
+        load_experiment(tiny)
+    assert e.value.path == str(tmp_path / "arms" / "arm.yaml") and e.value.field == "convention"
+
+
+def test_no_output_folder_is_an_input_error(tmp_path, tiny, run_cli):
+    tiny.write_text(TINY.replace("output: out\n", ""))
+    r = run_cli("run", tiny)
+    assert r.returncode == 2 and "no output folder" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    r = run_cli("run", tiny, "--workers", "0", "--out", tmp_path / "o")
+    assert r.returncode == 2 and "--workers: must be at least 1" in r.stderr
+
+
 def test_numbers_written_1e_minus_6_are_floats(tmp_path):
     spec, _ = parse_experiment_yaml("targets: x.csv\nmethods:\n  - {name: a, method: anneal, creg: 1e-6}\n")
     assert spec.methods[0].creg == 1e-6
