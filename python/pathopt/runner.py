@@ -343,6 +343,10 @@ def write_summary_csv(exp: Experiment, out: Path) -> Path:
     return atomic_write(out / "summary.csv", buf.getvalue())
 
 
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}{'' if n == 1 else 's'}"
+
+
 def _cmd_run(args) -> int:
     """The ``pathopt run`` subcommand (see :func:`add_parser`)."""
     if args.workers is not None and args.workers < 1:
@@ -355,11 +359,11 @@ def _cmd_run(args) -> int:
     else:
         raise InputError("no output folder: set 'output' in the experiment file or give --out", path=exp.path)
     print(f"{exp.path}: robot {exp.robot.name}, {len(exp.sets)} set(s) x {len(exp.spec.methods)} method(s) x "
-          f"{len(exp.spec.seeds)} seed(s) = {len(exp.tasks)} tasks -> {out}/results/", flush=True)
+          f"{len(exp.spec.seeds)} seed(s) = {_count(len(exp.tasks), 'task')} -> {out}/results/", flush=True)
     t0 = time.monotonic()
     report = run_experiment(exp, out, workers=args.workers, resume=args.resume)
     seconds = time.monotonic() - t0
-    print(f"{len(exp.tasks)} tasks: {len(report.done)} run, {len(report.skipped)} skipped (complete), "
+    print(f"{_count(len(exp.tasks), 'task')}: {len(report.done)} run, {len(report.skipped)} skipped (complete), "
           f"{len(report.failed)} failed, {len(exp.tasks) - len(report.done) - len(report.skipped) - len(report.failed)} "
           f"not run; {seconds:.1f} s")
     for key, why in report.failed.items():
