@@ -15,7 +15,12 @@ target_include_directories(pathopt PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(pathopt PUBLIC Eigen3::Eigen PkgConfig::KDL PRIVATE ${PATHOPT_NLOPT_TARGET})
 target_compile_features(pathopt PUBLIC cxx_std_17)
-target_compile_options(pathopt PRIVATE -Wall -Wextra -O3)
+target_compile_options(pathopt PRIVATE -Wall -Wextra)
+if(PATHOPT_SANITIZE)
+  target_compile_options(pathopt PRIVATE -O1)  # sanitizer builds: fast to compile, still inlined
+else()
+  target_compile_options(pathopt PRIVATE -O3)
+endif()
 # The FK kernel is vectorised by the compiler and dispatched at run time (target_clones);
 # contraction stays off so that every dispatch path gives bit-identical results.
 set_source_files_properties(src/fk_kernel.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-fno-math-errno;-fopenmp-simd")

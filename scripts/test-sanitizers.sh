@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The C++ suite under AddressSanitizer and UndefinedBehaviorSanitizer (-DPATHOPT_SANITIZE=ON),
-# built in build/asan. Any sanitizer report fails the run. Not part of scripts/test.sh yet.
+# built in build/asan. Any sanitizer report fails the run. .ci/run runs it after scripts/test.sh.
 #
 # Usage: scripts/test-sanitizers.sh
 # Environment: PYTHON (default: python); PATHOPT_JOBS build/test parallelism (default: 2).
@@ -18,9 +18,9 @@ cd "$PATHOPT_ROOT"
 "$PATHOPT_ROOT/scripts/bootstrap.sh" --deps-only
 
 log "configure and build build/asan"
-# RelWithDebInfo: optimised like the real build, with line numbers in sanitizer reports.
+# -O1 -g1: quick to compile, line numbers in sanitizer reports.
 cmake -S . -B build/asan -G Ninja -DPATHOPT_BUILD_TESTS=ON -DPATHOPT_SANITIZE=ON \
-  -DCMAKE_BUILD_TYPE=RelWithDebInfo
+  -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g1"
 cmake --build build/asan -j "$jobs"
 
 log "ctest under ASan+UBSan"

@@ -178,7 +178,11 @@ def parse_experiment_yaml(text: str, path: str = "<experiment>") -> Tuple[Experi
     :class:`pathopt.InputError` (``path:line: key: what``) for a YAML syntax error or the first
     validation error in file order (the message counts the others).
     """
-    loader = _Loader(text)
+    try:
+        # The reader rejects unprintable characters as soon as it is made: inside the try.
+        loader = _Loader(text)
+    except yaml.YAMLError as e:
+        raise InputError(f"malformed YAML: {e}", path=path) from None
     try:
         try:
             root = loader.get_single_node()

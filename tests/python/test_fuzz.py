@@ -6,6 +6,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import pathopt
+from pathopt.experiment import parse_experiment_yaml
 from pathopt.program import parse_json_targets
 from pathopt.rapid import parse_rapid
 from pathopt.robot_file import parse_robot_yaml
@@ -24,6 +25,16 @@ RAPID = """MODULE Demo
 ENDMODULE
 """
 JSON = '{"joints": ["q1","q2","q3","q4","q5","q6"], "unit": "deg", "targets": [[1,2,3,4,5,6],[6,5,4,3,2,1]]}'
+EXPERIMENT = """robot: irb140
+targets: set1.csv
+methods:
+  - name: lbfgs
+    method: nlopt:LD_LBFGS
+    maxtime: 1.0
+    nodes: 4
+seeds: [1, 2]
+output: out
+"""
 YAML = (pathopt.__file__.rsplit("/", 1)[0] + "/data/irb140.yaml")
 
 
@@ -37,6 +48,7 @@ READERS = {
     "rapid": (lambda text: parse_rapid(text, "fuzz.mod"), RAPID),
     "json": (lambda text: parse_json_targets(text, "fuzz.json"), JSON),
     "robot": (lambda text: parse_robot_yaml(text, "fuzz.yaml").to_robot(), _yaml_text()),
+    "experiment": (lambda text: parse_experiment_yaml(text, "fuzz.yaml"), EXPERIMENT),
 }
 
 
