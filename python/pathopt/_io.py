@@ -13,7 +13,7 @@ from typing import Optional, Union
 
 from pathopt._core import Error
 
-__all__ = ["InputError", "atomic_write", "location"]
+__all__ = ["InputError", "atomic_write", "location", "read_text"]
 
 
 def location(path: Optional[str] = None, line: Optional[int] = None, field: Optional[str] = None) -> str:
@@ -46,6 +46,39 @@ class InputError(Error):
 
 def _make_input_error(reason, path, line, field):
     return InputError(reason, path=path, line=line, field=field)
+
+
+def _byte_line(data: bytes, offset: int) -> int:
+    return data.count(b"\n", 0, offset) + 1
+
+
+def read_text(path: Union[str, os.PathLike], what: str, *, latin1_fallback: bool = False) -> str:
+    """The text of a user's file, decoded as UTF-8 (a leading byte-order mark is dropped).
+
+    ``what`` names the file in messages (``"targets"``, ``"robot file"``, ...). Raises
+    :class:`InputError` naming the file and the line for: an unreadable file; a NUL byte (a binary
+    file, not text); bytes that are not UTF-8 (e.g. a Latin-1 ``é``), with the byte offset. With
+    ``latin1_fallback`` non-UTF-8 text is read as ISO-8859-1 instead (RobotWare writes RAPID
+    modules that way). Line ends are left as they are.
+    """
+    name = os.fspath(path)
+    try:
+        with open(name, "rb") as f:
+            data = f.read()
+    except OSError as e:
+        raise InputError(f"cannot read {what}: {e.strerror or e}", path=name) from None
+    nul = data.find(b"\x00")
+    if nul >= 0:
+        raise InputError(f"cannot read {what}: a binary file, not text (NUL byte at byte {nul})",
+                         path=name, line=_byte_line(data, nul)) from None
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        if latin1_fallback:
+            return data.decode("latin-1")
+        raise InputError(f"cannot read {what}: not UTF-8 text ({e.reason} at byte {e.start}: "
+                         f"0x{data[e.start]:02x}; save the file as UTF-8)",
+                         path=name, line=_byte_line(data, e.start)) from None
 
 
 def atomic_write(path: Union[str, os.PathLike], data: Union[str, bytes]) -> Path:

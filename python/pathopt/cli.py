@@ -29,7 +29,7 @@ from pathopt._io import InputError
 from pathopt.robot_file import robot as load_robot_arg
 from pathopt.program import read_program
 from pathopt.targets import check_limits, default_targets, read_targets
-from pathopt.tool_path import interpolation_name, tool_path_length
+from pathopt.tool_path import check_density, interpolation_name, tool_path_length
 
 __all__ = ["main", "build_parser"]
 
@@ -74,6 +74,7 @@ def _cmd_length(args: argparse.Namespace) -> int:
     density = _positive(args.density, "--density")
     interp = _interp(args.interp)
     arm = _robot(args.robot)
+    check_density(density, arm.dof, "--density")
     targets = read_program(args.targets, robot=arm)
     try:
         check_limits(arm, targets)
@@ -179,8 +180,38 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 # --------------------------------------------------------------------------------------------
 # pathopt optimize
 
+#: How ``pathopt optimize`` spells the options of :func:`pathopt.optimize.optimize_path`.
+_OPTION_FLAGS = {"delta0_deg": "--delta0", "delta_min_deg": "--delta-min", "limit_margin_deg": "--limit-margin",
+                 "restart_sigma_deg": "--restart-sigma"}
+
+
+def _flag(name: str) -> str:
+    return _OPTION_FLAGS.get(name, "--" + name.replace("_", "-"))
+
+
+def _check_out_dir(out: str) -> None:
+    """Refuse an --out that cannot become a writable folder, before any work is done: a regular
+    file, a path through a file, or a folder (or its nearest existing parent) not writable."""
+    path = os.path.abspath(out)
+    if os.path.exists(path) and not os.path.isdir(path):
+        raise InputError("exists and is not a folder (the results are a folder of four files)",
+                         path=out, field="--out")
+    probe = path
+    while not os.path.exists(probe):
+        parent = os.path.dirname(probe)
+        if parent == probe:
+            break
+        probe = parent
+    if not os.path.isdir(probe):
+        raise InputError(f"cannot create the output folder: {probe} is a file, not a folder",
+                         path=out, field="--out")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise InputError(f"cannot create the output folder: {probe} is not writable", path=out,
+                         field="--out")
+
+
 def _cmd_optimize(args: argparse.Namespace) -> int:
-    from pathopt.optimize import optimize_path, write_results
+    from pathopt.optimize import BASELINES, check_options, optimize_path, write_results
     import numpy as np
 
     arm = _robot(args.robot)
@@ -201,6 +232,8 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
                 maxeval=args.maxeval, maxtime=args.maxtime, ftol_rel=args.ftol_rel, xtol_rel=args.xtol_rel,
                 restarts=args.restarts, restart_sigma_deg=args.restart_sigma, decompose=not args.no_decompose,
                 coarse_density=args.coarse_density)
+    check_options(opts, {k: _flag(k) for k in opts})
+    _check_out_dir(args.out)
     if args.method.startswith("nlopt:") and not (args.maxeval or args.maxtime or args.ftol_rel or args.xtol_rel):
         opts["maxtime"] = 5.0  # a budget when none is given
     show = sys.stderr.isatty() and not args.quiet
@@ -211,7 +244,9 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
                   file=sys.stderr, flush=True)
         return True
 
-    run = optimize_path(arm, np.asarray(targets), progress=progress, **opts)
+    # A quintic spline needs three targets: through two, the baselines are linear and cubic.
+    baselines = BASELINES if len(targets) >= 3 else tuple(b for b in BASELINES if b != "quintic")
+    run = optimize_path(arm, np.asarray(targets), progress=progress, baselines=baselines, **opts)
     if show:
         print(file=sys.stderr)
     write_results(run, args.out)
@@ -221,8 +256,9 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     print(f"{s['method']} on {arm.name}, {s['shape']}, z = {s['nodes']}, density {s['density']} per station "
           f"interval: {s['status']} ({s['message']}), {s['evaluations']} evaluations, {s['seconds']:.2f} s")
     print(f"  length {s['length_m']:.6f} m   J {s['J']:.8f}   Creg*R {s['creg_R']:.3e}")
+    quintic = f"{s['quintic']:.6f}" if "quintic" in s else "n/a (two targets)"
     print(f"  baselines (density {s['density']} per segment): linear {s['linear']:.6f}  cubic {s['cubic']:.6f}  "
-          f"quintic {s['quintic']:.6f}  straight-line bound {s['straight_line_bound_m']:.6f} m")
+          f"quintic {quintic}  straight-line bound {s['straight_line_bound_m']:.6f} m")
     gain = 100.0 * (s['cubic'] - s['length_m']) / s['cubic']
     print(f"  {gain:.2f} % shorter than the cubic spline")
     v = s["max_limit_violation_deg"]

@@ -40,7 +40,7 @@ from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictInt, Strict
     field_validator
 
 from pathopt._core import Error, Robot, interpolation_names, nlopt_algorithm_names, parse_path_shape
-from pathopt._io import InputError
+from pathopt._io import InputError, read_text
 from pathopt.optimize import BASELINES, DEFAULTS
 from pathopt.robot_file import _check_duplicate_keys, _describe, _format_loc, _line, _node_line
 from pathopt.robot_file import robot as load_robot_arg
@@ -309,13 +309,7 @@ def read_target_sets(path: Union[str, os.PathLike], robot: Optional[Robot] = Non
     :func:`pathopt.read_targets` does.
     """
     name = os.fspath(path)
-    try:
-        with open(name, encoding="utf-8-sig", newline="") as f:
-            text = f.read()
-    except UnicodeDecodeError as e:
-        raise InputError(f"cannot read targets: not UTF-8 text ({e.reason} at byte {e.start})", path=name) from None
-    except OSError as e:
-        raise InputError(f"cannot read targets: {e.strerror or e}", path=name) from None
+    text = read_text(name, "targets")
     sets = _split_sets(text, name, robot)
     if sets is not None:
         return sets
@@ -392,14 +386,7 @@ def load_experiment(path: Union[str, os.PathLike]) -> Experiment:
     joint limits) and the task list. Raises :class:`pathopt.InputError` naming the file, line and
     key (an error inside a targets or robot file names that file's line instead)."""
     name = os.fspath(path)
-    try:
-        with open(name, encoding="utf-8-sig") as f:
-            text = f.read()
-    except UnicodeDecodeError as e:
-        raise InputError(f"cannot read experiment file: not UTF-8 text ({e.reason} at byte {e.start})",
-                         path=name) from None
-    except OSError as e:
-        raise InputError(f"cannot read experiment file: {e.strerror or e}", path=name) from None
+    text = read_text(name, "experiment file")
     spec, root = parse_experiment_yaml(text, name)
     base = Path(name).resolve().parent
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -16,7 +17,7 @@ from typing import Any, Callable, Dict, Optional, Sequence, Union
 import numpy as np
 
 from pathopt import _core
-from pathopt._io import atomic_write
+from pathopt._io import InputError, atomic_write
 
 #: Defaults of ``pathopt optimize``: the paper's Table 5, plus the sampled-limit penalty.
 DEFAULTS: Dict[str, Any] = dict(
@@ -26,6 +27,43 @@ DEFAULTS: Dict[str, Any] = dict(
     maxeval=0, maxtime=0.0, ftol_rel=0.0, xtol_rel=0.0, restarts=0, restart_sigma_deg=17.0,
     decompose=True, coarse_density=24, coarse_share=0.85,
 )
+
+
+#: Smallest allowed value of each numeric option (floats must also be finite).
+MINIMUM: Dict[str, float] = dict(
+    nodes=1, density=1, creg=0, w_travel=0, w_smooth=0, w_limits=0, limit_margin_deg=0,
+    iterations=0, delta0_deg=0, delta_min_deg=0, temperature=0, maxeval=0, maxtime=0,
+    ftol_rel=0, xtol_rel=0, restarts=0, restart_sigma_deg=0, coarse_density=0, coarse_share=0,
+)
+
+
+def check_options(options: Dict[str, Any], names: Optional[Dict[str, str]] = None) -> None:
+    """Raise :class:`pathopt.InputError` naming the option for a value out of range: a count
+    below :data:`MINIMUM`, a float that is NaN, infinite or below its minimum, a ``coarse_share``
+    outside (0, 1). ``names`` maps option names to how the caller spells them (e.g.
+    ``{"maxtime": "--maxtime"}``); the Python name by default."""
+    names = names or {}
+    for key, low in MINIMUM.items():
+        if key not in options:
+            continue
+        value, field = options[key], names.get(key, key)
+        if isinstance(DEFAULTS[key], int) and not isinstance(DEFAULTS[key], bool):
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+                raise InputError(f"expected a whole number, got {value!r}", field=field)
+            if value < low:
+                raise InputError(f"must be at least {low:g}, got {value}", field=field)
+            continue
+        try:
+            number = float(value)
+        except (TypeError, ValueError):
+            raise InputError(f"expected a number, got {value!r}", field=field) from None
+        if not math.isfinite(number):
+            raise InputError(f"must be a finite number, got {value!r}", field=field)
+        if number < low:
+            raise InputError(f"must be >= {low:g}, got {number:g}", field=field)
+    share = options.get("coarse_share")
+    if share is not None and not 0.0 < float(share) < 1.0:
+        raise InputError(f"must be in (0, 1), got {float(share):g}", field=names.get("coarse_share", "coarse_share"))
 
 
 @dataclass
@@ -101,6 +139,7 @@ def optimize_path(robot: _core.Robot, targets_rad, *, progress: Optional[Callabl
     unknown = set(options) - set(DEFAULTS)
     if unknown:
         raise _core.Error(f"unknown option(s): {', '.join(sorted(unknown))}")
+    check_options(options)
     s = {**DEFAULTS, **options}
     q = np.ascontiguousarray(np.asarray(targets_rad, dtype=float))
     po = _core.ProblemOptions()

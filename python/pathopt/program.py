@@ -31,7 +31,7 @@ from typing import Any, Dict, List, Optional, Tuple, Union
 import numpy as np
 
 from pathopt._core import Robot
-from pathopt._io import InputError
+from pathopt._io import InputError, read_text
 from pathopt.rapid import RAPID_SUFFIXES, read_rapid
 from pathopt.targets import Targets, read_targets
 
@@ -184,14 +184,7 @@ def read_json_targets(path: Union[str, os.PathLike], robot: Optional[Robot] = No
     """Read a JSON targets file (see the module docstring) and return :class:`pathopt.Targets`
     (RADIANS in ``.q``)."""
     name = os.fspath(path)
-    try:
-        with open(name, encoding="utf-8-sig") as f:
-            text = f.read()
-    except UnicodeDecodeError as e:
-        raise InputError(f"cannot read targets: not UTF-8 text ({e.reason} at byte {e.start})", path=name) from None
-    except OSError as e:
-        raise InputError(f"cannot read targets: {e.strerror or e}", path=name) from None
-    return parse_json_targets(text, name, robot)
+    return parse_json_targets(read_text(name, "targets"), name, robot)
 
 
 def read_program(path: Union[str, os.PathLike], robot: Optional[Robot] = None, **options) -> Targets:

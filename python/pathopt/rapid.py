@@ -48,7 +48,7 @@ from typing import Dict, List, Optional, Tuple, Union
 import numpy as np
 
 from pathopt._core import Robot
-from pathopt._io import InputError
+from pathopt._io import InputError, read_text
 from pathopt.targets import Targets
 
 __all__ = ["RapidProgram", "parse_rapid", "read_rapid", "RAPID_SUFFIXES", "UNUSED_AXIS"]
@@ -518,14 +518,6 @@ def read_rapid(path: Union[str, os.PathLike], robot: Optional[Robot] = None, *, 
 
 
 def _read_text(path: Union[str, os.PathLike]) -> str:
-    name = os.fspath(path)
-    try:
-        with open(name, "rb") as f:
-            data = f.read()
-    except OSError as e:
-        raise InputError(f"cannot read program: {e.strerror or e}", path=name) from None
-    try:
-        text = data.decode("utf-8-sig")
-    except UnicodeDecodeError:
-        text = data.decode("latin-1")  # RobotWare writes ISO-8859-1 modules
+    # RobotWare writes ISO-8859-1 modules: Latin-1 is read when the file is not UTF-8.
+    text = read_text(path, "program", latin1_fallback=True)
     return text.replace("\r\n", "\n").replace("\r", "\n")

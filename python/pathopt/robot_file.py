@@ -29,7 +29,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from pathopt._core import DhJoint, Error, Robot, parse_dh_convention
-from pathopt._io import InputError
+from pathopt._io import InputError, read_text
 
 __all__ = ["JointSpec", "RobotFile", "Units", "load_robot", "parse_robot_yaml", "robot"]
 
@@ -239,14 +239,7 @@ def load_robot(path: Union[str, os.PathLike]) -> Robot:
     Raises :class:`pathopt.InputError` for an unreadable or malformed file, naming file and line.
     """
     name = os.fspath(path)
-    try:
-        with open(name, encoding="utf-8-sig") as f:
-            text = f.read()
-    except UnicodeDecodeError as e:
-        raise InputError(f"cannot read robot file: not UTF-8 text ({e.reason} at byte {e.start})",
-                         path=name) from None
-    except OSError as e:
-        raise InputError(f"cannot read robot file: {e.strerror or e}", path=name) from None
+    text = read_text(name, "robot file")
     spec = parse_robot_yaml(text, name)
     try:
         return spec.to_robot()

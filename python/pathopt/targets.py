@@ -23,7 +23,7 @@ from typing import Optional, Sequence, Tuple, Union
 import numpy as np
 
 from pathopt._core import Robot
-from pathopt._io import InputError
+from pathopt._io import InputError, read_text
 
 __all__ = ["Targets", "check_limits", "default_targets", "parse_targets", "read_targets"]
 
@@ -146,15 +146,7 @@ def read_targets(path: Union[str, os.PathLike], robot: Optional[Robot] = None) -
     cell, fewer than two targets, or a joint count that does not match ``robot``.
     """
     name = os.fspath(path)
-    try:
-        with open(name, encoding="utf-8-sig", newline="") as f:
-            text = f.read()
-    except UnicodeDecodeError as e:
-        raise InputError(f"cannot read targets: not UTF-8 text ({e.reason} at byte {e.start})",
-                         path=name) from None
-    except OSError as e:
-        raise InputError(f"cannot read targets: {e.strerror or e}", path=name) from None
-    return parse_targets(text, name, robot)
+    return parse_targets(read_text(name, "targets"), name, robot)
 
 
 def default_targets(robot: Optional[Robot] = None) -> Targets:

@@ -15,10 +15,31 @@ import numpy as np
 
 from pathopt._core import (Interpolation, JointSpline, Robot, joint_travel, max_limit_violation,
                            parse_interpolation, path_length, straight_line_bound)
+from pathopt._io import InputError
 from pathopt.robot_file import robot as _robot
 from pathopt.targets import _as_q
 
-__all__ = ["ToolPathLength", "interpolate", "interpolation_name", "tool_path_length"]
+__all__ = ["MAX_SEGMENT_SCRATCH_BYTES", "ToolPathLength", "check_density", "interpolate",
+           "interpolation_name", "tool_path_length"]
+
+#: Largest scratch of one segment's samples [bytes]: the core samples density + 1 rows of
+#: dof + 3 doubles (joints and TCP position) per segment.
+MAX_SEGMENT_SCRATCH_BYTES = 2 * 1024 ** 3
+
+
+def check_density(density: int, dof: int, field: str = "density") -> int:
+    """``density`` (samples per segment) as an int, or :class:`pathopt.InputError` naming
+    ``field`` when it is below 1 or its samples would need more than
+    :data:`MAX_SEGMENT_SCRATCH_BYTES` of memory (refused before anything is allocated)."""
+    density = int(density)
+    if density < 1:
+        raise InputError(f"must be at least 1, got {density}", field=field)
+    need = (density + 1) * (dof + 3) * 8
+    if need > MAX_SEGMENT_SCRATCH_BYTES:
+        most = MAX_SEGMENT_SCRATCH_BYTES // ((dof + 3) * 8) - 1
+        raise InputError(f"{density} samples per segment would need {need / 1024 ** 3:.0f} GB of scratch "
+                         f"(at most {most} for a {dof}-joint robot)", field=field)
+    return density
 
 
 def _kind(kind: Union[str, Interpolation]) -> Interpolation:
@@ -93,8 +114,9 @@ def tool_path_length(robot: Union[Robot, str, os.PathLike], targets_rad,
     use :func:`pathopt.check_limits` for the targets themselves.
     """
     arm = _robot(robot)
+    density = check_density(density, arm.dof)
     spline = interpolate(targets_rad, interp)
-    length = path_length(arm, spline, int(density))
+    length = path_length(arm, spline, density)
     bound = straight_line_bound(arm, spline.targets)
     total = float(length.total)
     ratio = total / bound.total if bound.total > 0 else math.inf
