@@ -259,8 +259,10 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     quintic = f"{s['quintic']:.6f}" if "quintic" in s else "n/a (two targets)"
     print(f"  baselines (density {s['density']} per segment): linear {s['linear']:.6f}  cubic {s['cubic']:.6f}  "
           f"quintic {quintic}  straight-line bound {s['straight_line_bound_m']:.6f} m")
-    gain = 100.0 * (s['cubic'] - s['length_m']) / s['cubic']
-    print(f"  {gain:.2f} % shorter than the cubic spline")
+    if s['cubic'] > 0:
+        print(f"  {100.0 * (s['cubic'] - s['length_m']) / s['cubic']:.2f} % shorter than the cubic spline")
+    else:
+        print("  the cubic spline has length 0 (every target is the same): nothing to shorten")
     v = s["max_limit_violation_deg"]
     print(f"  largest sampled joint-limit violation: {v:.4f} deg"
           + ("" if s["within_limits"] else "  -- THIS PATH LEAVES THE JOINT LIMITS"))
