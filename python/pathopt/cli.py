@@ -323,9 +323,16 @@ def _cmd_bench_objective(args: argparse.Namespace) -> int:
 
 # --------------------------------------------------------------------------------------------
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with its usage errors as one line ``pathopt: error: ...`` and exit code 2."""
+
+    def error(self, message: str):  # noqa: D401 (argparse's hook)
+        self.exit(2, f"{PROG}: error: {_one_line(self.prog)}: {_one_line(message)} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argparse parser of the ``pathopt`` command."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog=PROG, description="Shorter Cartesian tool paths for industrial arms.",
         epilog="Files are degrees (targets) and mm or m / deg or rad (robot YAML, as declared); "
                "lengths print in metres.")

@@ -97,12 +97,12 @@ def parse_json_targets(text: str, path: str = "<json>", robot: Optional[Robot] =
     if text.startswith("\ufeff"):
         text = text[1:]
     decoder = json.JSONDecoder()
+    if not text.strip():
+        raise InputError("empty file, expected a JSON object with \"unit\" and \"targets\"", path=path)
     try:
         json.loads(text)
     except json.JSONDecodeError as e:
         raise InputError(f"invalid JSON: {e.msg} (column {e.colno})", path=path, line=e.lineno) from None
-    if not text.strip():
-        raise InputError("empty file, expected a JSON object with \"unit\" and \"targets\"", path=path)
     doc, _, starts = _walk(text, 0, decoder, path)
 
     def where(*keys):
