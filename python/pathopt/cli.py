@@ -185,6 +185,11 @@ _OPTION_FLAGS = {"delta0_deg": "--delta0", "delta_min_deg": "--delta-min", "limi
                  "restart_sigma_deg": "--restart-sigma"}
 
 
+#: The option behind each refusal of the C++ core in ``pathopt optimize`` (by message prefix).
+_CORE_ERROR_FIELDS = (("unknown method", "--method"), ("unknown NLopt algorithm", "--method"),
+                      ("unknown path shape", "--shape"), ("problem too large", "--nodes, --density"))
+
+
 def _flag(name: str) -> str:
     return _OPTION_FLAGS.get(name, "--" + name.replace("_", "-"))
 
@@ -246,7 +251,15 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
 
     # A quintic spline needs three targets: through two, the baselines are linear and cubic.
     baselines = BASELINES if len(targets) >= 3 else tuple(b for b in BASELINES if b != "quintic")
-    run = optimize_path(arm, np.asarray(targets), progress=progress, baselines=baselines, **opts)
+    try:
+        run = optimize_path(arm, np.asarray(targets), progress=progress, baselines=baselines, **opts)
+    except InputError:
+        raise
+    except Error as e:  # the core's refusals of a method, a shape or a size: name the option
+        field = next((f for prefix, f in _CORE_ERROR_FIELDS if str(e).startswith(prefix)), None)
+        if field is None:
+            raise
+        raise InputError(str(e), field=field) from None
     if show:
         print(file=sys.stderr)
     write_results(run, args.out)

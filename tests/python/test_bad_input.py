@@ -262,7 +262,7 @@ def test_absurd_sizes_are_refused_before_allocating(tmp_path):
     rows = "\n".join(",".join(str(5 * k + j) for j in range(6)) for k in range(10))
     (tmp_path / "ten.csv").write_text(f"{SIX}\n{rows}\n")
     line = refused(tmp_path, "optimize", "ten.csv", "--out", "out", "--nodes", "100000", "--density", "100000",
-                   needles=("problem too large", "nodes x density"))
+                   needles=("--nodes, --density: problem too large", "nodes x density"))
     assert "GB" in line
     refused(tmp_path, "length", "ten.csv", "--density", "2000000000",
             needles=("--density: 2000000000 samples per segment would need", "GB of scratch", "at most"))
@@ -270,11 +270,11 @@ def test_absurd_sizes_are_refused_before_allocating(tmp_path):
 
 def test_unknown_method_and_algorithm(tmp_path, good):
     refused(tmp_path, "optimize", good.name, "--out", "out", "--method", "gradient",
-            needles=("unknown method 'gradient'", "nlopt:<ALGORITHM>"))
+            needles=("--method: unknown method 'gradient'", "nlopt:<ALGORITHM>"))
     refused(tmp_path, "optimize", good.name, "--out", "out", "--method", "nlopt:LD_FOO",
-            needles=("unknown NLopt algorithm 'LD_FOO'", "LD_LBFGS"))
+            needles=("--method: unknown NLopt algorithm 'LD_FOO'", "LD_LBFGS"))
     refused(tmp_path, "optimize", good.name, "--out", "out", "--shape", "zigzag",
-            needles=("unknown path shape 'zigzag'",))
+            needles=("--shape: unknown path shape 'zigzag'",))
 
 
 # ---- robot files ----------------------------------------------------------------------------
