@@ -2,10 +2,10 @@
 
 The command line runs in a subprocess (`python -m pathopt`) in tmp_path. A refusal is exit code 2,
 exactly one line `pathopt: error: FILE:LINE: field: message` on stderr, no traceback, nothing on
-stdout and no file created. Other bad-input tests live in test_cli.py (missing file, non-numeric
-cell, ragged rows, NaN/inf, one target, out of limits, duplicate header, missing header, unknown
-robot/interpolation, malformed robot YAML), test_robot_file.py, test_program.py-like tests in
-test_rapid.py and test_experiment.py; the README table names them where they cover a row.
+stdout and no file created. More bad-input tests, referenced from the README table where they
+cover a row: test_cli.py (missing file, unknown robot and interpolation, malformed robot YAML),
+test_robot_file.py (every robot-file key), test_rapid.py (RAPID modules), test_experiment.py
+(experiment files) and test_fuzz.py (random and mutated text into every reader).
 """
 from __future__ import annotations
 
@@ -330,6 +330,20 @@ def test_out_under_a_read_only_folder(tmp_path, good):
                 needles=("ro/out: --out: cannot create the output folder", "is not writable"))
     finally:
         ro.chmod(0o755)
+
+
+def test_out_not_writable_is_refused_in_process(tmp_path, good, monkeypatch, capsys):
+    # The same check as above, also where the tests run as root (who may write anywhere).
+    from pathopt import cli
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    real_access = os.access
+    monkeypatch.setattr(cli.os, "access", lambda p, mode: False if str(p) == str(ro) else real_access(p, mode))
+    assert cli.main(["optimize", str(good), "--out", str(ro / "out"), "--maxtime", "0.2"]) == 2
+    err = capsys.readouterr()
+    assert err.out == ""
+    assert err.err == f"pathopt: error: {ro / 'out'}: --out: cannot create the output folder: {ro} is not writable\n"
+    assert list(ro.iterdir()) == []
 
 
 # ---- experiment files -----------------------------------------------------------------------
