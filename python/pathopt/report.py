@@ -392,8 +392,10 @@ def totals_table(sets: Sequence[SetResult]) -> Table:
         T = np.array([v[1] for v in per[path]])
         C = np.array([v[2] for v in per[path]])
         total_t = None if np.all(np.isnan(T)) else float(np.nansum(T))
-        rows.append([path, len(L), float(L.sum()), float(L.mean()), _geomean(L), total_t,
-                     100.0 * (L.sum() - C.sum()) / C.sum(), float(np.mean(100.0 * (L - C) / C)), _geomean(L / C)])
+        with np.errstate(invalid="ignore", divide="ignore"):  # a set of identical targets: cubic 0, NaN
+            rows.append([path, len(L), float(L.sum()), float(L.mean()), _geomean(L), total_t,
+                         100.0 * (L.sum() - C.sum()) / C.sum(), float(np.mean(100.0 * (L - C) / C)),
+                         _geomean(L / C)])
     return Table("totals", "Over all sets (Table 12)", TOTALS_HEADER, rows,
                  note="A path's figures are over the sets that have it.")
 

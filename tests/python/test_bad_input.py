@@ -354,6 +354,20 @@ def test_experiment_unknown_key(tmp_path, good):
     refused(tmp_path, "run", "exp.yaml", needles=("exp.yaml:6: workers: unknown key",))
 
 
+def test_experiment_on_identical_targets_runs_and_reports_quietly(tmp_path):
+    (tmp_path / "same.csv").write_text(f"{SIX}\n5,5,5,5,5,5\n5,5,5,5,5,5\n5,5,5,5,5,5\n")
+    (tmp_path / "exp.yaml").write_text("robot: irb140\ntargets: same.csv\nmethods:\n"
+                                       "  - {name: sa, method: anneal, nodes: 3, density: 8, iterations: 5}\n"
+                                       "  - {name: lb, method: \"nlopt:LD_LBFGS\", nodes: 3, density: 8, maxeval: 20}\n"
+                                       "output: out\n")
+    proc = accepted(tmp_path, "run", "exp.yaml", "--workers", "1")
+    assert "Warning" not in proc.stderr, proc.stderr
+    for label in ("sa", "lb"):
+        s = json.loads((tmp_path / "out" / "results" / "same" / label / "summary.json").read_text())
+        assert s["length_m"] == 0.0 and math.isfinite(s["J"])
+    assert (tmp_path / "out" / "report.md").is_file()
+
+
 # ---- the Python API raises pathopt.Error (a ValueError) -------------------------------------
 
 def test_python_api_raises_pathopt_error(tmp_path):
