@@ -42,7 +42,7 @@ from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictInt, Strict
 from pathopt._core import Error, Robot, interpolation_names, nlopt_algorithm_names, parse_path_shape
 from pathopt._io import InputError, read_text
 from pathopt.optimize import BASELINES, DEFAULTS
-from pathopt.robot_file import _check_duplicate_keys, _describe, _format_loc, _line, _node_line
+from pathopt.robot_file import _describe, _format_loc, _node_line, load_yaml_mapping
 from pathopt.robot_file import robot as load_robot_arg
 from pathopt.targets import Targets, check_limits, parse_targets
 
@@ -178,31 +178,8 @@ def parse_experiment_yaml(text: str, path: str = "<experiment>") -> Tuple[Experi
     :class:`pathopt.InputError` (``path:line: key: what``) for a YAML syntax error or the first
     validation error in file order (the message counts the others).
     """
-    try:
-        # The reader rejects unprintable characters as soon as it is made: inside the try.
-        loader = _Loader(text)
-    except yaml.YAMLError as e:
-        raise InputError(f"malformed YAML: {e}", path=path) from None
-    try:
-        try:
-            root = loader.get_single_node()
-            if root is None:
-                raise InputError("the experiment file is empty (expected robot, targets, methods, ...)",
-                                 path=path, line=1)
-            _check_duplicate_keys(root, path)
-            data = loader.construct_document(root)
-        except yaml.MarkedYAMLError as e:
-            mark = e.problem_mark or e.context_mark
-            what = " ".join(str(x) for x in (e.context, e.problem) if x)
-            raise InputError(f"malformed YAML: {what}", path=path,
-                             line=None if mark is None else mark.line + 1) from None
-        except yaml.YAMLError as e:
-            raise InputError(f"malformed YAML: {e}", path=path) from None
-    finally:
-        loader.dispose()
-    if not isinstance(data, dict):
-        raise InputError(f"expected a mapping of robot, targets, methods, ...; got {type(data).__name__}",
-                         path=path, line=_line(root))
+    data, root = load_yaml_mapping(text, path, what="experiment file", loader=_Loader,
+                                   expected="robot, targets, methods, ...")
     try:
         return ExperimentFile.model_validate(data), root
     except ValidationError as e:

@@ -187,37 +187,46 @@ def _describe(error: dict) -> str:
     return f"{msg} (got {value!r})"
 
 
+def load_yaml_mapping(text: str, path: str, *, what: str, expected: str,
+                      loader: type = yaml.SafeLoader) -> Tuple[dict, yaml.Node]:
+    """``(data, root node)`` of a one-document YAML text that must be a mapping. Every YAML
+    problem (unprintable characters, syntax, duplicate keys, empty file, not a mapping) is an
+    :class:`InputError` naming ``path`` and, where YAML knows it, the line. ``what`` names the
+    kind of file and ``expected`` its keys, for the messages."""
+    try:
+        # The reader rejects unprintable characters as soon as it is made: inside the try.
+        yaml_loader = loader(text)
+    except yaml.YAMLError as e:
+        raise InputError(f"malformed YAML: {e}", path=path) from None
+    try:
+        try:
+            root = yaml_loader.get_single_node()
+            if root is None:
+                raise InputError(f"the {what} is empty (expected {expected})", path=path, line=1)
+            _check_duplicate_keys(root, path)
+            data = yaml_loader.construct_document(root)
+        except yaml.MarkedYAMLError as e:
+            mark = e.problem_mark or e.context_mark
+            problem = " ".join(str(x) for x in (e.context, e.problem) if x)
+            raise InputError(f"malformed YAML: {problem}", path=path,
+                             line=None if mark is None else mark.line + 1) from None
+        except yaml.YAMLError as e:
+            raise InputError(f"malformed YAML: {e}", path=path) from None
+    finally:
+        yaml_loader.dispose()
+    if not isinstance(data, dict):
+        raise InputError(f"expected a mapping of {expected}; got {type(data).__name__}",
+                         path=path, line=_line(root))
+    return data, root
+
+
 def parse_robot_yaml(text: str, path: str = "<robot>") -> RobotFile:
     """Parse and validate the YAML text of a robot file; ``path`` names it in error messages.
 
     Raises :class:`pathopt.InputError` (``path:line: key: what``) for a YAML syntax error or the
     first validation error in file order (the message counts the others).
     """
-    try:
-        # The reader rejects unprintable characters as soon as it is made: inside the try.
-        loader = yaml.SafeLoader(text)
-    except yaml.YAMLError as e:
-        raise InputError(f"malformed YAML: {e}", path=path) from None
-    try:
-        try:
-            root = loader.get_single_node()
-            if root is None:
-                raise InputError("the robot file is empty (expected name, convention, units, joints)",
-                                 path=path, line=1)
-            _check_duplicate_keys(root, path)
-            data = loader.construct_document(root)
-        except yaml.MarkedYAMLError as e:
-            mark = e.problem_mark or e.context_mark
-            what = " ".join(str(x) for x in (e.context, e.problem) if x)
-            raise InputError(f"malformed YAML: {what}", path=path,
-                             line=None if mark is None else mark.line + 1) from None
-        except yaml.YAMLError as e:
-            raise InputError(f"malformed YAML: {e}", path=path) from None
-    finally:
-        loader.dispose()
-    if not isinstance(data, dict):
-        raise InputError(f"expected a mapping of name, convention, units, joints; got {type(data).__name__}",
-                         path=path, line=_line(root))
+    data, root = load_yaml_mapping(text, path, what="robot file", expected="name, convention, units, joints")
     try:
         return RobotFile.model_validate(data)
     except ValidationError as e:
