@@ -20,6 +20,7 @@ import argparse
 import json
 import math
 import os
+import signal
 import sys
 from typing import Optional, Sequence
 
@@ -469,9 +470,21 @@ def _error_text(exc: BaseException) -> str:
     return str(exc) or type(exc).__name__
 
 
+def _terminate_like_ctrl_c() -> None:
+    """SIGTERM (a scheduler or `kill`) stops like Ctrl-C: the search keeps its best, finished files
+    stay, nothing is left half-written. Only in the main thread of the main process."""
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+    try:
+        signal.signal(signal.SIGTERM, handler)
+    except ValueError:  # not the main thread
+        pass
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Run the command line with ``argv`` (default ``sys.argv[1:]``); returns the exit code:
-    0 success, 2 bad input (one line on stderr), 130 interrupted."""
+    0 success, 2 bad input (one line on stderr), 130 interrupted (Ctrl-C or SIGTERM)."""
+    _terminate_like_ctrl_c()
     try:
         parser = build_parser()
         args = parser.parse_args(None if argv is None else list(argv))

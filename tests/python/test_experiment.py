@@ -316,7 +316,8 @@ def test_bad_targets_inside_the_csv_name_the_csv_line(tmp_path, tiny, run_cli):
     assert f"{path}:9: q1: 900 deg is outside the joint limits" in r.stderr
 
 
-def test_ctrl_c_keeps_finished_task_folders_and_exits_130(tmp_path, run_cli):
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "sigterm"])
+def test_ctrl_c_keeps_finished_task_folders_and_exits_130(tmp_path, run_cli, sig):
     _multi_set_csv(tmp_path / "sets.csv")
     exp = tmp_path / "long.yaml"
     exp.write_text("targets: sets.csv\nmethods:\n"
@@ -330,7 +331,7 @@ def test_ctrl_c_keeps_finished_task_folders_and_exits_130(tmp_path, run_cli):
         time.sleep(0.1)
     time.sleep(1.0)  # well into the slow task
     t0 = time.monotonic()
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(sig)
     stdout, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 130, stderr
     assert time.monotonic() - t0 < 20

@@ -178,3 +178,22 @@ def test_bench_commands_print_their_ratios():
     rows = json.loads(r.stdout)["rows"]
     assert [row["method"] for row in rows] == ["anneal", "nlopt:LD_LBFGS"]
     assert rows[1]["length_m"] < rows[0]["length_m"]
+
+
+def test_sigterm_stops_like_ctrl_c(tmp_path):
+    """SIGTERM during a long search: exit 130, a complete summary.json, no temporary files left."""
+    import signal
+    import time
+
+    src = _set1(tmp_path)
+    out = tmp_path / "res"
+    proc = subprocess.Popen([sys.executable, "-m", "pathopt", "optimize", str(src), "--robot", "irb140-paper",
+                             "--maxtime", "120", "--coarse-density", "0", "--out", str(out), "--quiet"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(4.0)
+    proc.send_signal(signal.SIGTERM)
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130, stderr
+    assert "Traceback" not in stderr
+    assert json.loads((out / "summary.json").read_text())["status"] == "interrupted"
+    assert sorted(p.name for p in out.iterdir()) == ["history.csv", "samples.csv", "stations.csv", "summary.json"]
