@@ -36,13 +36,13 @@ from pathlib import Path
 from typing import Annotated, Any, Dict, List, Literal, Optional, Tuple, Type, Union
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictInt, StrictStr, ValidationError, create_model, \
+from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictInt, StrictStr, create_model, \
     field_validator
 
 from pathopt._core import Error, Robot, interpolation_names, nlopt_algorithm_names, parse_path_shape
 from pathopt._io import InputError, read_text
 from pathopt.optimize import BASELINES, DEFAULTS
-from pathopt.robot_file import _describe, _format_loc, _node_line, load_yaml_mapping
+from pathopt.robot_file import _describe, _format_loc, _node_line, load_yaml_mapping, validate_located
 from pathopt.robot_file import robot as load_robot_arg
 from pathopt.targets import Targets, check_limits, parse_targets
 
@@ -180,19 +180,7 @@ def parse_experiment_yaml(text: str, path: str = "<experiment>") -> Tuple[Experi
     """
     data, root = load_yaml_mapping(text, path, what="experiment file", loader=_Loader,
                                    expected="robot, targets, methods, ...")
-    try:
-        return ExperimentFile.model_validate(data), root
-    except ValidationError as e:
-        errors = []
-        for err in e.errors():
-            loc = tuple(err["loc"])
-            line = _node_line(root, loc, key_line=err["type"] == "extra_forbidden")
-            errors.append((line, loc, err))
-        errors.sort(key=lambda t: t[0])
-        line, loc, err = errors[0]
-        more = len(errors) - 1
-        reason = _reason(err) + (f" (and {more} more error{'s' if more > 1 else ''})" if more else "")
-        raise InputError(reason, path=path, line=line, field=_format_loc(loc) if loc else None) from None
+    return validate_located(ExperimentFile, data, root, path, describe=_reason), root
 
 
 # --------------------------------------------------------------------------------------------

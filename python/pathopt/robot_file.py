@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 import os
-from typing import Annotated, Any, List, Literal, Optional, Sequence, Tuple, Union
+from typing import Annotated, Any, Callable, List, Literal, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import yaml
@@ -227,8 +227,16 @@ def parse_robot_yaml(text: str, path: str = "<robot>") -> RobotFile:
     first validation error in file order (the message counts the others).
     """
     data, root = load_yaml_mapping(text, path, what="robot file", expected="name, convention, units, joints")
+    return validate_located(RobotFile, data, root, path, root_field="robot")
+
+
+def validate_located(model, data: dict, root: yaml.Node, path: str, *,
+                     describe: Callable[[dict], str] = _describe, root_field: Optional[str] = None):
+    """``model.model_validate(data)``; a validation failure becomes an :class:`InputError` for the
+    first error in file order (``path:line: key.path: what``, counting the others). ``root`` is
+    the YAML node tree of ``data``; ``root_field`` names an error of the whole document."""
     try:
-        return RobotFile.model_validate(data)
+        return model.model_validate(data)
     except ValidationError as e:
         errors = []
         for err in e.errors():
@@ -238,8 +246,8 @@ def parse_robot_yaml(text: str, path: str = "<robot>") -> RobotFile:
         errors.sort(key=lambda t: t[0])
         line, loc, err = errors[0]
         more = len(errors) - 1
-        reason = _describe(err) + (f" (and {more} more error{'s' if more > 1 else ''})" if more else "")
-        raise InputError(reason, path=path, line=line, field=_format_loc(loc)) from None
+        reason = describe(err) + (f" (and {more} more error{'s' if more > 1 else ''})" if more else "")
+        raise InputError(reason, path=path, line=line, field=_format_loc(loc) if loc else root_field) from None
 
 
 def load_robot(path: Union[str, os.PathLike]) -> Robot:

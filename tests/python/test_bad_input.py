@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 
 import pathopt
+from cli_checks import assert_one_line_error
 
 SIX = "q1,q2,q3,q4,q5,q6"
 THREE_TARGETS = f"{SIX}\n0,0,0,0,0,0\n10,10,10,10,10,10\n20,5,5,5,5,5\n"
@@ -37,17 +38,9 @@ def tree(root):
 def refused(tmp_path, *args, needles=()):
     """Run the CLI and assert a clean refusal; returns the error line."""
     before = tree(tmp_path)
-    proc = cli(tmp_path, *args)
-    assert proc.returncode == 2, (proc.returncode, proc.stdout, proc.stderr)
-    assert "Traceback" not in proc.stderr
-    lines = proc.stderr.splitlines()
-    assert len(lines) == 1, proc.stderr
-    assert lines[0].startswith("pathopt: error: "), lines[0]
-    for needle in needles:
-        assert needle in lines[0], (needle, lines[0])
-    assert proc.stdout == ""
+    line = assert_one_line_error(cli(tmp_path, *args), *needles)
     assert tree(tmp_path) == before, "a refused command created files"
-    return lines[0]
+    return line
 
 
 def accepted(tmp_path, *args):

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import pathopt
+from cli_checks import assert_one_line_error
 from pathopt.export import export, read_result
 from pathopt.optimize import optimize_path, write_results
 from pathopt.rapid import parse_rapid
@@ -32,17 +33,6 @@ EXPECTED_DEG = np.array([[90.405123, -12.224, 44.548, 63.158, -97.397, 332.936],
                          [86.176, 57.213987, -86.94, -15.876, -31.008, 298.735],
                          [47.475, 64.552, -30.185, -87.284, 13.100001, -305.328],
                          [10.5, 20.25, -30.125, 40, -50, 60.000001]])
-
-
-def assert_one_line_error(proc, *needles):
-    assert proc.returncode == 2, (proc.returncode, proc.stdout, proc.stderr)
-    assert "Traceback" not in proc.stderr
-    lines = proc.stderr.splitlines()
-    assert len(lines) == 1, proc.stderr
-    assert lines[0].startswith("pathopt: error: "), lines[0]
-    for needle in needles:
-        assert needle in lines[0], (needle, lines[0])
-    return lines[0]
 
 
 @pytest.fixture
