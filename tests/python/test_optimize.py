@@ -108,8 +108,10 @@ def test_cli_optimize_bad_options(tmp_path, args, needle):
     assert not (tmp_path / "res" / "summary.json").exists()
 
 
-def test_ctrl_c_keeps_the_best_so_far(tmp_path):
-    """SIGINT during a long search: exit 130, a complete summary.json with status interrupted."""
+@pytest.mark.parametrize("signame", ["SIGINT", "SIGTERM"])
+def test_interrupt_keeps_the_best_so_far(tmp_path, signame):
+    """Ctrl-C (SIGINT) or SIGTERM during a long search: exit 130, a complete summary.json with
+    status interrupted and the progress made kept, no temporary files left."""
     import signal
     import time
 
@@ -119,7 +121,7 @@ def test_ctrl_c_keeps_the_best_so_far(tmp_path):
                              "--maxtime", "120", "--coarse-density", "0", "--out", str(out), "--quiet"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     time.sleep(4.0)  # import, baselines, then well into the search
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(getattr(signal, signame))
     stdout, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 130, stderr
     assert "Traceback" not in stderr
@@ -127,6 +129,7 @@ def test_ctrl_c_keeps_the_best_so_far(tmp_path):
     assert summary["status"] == "interrupted"
     assert summary["length_m"] < summary["linear"]  # the progress made before the interrupt is kept
     assert summary["seconds"] < 60
+    assert sorted(p.name for p in out.iterdir()) == ["history.csv", "samples.csv", "stations.csv", "summary.json"]
 
 
 def test_progress_callback_reaches_python_and_can_stop():
@@ -179,21 +182,3 @@ def test_bench_commands_print_their_ratios():
     assert [row["method"] for row in rows] == ["anneal", "nlopt:LD_LBFGS"]
     assert rows[1]["length_m"] < rows[0]["length_m"]
 
-
-def test_sigterm_stops_like_ctrl_c(tmp_path):
-    """SIGTERM during a long search: exit 130, a complete summary.json, no temporary files left."""
-    import signal
-    import time
-
-    src = _set1(tmp_path)
-    out = tmp_path / "res"
-    proc = subprocess.Popen([sys.executable, "-m", "pathopt", "optimize", str(src), "--robot", "irb140-paper",
-                             "--maxtime", "120", "--coarse-density", "0", "--out", str(out), "--quiet"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(4.0)
-    proc.send_signal(signal.SIGTERM)
-    stdout, stderr = proc.communicate(timeout=60)
-    assert proc.returncode == 130, stderr
-    assert "Traceback" not in stderr
-    assert json.loads((out / "summary.json").read_text())["status"] == "interrupted"
-    assert sorted(p.name for p in out.iterdir()) == ["history.csv", "samples.csv", "stations.csv", "summary.json"]
