@@ -113,6 +113,10 @@ void bind_problem(py::module_& m) {
         .def_readwrite("decompose", &OptimizerOptions::decompose)
         .def_readwrite("restarts", &OptimizerOptions::restarts)
         .def_readwrite("restart_sigma", &OptimizerOptions::restart_sigma, "[rad]")
+        .def_readwrite("screen_evals", &OptimizerOptions::screen_evals,
+                       "evaluations each start gets before the best is polished")
+        .def_readwrite("vector_storage", &OptimizerOptions::vector_storage,
+                       "gradients kept by NLopt's quasi-Newton methods (0: NLopt's default)")
         .def_readwrite("coarse_density", &OptimizerOptions::coarse_density, "coarse-to-fine: first stage density (0 off)")
         .def_readwrite("coarse_share", &OptimizerOptions::coarse_share, "share of the budget for the coarse stage");
 

@@ -3,36 +3,14 @@
 // Metropolis acceptance against the current point with temperature tau(t) = tau0 (1 - t / T),
 // the best point so far is kept. Iteration 0 is the start itself (the paper's Table 8, row 0).
 #include <cmath>
-#include <cstdint>
-#include <random>
 
 #include "pathopt/error.hpp"
 #include "pathopt/optimizer.hpp"
+#include "normal.hpp"
 
 namespace pathopt {
 
-namespace {
-//! Seeded, platform-independent normal deviates: mt19937_64 bits, 53-bit uniforms, Box-Muller.
-class Normal {
-public:
-    explicit Normal(std::uint64_t seed) : rng_(seed) {}
-    double uniform() { return static_cast<double>(rng_() >> 11) * 0x1.0p-53; }
-    double operator()() {
-        if (has_spare_) { has_spare_ = false; return spare_; }
-        double u1;
-        do { u1 = uniform(); } while (u1 <= 0.0);
-        const double u2 = uniform();
-        const double r = std::sqrt(-2.0 * std::log(u1)), a = 6.283185307179586 * u2;
-        spare_ = r * std::sin(a);
-        has_spare_ = true;
-        return r * std::cos(a);
-    }
-private:
-    std::mt19937_64 rng_;
-    double spare_ = 0.0;
-    bool has_spare_ = false;
-};
-}  // namespace
+using detail::Normal;
 
 OptimizerResult detail::anneal(const Problem& problem, const OptimizerOptions& o, const Eigen::VectorXd& x0,
                                double cubic_length, const ProgressCallback& progress) {

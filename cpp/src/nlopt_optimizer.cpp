@@ -2,12 +2,12 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
-#include <random>
 
 #include <nlopt.hpp>
 
 #include "pathopt/error.hpp"
 #include "pathopt/optimizer.hpp"
+#include "normal.hpp"
 
 namespace pathopt {
 
@@ -32,6 +32,7 @@ struct Run {
     Eigen::VectorXd best_x;
     bool interrupted = false;
     double offset_J = 0.0, offset_L = 0.0, offset_R = 0.0;  //!< the other segments' part, for reporting
+    double prior_J = std::numeric_limits<double>::infinity(), prior_L = 0.0;  //!< best of earlier starts
 };
 
 double objective(unsigned n, const double* x, double* grad, void* data) {
@@ -56,7 +57,10 @@ double objective(unsigned n, const double* x, double* grad, void* data) {
         run.history->push_back({it, 0.0, run.offset_J + ev.J, L, run.offset_R + ev.regularization, improved,
                                 run.cubic_length > 0 && L < run.cubic_length});
     }
-    if (run.progress && *run.progress && !(*run.progress)(it, run.offset_J + run.best_J, run.offset_L + run.best_L)) {
+    const bool prior = run.prior_J < run.best_J;
+    if (run.progress && *run.progress &&
+        !(*run.progress)(it, run.offset_J + (prior ? run.prior_J : run.best_J),
+                         run.offset_L + (prior ? run.prior_L : run.best_L))) {
         run.interrupted = true;
         throw nlopt::forced_stop();
     }
@@ -104,6 +108,7 @@ nlopt::result run_one(nlopt::algorithm alg, const OptimizerOptions& o, Run& run,
     if (maxtime > 0) opt.set_maxtime(maxtime);
     if (o.ftol_rel > 0) opt.set_ftol_rel(o.ftol_rel);
     if (o.xtol_rel > 0) opt.set_xtol_rel(o.xtol_rel);
+    if (o.vector_storage > 0) opt.set_vector_storage(static_cast<unsigned>(o.vector_storage));
     // Local derivative-free methods start with steps of delta0 rather than a fraction of the huge box.
     const char* id = nlopt_algorithm_to_string(static_cast<nlopt_algorithm>(alg));
     if (id && id[0] == 'L' && id[1] == 'N') opt.set_initial_step(std::max(o.delta0, 1e-6));
@@ -123,6 +128,27 @@ nlopt::result run_one(nlopt::algorithm alg, const OptimizerOptions& o, Run& run,
     }
     if (run.interrupted) r = nlopt::FORCED_STOP;
     return r;
+}
+
+//! A restart bend of every segment's nodes: sum_{m=1..3} a_mj sin(m pi u) / m, a_mj ~ N(0, sigma^2),
+//! u = (k + 1) / (nodes + 1) for node k: smooth, zero at the targets.
+Eigen::VectorXd restart_bend(int segments, int nodes, int dof, double sigma, detail::Normal& normal) {
+    constexpr int kModes = 3;
+    constexpr double kPi = 3.141592653589793;
+    Eigen::VectorXd d = Eigen::VectorXd::Zero(static_cast<long>(segments) * nodes * dof);
+    double a[kModes][kMaxDof];
+    for (int s = 0; s < segments; ++s) {
+        for (int m = 0; m < kModes; ++m)
+            for (int j = 0; j < dof; ++j) a[m][j] = sigma * normal() / (m + 1);
+        for (int k = 0; k < nodes; ++k) {
+            const double u = static_cast<double>(k + 1) / (nodes + 1);
+            for (int m = 0; m < kModes; ++m) {
+                const double w = std::sin((m + 1) * kPi * u);
+                for (int j = 0; j < dof; ++j) d[(static_cast<long>(s) * nodes + k) * dof + j] += a[m][j] * w;
+            }
+        }
+    }
+    return d;
 }
 
 }  // namespace
@@ -148,14 +174,12 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
     out.x = x0;
     const Eigen::VectorXd lo_all = problem.lower_bounds(), hi_all = problem.upper_bounds();
     auto ws = problem.make_workspace();
-    std::mt19937_64 rng(o.seed);
-    std::normal_distribution<double> normal(0.0, o.restart_sigma);
+    detail::Normal normal(o.seed);
 
     const bool decompose = o.decompose && problem.options().shape == PathShape::PerSegment;
     const int parts = decompose ? problem.num_segments() : 1;
     const int starts = 1 + o.restarts;
-    const long maxeval = o.maxeval > 0 ? std::max<long>(1, o.maxeval / (parts * starts)) : 0;
-    const double maxtime = o.maxtime > 0 ? o.maxtime / (parts * starts) : 0.0;
+    const long part_maxeval = o.maxeval > 0 ? std::max<long>(1, o.maxeval / parts) : 0;
     const int nv = decompose ? problem.variables_per_segment() : problem.num_variables();
 
     // Per-part contributions at the start, so that history rows report whole-path figures.
@@ -169,16 +193,21 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
     }
     Status status = Status::Finished;
     std::string message;
-    const auto t_start = std::chrono::steady_clock::now();
+    using Clock = std::chrono::steady_clock;
+    const auto t_start = Clock::now();
+    auto since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
     for (int s = 0; s < parts; ++s) {
         const long off = static_cast<long>(s) * nv;
         const Eigen::VectorXd lo = lo_all.segment(off, nv), hi = hi_all.segment(off, nv);
+        const Eigen::VectorXd x0s = x0.segment(off, nv);
+        // Time left over by parts that converged early goes to the parts after them.
+        const double part_time = o.maxtime > 0 ? std::max(1e-3, (o.maxtime - since(t_start)) / (parts - s)) : 0.0;
+        const auto t_part = Clock::now();
+        const long evals_before = out.evaluations;
         double best_J = std::numeric_limits<double>::infinity(), best_L = 0, best_R = 0;
-        Eigen::VectorXd best_x = x0.segment(off, nv);
-        for (int k = 0; k < starts; ++k) {
-            Eigen::VectorXd start = x0.segment(off, nv);
-            if (k > 0)
-                for (int i = 0; i < nv; ++i) start[i] = std::min(hi[i], std::max(lo[i], start[i] + normal(rng)));
+        Eigen::VectorXd best_x = x0s;
+        // Runs one search from `start` and keeps its best point if it beats the part's best so far.
+        auto search = [&](const Eigen::VectorXd& start, long maxeval, double maxtime) {
             Run run;
             run.problem = &problem;
             run.segment = decompose ? s : -1;
@@ -187,19 +216,14 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
             run.cubic_length = cubic_length;
             run.evaluations = &out.evaluations;
             run.history = &out.history;
+            run.prior_J = best_J;
+            run.prior_L = best_L;
             if (decompose) {
                 run.offset_J = partJ.sum() - partJ[s];
                 run.offset_L = partL.sum() - partL[s];
                 run.offset_R = partR.sum() - partR[s];
             }
-            // Time left over by parts that converged early goes to the parts after them.
-            double budget = maxtime;
-            if (o.maxtime > 0) {
-                const double used = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-                const int left = (parts - s) * starts - k;
-                budget = std::max(1e-3, (o.maxtime - used) / left);
-            }
-            const nlopt::result r = run_one(alg, o, run, lo, hi, start, maxeval, budget);
+            const nlopt::result r = run_one(alg, o, run, lo, hi, start, maxeval, maxtime);
             if (run.best_J < best_J) { best_J = run.best_J; best_L = run.best_L; best_R = run.best_R; best_x = run.best_x; }
             if (r == nlopt::FORCED_STOP) status = Status::Interrupted;
             else if (status != Status::Interrupted) {
@@ -207,7 +231,33 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
                 if (st == Status::Failed || status == Status::Finished) status = st;
             }
             message = result_name(r);
-            if (status == Status::Interrupted) break;
+        };
+        if (starts == 1) {
+            search(x0s, part_maxeval, part_time);
+        } else {
+            // Screening: every start gets screen_evals evaluations (and at most half of the part's time
+            // in all); then the best point found is polished with what is left of the part's budget.
+            const long screen = part_maxeval > 0 ? std::max<long>(1, std::min<long>(o.screen_evals, part_maxeval / (2 * starts)))
+                                                 : o.screen_evals;
+            const Status before = status;  // screening runs end at their small budget by design
+            // Starts come in mirrored pairs (x0 + d, x0 - d): a basin on either side of the start is found.
+            Eigen::VectorXd bend;
+            for (int k = 0; k < starts && status != Status::Interrupted; ++k) {
+                if (k % 2 == 1)
+                    bend = restart_bend(decompose ? 1 : problem.num_segments(), problem.options().nodes, problem.dof(),
+                                        o.restart_sigma, normal);
+                const Eigen::VectorXd start =
+                    k == 0 ? x0s : Eigen::VectorXd((x0s + (k % 2 == 1 ? 1.0 : -1.0) * bend).cwiseMax(lo).cwiseMin(hi));
+                const double t = part_time > 0 ? std::max(1e-3, (0.5 * part_time - since(t_part)) / (starts - k)) : 0.0;
+                search(start, screen, t);
+            }
+            if (status != Status::Interrupted) {
+                status = before;
+                const long left = part_maxeval > 0 ? std::max<long>(1, part_maxeval - (out.evaluations - evals_before)) : 0;
+                const double t = part_time > 0 ? std::max(1e-3, part_time - since(t_part)) : 0.0;
+                const Eigen::VectorXd screened = best_x;
+                search(screened, left, t);
+            }
         }
         out.x.segment(off, nv) = best_x;
         if (decompose && std::isfinite(best_J)) { partJ[s] = best_J; partL[s] = best_L; partR[s] = best_R; }

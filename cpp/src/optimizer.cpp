@@ -30,6 +30,9 @@ OptimizerResult optimize(const Problem& problem, const OptimizerOptions& options
     if (!(options.maxtime >= 0.0)) throw Error("maxtime must be >= 0");
     if (!(options.ftol_rel >= 0.0) || !(options.xtol_rel >= 0.0)) throw Error("ftol_rel and xtol_rel must be >= 0");
     if (options.restarts < 0) throw Error("restarts must be >= 0");
+    if (options.vector_storage < 0) throw Error("vector_storage must be >= 0");
+    if (options.screen_evals < 1) throw Error("screen_evals must be >= 1");
+    if (!(options.restart_sigma >= 0.0)) throw Error("restart_sigma must be >= 0");
     // The start is clipped into the node box.
     x0 = x0.cwiseMax(problem.lower_bounds()).cwiseMin(problem.upper_bounds());
     const auto t0 = std::chrono::steady_clock::now();

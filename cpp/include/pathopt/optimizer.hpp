@@ -36,11 +36,19 @@ struct OptimizerOptions {
     double maxtime = 0.0;          //!< time budget [s]
     double ftol_rel = 0.0;         //!< relative tolerance on J [-]
     double xtol_rel = 0.0;         //!< relative tolerance on x [-]
+    //! Gradients kept by NLopt's quasi-Newton methods (LD_LBFGS, LD_TNEWTON*, LD_VAR*); 0 = NLopt's own
+    //! default, which for small problems keeps every gradient and makes each step O(iterations) [-].
+    int vector_storage = 0;
     //! PerSegment problems: optimise each segment as its own problem (they are independent) [-].
     bool decompose = true;
-    //! Extra starts per segment from seeded random perturbations of the initial nodes (best kept) [-].
+    //! Extra starts per segment (NLopt methods). Start k > 0 bends the initial nodes of every segment
+    //! by a smooth seeded perturbation, zero at the targets: joint j moves by
+    //! sum_{m=1..3} a_mj sin(m pi u) / m, a_mj ~ N(0, restart_sigma^2), u in (0, 1) along the segment.
+    //! Starts 2i+1 and 2i+2 are mirror images (x0 + d, x0 - d). Every start is screened for screen_evals
+    //! evaluations; only the best point found is then polished [-].
     int restarts = 0;
-    double restart_sigma = 0.5;    //!< sigma of the restart perturbations [rad]
+    double restart_sigma = 0.5;    //!< sigma of the restart amplitudes a_mj [rad]
+    int screen_evals = 300;        //!< evaluations each start gets before the best is polished [-]
     //! Coarse-to-fine (NLopt methods): first search at this evaluation density, then polish at the
     //! problem's own density; 0 = off [samples per station interval].
     int coarse_density = 0;
