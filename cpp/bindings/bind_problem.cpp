@@ -113,6 +113,10 @@ void bind_problem(py::module_& m) {
         .def_readwrite("decompose", &OptimizerOptions::decompose)
         .def_readwrite("restarts", &OptimizerOptions::restarts)
         .def_readwrite("restart_sigma", &OptimizerOptions::restart_sigma, "[rad]")
+        .def_readwrite("global_starts", &OptimizerOptions::global_starts,
+                       "seeded starts of the bend search per segment (0: off)")
+        .def_readwrite("bend_modes", &OptimizerOptions::bend_modes, "sine modes of the bend search")
+        .def_readwrite("bend_evals", &OptimizerOptions::bend_evals, "evaluations of each bend-search start")
         .def_readwrite("screen_evals", &OptimizerOptions::screen_evals,
                        "evaluations each start gets before the best is polished")
         .def_readwrite("vector_storage", &OptimizerOptions::vector_storage,

@@ -33,18 +33,60 @@ struct Run {
     bool interrupted = false;
     double offset_J = 0.0, offset_L = 0.0, offset_R = 0.0;  //!< the other segments' part, for reporting
     double prior_J = std::numeric_limits<double>::infinity(), prior_L = 0.0;  //!< best of earlier starts
+    //! Bend search: NLopt's variables are bend amplitudes a, the nodes base + bend(a) (see Bends).
+    const struct Bends* bends = nullptr;
+    const Eigen::VectorXd* base = nullptr;
+    Eigen::VectorXd full, full_grad;  //!< scratch of the bend search
+};
+
+//! Smooth bends of every segment's nodes, zero at the targets: node k of segment s moves, in joint j, by
+//! sum_m B(k, m) a[(s * modes + m) * dof + j] with B(k, m) = sin((m + 1) pi u_k), u_k = (k + 1) / (nodes + 1).
+struct Bends {
+    Bends(int segments, int nodes, int modes, int dof) : segments(segments), modes(modes), dof(dof), B(nodes, modes) {
+        constexpr double kPi = 3.141592653589793;
+        for (int k = 0; k < nodes; ++k)
+            for (int m = 0; m < modes; ++m) B(k, m) = std::sin((m + 1) * kPi * (k + 1) / (nodes + 1));
+    }
+    int size() const { return segments * modes * dof; }
+    //! x = base + bend(a)
+    void apply(const double* a, const Eigen::VectorXd& base, Eigen::VectorXd& x) const {
+        x = base;
+        const long nodes = B.rows();
+        for (int s = 0; s < segments; ++s)
+            for (long k = 0; k < nodes; ++k)
+                for (int m = 0; m < modes; ++m)
+                    for (int j = 0; j < dof; ++j)
+                        x[(s * nodes + k) * dof + j] += B(k, m) * a[(s * modes + m) * dof + j];
+    }
+    //! dJ/da from dJ/dx
+    void gradient(const Eigen::VectorXd& gx, double* ga) const {
+        const long nodes = B.rows();
+        for (int i = 0; i < size(); ++i) ga[i] = 0.0;
+        for (int s = 0; s < segments; ++s)
+            for (long k = 0; k < nodes; ++k)
+                for (int m = 0; m < modes; ++m)
+                    for (int j = 0; j < dof; ++j)
+                        ga[(s * modes + m) * dof + j] += B(k, m) * gx[(s * nodes + k) * dof + j];
+    }
+    int segments, modes, dof;
+    Eigen::MatrixXd B;
 };
 
 double objective(unsigned n, const double* x, double* grad, void* data) {
     Run& run = *static_cast<Run*>(data);
     if (run.interrupted) throw nlopt::forced_stop();  // NLopt may call again before it notices
-    Eigen::Map<const Eigen::VectorXd> xv(x, n);
+    if (run.bends) {
+        run.bends->apply(x, *run.base, run.full);
+        run.full_grad.resize(run.full.size());
+    }
+    Eigen::Map<const Eigen::VectorXd> xv(run.bends ? run.full.data() : x, run.bends ? run.full.size() : n);
     Eigen::VectorXd none;
     Evaluation ev;
     if (grad) {
-        Eigen::Map<Eigen::VectorXd> g(grad, n);
+        Eigen::Map<Eigen::VectorXd> g(run.bends ? run.full_grad.data() : grad, xv.size());
         ev = run.segment >= 0 ? run.problem->evaluate_segment(run.segment, xv, g, true, *run.ws)
                               : run.problem->evaluate(xv, g, true, *run.ws);
+        if (run.bends) run.bends->gradient(run.full_grad, grad);
     } else {
         ev = run.segment >= 0 ? run.problem->evaluate_segment(run.segment, xv, none, false, *run.ws)
                               : run.problem->evaluate(xv, none, false, *run.ws);
@@ -130,25 +172,13 @@ nlopt::result run_one(nlopt::algorithm alg, const OptimizerOptions& o, Run& run,
     return r;
 }
 
-//! A restart bend of every segment's nodes: sum_{m=1..3} a_mj sin(m pi u) / m, a_mj ~ N(0, sigma^2),
-//! u = (k + 1) / (nodes + 1) for node k: smooth, zero at the targets.
-Eigen::VectorXd restart_bend(int segments, int nodes, int dof, double sigma, detail::Normal& normal) {
-    constexpr int kModes = 3;
-    constexpr double kPi = 3.141592653589793;
-    Eigen::VectorXd d = Eigen::VectorXd::Zero(static_cast<long>(segments) * nodes * dof);
-    double a[kModes][kMaxDof];
-    for (int s = 0; s < segments; ++s) {
-        for (int m = 0; m < kModes; ++m)
-            for (int j = 0; j < dof; ++j) a[m][j] = sigma * normal() / (m + 1);
-        for (int k = 0; k < nodes; ++k) {
-            const double u = static_cast<double>(k + 1) / (nodes + 1);
-            for (int m = 0; m < kModes; ++m) {
-                const double w = std::sin((m + 1) * kPi * u);
-                for (int j = 0; j < dof; ++j) d[(static_cast<long>(s) * nodes + k) * dof + j] += a[m][j] * w;
-            }
-        }
-    }
-    return d;
+//! Seeded bend amplitudes: a ~ N(0, sigma^2) / (m + 1) for mode m.
+Eigen::VectorXd random_amplitudes(const Bends& bends, double sigma, detail::Normal& normal) {
+    Eigen::VectorXd a(bends.size());
+    for (int s = 0; s < bends.segments; ++s)
+        for (int m = 0; m < bends.modes; ++m)
+            for (int j = 0; j < bends.dof; ++j) a[(s * bends.modes + m) * bends.dof + j] = sigma * normal() / (m + 1);
+    return a;
 }
 
 }  // namespace
@@ -178,7 +208,6 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
 
     const bool decompose = o.decompose && problem.options().shape == PathShape::PerSegment;
     const int parts = decompose ? problem.num_segments() : 1;
-    const int starts = 1 + o.restarts;
     const long part_maxeval = o.maxeval > 0 ? std::max<long>(1, o.maxeval / parts) : 0;
     const int nv = decompose ? problem.variables_per_segment() : problem.num_variables();
 
@@ -206,8 +235,10 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
         const long evals_before = out.evaluations;
         double best_J = std::numeric_limits<double>::infinity(), best_L = 0, best_R = 0;
         Eigen::VectorXd best_x = x0s;
-        // Runs one search from `start` and keeps its best point if it beats the part's best so far.
-        auto search = [&](const Eigen::VectorXd& start, long maxeval, double maxtime) {
+        // Runs one search from `start` (bend amplitudes when `bends` is set) and returns its best point (the
+        // nodes); box-constrained searches also keep it as the part's best if it beats that.
+        auto search = [&](const Eigen::VectorXd& start, long maxeval, double maxtime, const Bends* bends,
+                          double* found_J) {
             Run run;
             run.problem = &problem;
             run.segment = decompose ? s : -1;
@@ -218,45 +249,73 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
             run.history = &out.history;
             run.prior_J = best_J;
             run.prior_L = best_L;
+            run.bends = bends;
+            run.base = &x0s;
             if (decompose) {
                 run.offset_J = partJ.sum() - partJ[s];
                 run.offset_L = partL.sum() - partL[s];
                 run.offset_R = partR.sum() - partR[s];
             }
-            const nlopt::result r = run_one(alg, o, run, lo, hi, start, maxeval, maxtime);
-            if (run.best_J < best_J) { best_J = run.best_J; best_L = run.best_L; best_R = run.best_R; best_x = run.best_x; }
+            const Eigen::VectorXd inf = Eigen::VectorXd::Constant(start.size(), HUGE_VAL);
+            const nlopt::result r = bends ? run_one(alg, o, run, -inf, inf, start, maxeval, maxtime)
+                                          : run_one(alg, o, run, lo, hi, start, maxeval, maxtime);
+            if (!bends && run.best_J < best_J) {
+                best_J = run.best_J; best_L = run.best_L; best_R = run.best_R; best_x = run.best_x;
+            }
             if (r == nlopt::FORCED_STOP) status = Status::Interrupted;
             else if (status != Status::Interrupted) {
                 const Status st = status_of(r);
                 if (st == Status::Failed || status == Status::Finished) status = st;
             }
             message = result_name(r);
+            if (found_J) *found_J = run.best_J;
+            return run.best_x.size() ? run.best_x : x0s;
         };
-        if (starts == 1) {
-            search(x0s, part_maxeval, part_time);
+        // Candidate starts in the node box: the initial nodes, the best bend found by the bend search,
+        // the random restarts; each is screened, then only the best point found is polished.
+        std::vector<Eigen::VectorXd> candidates{x0s};
+        const Status before = status;  // screening runs end at their small budget by design
+        if (o.global_starts > 0 && !is_global) {
+            const Bends bends(decompose ? 1 : problem.num_segments(), problem.options().nodes, o.bend_modes,
+                              problem.dof());
+            double bend_J = std::numeric_limits<double>::infinity();
+            Eigen::VectorXd bend_x;
+            const long evals = part_maxeval > 0 ? std::max<long>(1, std::min<long>(o.bend_evals, part_maxeval / (4 * o.global_starts)))
+                                                : o.bend_evals;
+            for (int g = 0; g < o.global_starts && status != Status::Interrupted; ++g) {
+                const double t = part_time > 0 ? std::max(1e-3, (0.25 * part_time - since(t_part)) / (o.global_starts - g)) : 0.0;
+                double J = 0.0;
+                const Eigen::VectorXd x = search(random_amplitudes(bends, o.restart_sigma, normal), evals, t, &bends, &J);
+                if (J < bend_J) { bend_J = J; bend_x = x; }
+            }
+            if (bend_x.size()) candidates.push_back(bend_x.cwiseMax(lo).cwiseMin(hi));
+        }
+        if (o.restarts > 0) {
+            // Restarts come in mirrored pairs (x0 + d, x0 - d): a basin on either side of the start is found.
+            const Bends bends(decompose ? 1 : problem.num_segments(), problem.options().nodes, 3, problem.dof());
+            Eigen::VectorXd d;
+            for (int k = 1; k <= o.restarts; ++k) {
+                if (k % 2 == 1) bends.apply(random_amplitudes(bends, o.restart_sigma, normal).data(),
+                                            Eigen::VectorXd::Zero(nv), d);
+                candidates.push_back((x0s + (k % 2 == 1 ? 1.0 : -1.0) * d).cwiseMax(lo).cwiseMin(hi));
+            }
+        }
+        if (candidates.size() == 1 || status == Status::Interrupted) {
+            if (status != Status::Interrupted) { status = before; search(x0s, part_maxeval, part_time, nullptr, nullptr); }
         } else {
-            // Screening: every start gets screen_evals evaluations (and at most half of the part's time
-            // in all); then the best point found is polished with what is left of the part's budget.
-            const long screen = part_maxeval > 0 ? std::max<long>(1, std::min<long>(o.screen_evals, part_maxeval / (2 * starts)))
+            const int n = static_cast<int>(candidates.size());
+            const long screen = part_maxeval > 0 ? std::max<long>(1, std::min<long>(o.screen_evals, part_maxeval / (4 * n)))
                                                  : o.screen_evals;
-            const Status before = status;  // screening runs end at their small budget by design
-            // Starts come in mirrored pairs (x0 + d, x0 - d): a basin on either side of the start is found.
-            Eigen::VectorXd bend;
-            for (int k = 0; k < starts && status != Status::Interrupted; ++k) {
-                if (k % 2 == 1)
-                    bend = restart_bend(decompose ? 1 : problem.num_segments(), problem.options().nodes, problem.dof(),
-                                        o.restart_sigma, normal);
-                const Eigen::VectorXd start =
-                    k == 0 ? x0s : Eigen::VectorXd((x0s + (k % 2 == 1 ? 1.0 : -1.0) * bend).cwiseMax(lo).cwiseMin(hi));
-                const double t = part_time > 0 ? std::max(1e-3, (0.5 * part_time - since(t_part)) / (starts - k)) : 0.0;
-                search(start, screen, t);
+            for (int k = 0; k < n && status != Status::Interrupted; ++k) {
+                const double t = part_time > 0 ? std::max(1e-3, (0.5 * part_time - since(t_part)) / (n - k)) : 0.0;
+                search(candidates[k], screen, t, nullptr, nullptr);
             }
             if (status != Status::Interrupted) {
                 status = before;
                 const long left = part_maxeval > 0 ? std::max<long>(1, part_maxeval - (out.evaluations - evals_before)) : 0;
                 const double t = part_time > 0 ? std::max(1e-3, part_time - since(t_part)) : 0.0;
                 const Eigen::VectorXd screened = best_x;
-                search(screened, left, t);
+                search(screened, left, t, nullptr, nullptr);
             }
         }
         out.x.segment(off, nv) = best_x;

@@ -32,6 +32,9 @@ OptimizerResult optimize(const Problem& problem, const OptimizerOptions& options
     if (options.restarts < 0) throw Error("restarts must be >= 0");
     if (options.vector_storage < 0) throw Error("vector_storage must be >= 0");
     if (options.screen_evals < 1) throw Error("screen_evals must be >= 1");
+    if (options.global_starts < 0) throw Error("global_starts must be >= 0");
+    if (options.bend_modes < 1 || options.bend_modes > 64) throw Error("bend_modes must be in 1..64");
+    if (options.bend_evals < 1) throw Error("bend_evals must be >= 1");
     if (!(options.restart_sigma >= 0.0)) throw Error("restart_sigma must be >= 0");
     // The start is clipped into the node box.
     x0 = x0.cwiseMax(problem.lower_bounds()).cwiseMin(problem.upper_bounds());
@@ -55,6 +58,7 @@ OptimizerResult optimize(const Problem& problem, const OptimizerOptions& options
             o2.maxeval = options.maxeval - o1.maxeval;
             o2.maxtime = options.maxtime - o1.maxtime;
             o2.restarts = 0;
+            o2.global_starts = 0;
             OptimizerResult first = detail::nlopt_optimize(rough, o1, x0, cubic_length, progress);
             if (first.status == Status::Interrupted) {
                 out = std::move(first);

@@ -237,7 +237,8 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
                 delta_min_deg=args.delta_min, temperature=args.temperature, seed=args.seed,
                 maxeval=args.maxeval, maxtime=args.maxtime, ftol_rel=args.ftol_rel, xtol_rel=args.xtol_rel,
                 restarts=args.restarts, restart_sigma_deg=args.restart_sigma, decompose=not args.no_decompose,
-                coarse_density=args.coarse_density)
+                coarse_density=args.coarse_density, global_starts=args.global_starts, bend_modes=args.bend_modes,
+                screen_evals=args.screen_evals)
     check_options(opts, {k: _flag(k) for k in opts})
     _check_out_dir(args.out)
     if args.method.startswith("nlopt:") and not (args.maxeval or args.maxtime or args.ftol_rel or args.xtol_rel):
@@ -428,10 +429,18 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--maxtime", type=float, default=0.0, help="NLopt time budget [s] (5 s if no rule is given)")
     o.add_argument("--ftol-rel", type=float, default=0.0, help="NLopt relative tolerance on J")
     o.add_argument("--xtol-rel", type=float, default=0.0, help="NLopt relative tolerance on x")
+    o.add_argument("--global-starts", type=int, default=16,
+                   help="NLopt: seeded starts per segment of the bend search, a search over smooth bends of "
+                        "the straight start (zero at the targets) that finds the basin to polish; 0 = off "
+                        "(default 16)")
+    o.add_argument("--bend-modes", type=int, default=1,
+                   help="sine modes of the bend search: MODES x joints variables per segment (default 1)")
     o.add_argument("--restarts", type=int, default=0,
-                   help="extra seeded random starts per segment, the best kept (default 0)")
-    o.add_argument("--restart-sigma", type=float, default=17.0,
-                   help="sigma of the random restart perturbations [deg] (default 17)")
+                   help="extra seeded random starts per segment, smooth bends in mirrored pairs (default 0)")
+    o.add_argument("--restart-sigma", type=float, default=30.0,
+                   help="sigma of the bend amplitudes of --global-starts and --restarts [deg] (default 30)")
+    o.add_argument("--screen-evals", type=int, default=300,
+                   help="evaluations each candidate start gets before the best is polished (default 300)")
     o.add_argument("--coarse-density", type=int, default=24,
                    help="NLopt: search at this density first, then polish at --density; 0 = off (default 24)")
     o.add_argument("--no-decompose", action="store_true",

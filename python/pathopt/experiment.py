@@ -41,7 +41,7 @@ from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictInt, Strict
 
 from pathopt._core import Error, Robot, interpolation_names, nlopt_algorithm_names, parse_path_shape
 from pathopt._io import InputError, read_text
-from pathopt.optimize import BASELINES, DEFAULTS
+from pathopt.optimize import BASELINES, DEFAULTS, MAXIMUM, MINIMUM
 from pathopt.robot_file import _describe, _format_loc, _node_line, load_yaml_mapping, validate_located
 from pathopt.robot_file import robot as load_robot_arg
 from pathopt.targets import Targets, check_limits, parse_targets
@@ -54,9 +54,7 @@ _LABEL_PATTERN = r"^[A-Za-z0-9_][A-Za-z0-9._-]*$"
 _LABEL = re.compile(_LABEL_PATTERN[:-1] + r"\Z")
 
 #: Lower bounds of the numeric options (``ge``), so that a bad value fails when the file is read.
-_AT_LEAST = dict(nodes=1, density=1, creg=0, w_travel=0, w_smooth=0, w_limits=0, limit_margin_deg=0,
-                 iterations=0, delta0_deg=0, delta_min_deg=0, temperature=0, maxeval=0, maxtime=0,
-                 ftol_rel=0, xtol_rel=0, restarts=0, restart_sigma_deg=0, coarse_density=0, coarse_share=0)
+_AT_LEAST = MINIMUM
 
 Label = Annotated[StrictStr, Field(pattern=_LABEL_PATTERN)]
 
@@ -65,7 +63,7 @@ def _option_type(name: str, default: Any) -> Any:
     if isinstance(default, bool):
         return Optional[StrictBool]
     if isinstance(default, int):
-        return Optional[Annotated[StrictInt, Field(ge=_AT_LEAST.get(name))]]
+        return Optional[Annotated[StrictInt, Field(ge=_AT_LEAST.get(name), le=MAXIMUM.get(name))]]
     if isinstance(default, float):
         return Optional[Annotated[float, Field(ge=_AT_LEAST.get(name), allow_inf_nan=False)]]
     return Optional[StrictStr]

@@ -24,8 +24,9 @@ DEFAULTS: Dict[str, Any] = dict(
     method="nlopt:LD_LBFGS", shape="per_segment", nodes=20, density=320, creg=1e-6,
     w_travel=0.0, w_smooth=0.0, w_limits=1e4, limit_margin_deg=0.02,
     iterations=100, delta0_deg=5.0, delta_min_deg=0.1, temperature=1e-3, seed=1,
-    maxeval=0, maxtime=0.0, ftol_rel=0.0, xtol_rel=0.0, restarts=0, restart_sigma_deg=17.0,
+    maxeval=0, maxtime=0.0, ftol_rel=0.0, xtol_rel=0.0, restarts=0, restart_sigma_deg=30.0,
     decompose=True, coarse_density=24, coarse_share=0.85,
+    global_starts=16, bend_modes=1, bend_evals=100, screen_evals=300, vector_storage=120,
 )
 
 
@@ -34,12 +35,16 @@ MINIMUM: Dict[str, float] = dict(
     nodes=1, density=1, creg=0, w_travel=0, w_smooth=0, w_limits=0, limit_margin_deg=0,
     iterations=0, delta0_deg=0, delta_min_deg=0, temperature=0, maxeval=0, maxtime=0,
     ftol_rel=0, xtol_rel=0, restarts=0, restart_sigma_deg=0, coarse_density=0, coarse_share=0,
+    global_starts=0, bend_modes=1, bend_evals=1, screen_evals=1, vector_storage=0,
 )
+
+#: Largest allowed value of the options that have one.
+MAXIMUM: Dict[str, float] = dict(bend_modes=64)
 
 
 def check_options(options: Dict[str, Any], names: Optional[Dict[str, str]] = None) -> None:
     """Raise :class:`pathopt.InputError` naming the option for a value out of range: a count
-    below :data:`MINIMUM`, a float that is NaN, infinite or below its minimum, a ``coarse_share``
+    below :data:`MINIMUM` or above :data:`MAXIMUM`, a float that is NaN, infinite or below its minimum, a ``coarse_share``
     outside (0, 1). ``names`` maps option names to how the caller spells them (e.g.
     ``{"maxtime": "--maxtime"}``); the Python name by default."""
     names = names or {}
@@ -52,6 +57,8 @@ def check_options(options: Dict[str, Any], names: Optional[Dict[str, str]] = Non
                 raise InputError(f"expected a whole number, got {value!r}", field=field)
             if value < low:
                 raise InputError(f"must be at least {low:g}, got {value}", field=field)
+            if key in MAXIMUM and value > MAXIMUM[key]:
+                raise InputError(f"must be at most {MAXIMUM[key]:g}, got {value}", field=field)
             continue
         try:
             number = float(value)
@@ -168,6 +175,11 @@ def optimize_path(robot: _core.Robot, targets_rad, *, progress: Optional[Callabl
     oo.restart_sigma = float(np.radians(s["restart_sigma_deg"]))
     oo.coarse_density = int(s["coarse_density"])
     oo.coarse_share = float(s["coarse_share"])
+    oo.global_starts = int(s["global_starts"])
+    oo.bend_modes = int(s["bend_modes"])
+    oo.bend_evals = int(s["bend_evals"])
+    oo.screen_evals = int(s["screen_evals"])
+    oo.vector_storage = int(s["vector_storage"])
     measured = _baselines(robot, q, po.density, baselines)
     result = _core.optimize(problem, oo, cubic_length=measured["cubic"]["total_m"], progress=progress)
     bound = _core.straight_line_bound(robot, q).total

@@ -254,3 +254,82 @@ TEST(Nlopt, DecomposedHistoryReportsWholePathFigures) {
     EXPECT_NEAR(bestL, r.best.length, 1e-9);
     EXPECT_NEAR(bestR, r.best.regularization, 1e-9);
 }
+
+namespace {
+//! Segment 9 of set 1 (targets 9 -> 10) on irb140-paper: the straight start's basin is 13 mm longer
+//! than the one the bend search finds (joint 1 swinging down to ~27 deg on the way).
+Problem segment9_problem() {
+    ProblemOptions po;
+    po.nodes = 20;
+    po.density = 24;
+    po.w_limits = 1e4;
+    po.limit_margin = 0.02 * 0.017453292519943295;
+    const RowMatrixXd q = set1_targets_rad();
+    return Problem(Robot::irb140_paper(), q.bottomRows(2), po);
+}
+}  // namespace
+
+TEST(Nlopt, BendSearchFindsTheShorterBasin) {
+    const Problem p = segment9_problem();
+    OptimizerOptions o;
+    o.method = "nlopt:LD_LBFGS";
+    o.maxeval = 4000;
+    o.vector_storage = 120;
+    const OptimizerResult plain = optimize(p, o);
+    o.global_starts = 8;
+    const OptimizerResult bent = optimize(p, o);
+    EXPECT_GT(plain.best.length, 0.89);  // the straight start's basin (0.8959 m converged)
+    EXPECT_LT(bent.best.length, 0.887);  // the other basin (0.8830 m converged)
+    EXPECT_LE(bent.best.max_violation, 1e-9);
+    EXPECT_TRUE(((bent.x.array() >= p.lower_bounds().array()) && (bent.x.array() <= p.upper_bounds().array())).all());
+    EXPECT_LE(bent.evaluations, o.maxeval);
+}
+
+TEST(Nlopt, RestartsAndBendSearchAreSeededBitForBit) {
+    const Problem p = segment9_problem();
+    OptimizerOptions o;
+    o.method = "nlopt:LD_LBFGS";
+    o.maxeval = 1500;
+    o.global_starts = 3;
+    o.restarts = 3;
+    o.seed = 7;
+    const OptimizerResult a = optimize(p, o), b = optimize(p, o);
+    ASSERT_EQ(a.x.size(), b.x.size());
+    EXPECT_EQ(std::memcmp(a.x.data(), b.x.data(), sizeof(double) * a.x.size()), 0);
+    EXPECT_EQ(a.evaluations, b.evaluations);
+    o.seed = 8;
+    const OptimizerResult c = optimize(p, o);
+    EXPECT_NE(std::memcmp(a.x.data(), c.x.data(), sizeof(double) * a.x.size()), 0);
+}
+
+TEST(Nlopt, EveryStageSharesTheEvaluationBudget) {
+    ProblemOptions po;
+    po.nodes = 4;
+    po.density = 8;
+    const Problem p(Robot::irb140_paper(), set1_targets_rad(), po);
+    OptimizerOptions o;
+    o.method = "nlopt:LD_LBFGS";
+    o.maxeval = 2000;
+    o.global_starts = 4;
+    o.restarts = 2;
+    const OptimizerResult r = optimize(p, o);
+    EXPECT_LE(r.evaluations, o.maxeval);
+    EXPECT_GT(r.evaluations, o.maxeval / 2);
+    EXPECT_LE(r.best.J, r.initial.J);
+    o.global_starts = -1;
+    EXPECT_THROW(optimize(p, o), Error);
+    o.global_starts = 1;
+    for (int modes : {0, 65}) {
+        o.bend_modes = modes;
+        EXPECT_THROW(optimize(p, o), Error) << modes;
+    }
+    o.bend_modes = 1;
+    o.bend_evals = 0;
+    EXPECT_THROW(optimize(p, o), Error);
+    o.bend_evals = 10;
+    o.screen_evals = 0;
+    EXPECT_THROW(optimize(p, o), Error);
+    o.screen_evals = 10;
+    o.vector_storage = -1;
+    EXPECT_THROW(optimize(p, o), Error);
+}

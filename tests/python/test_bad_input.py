@@ -213,6 +213,10 @@ def test_two_targets_optimize(tmp_path):
     ("--maxtime", "-1", "must be >= 0, got -1"),
     ("--maxtime", "nan", "must be a finite number"),
     ("--restarts", "-1", "must be at least 0, got -1"),
+    ("--global-starts", "-1", "must be at least 0, got -1"),
+    ("--bend-modes", "0", "must be at least 1, got 0"),
+    ("--bend-modes", "65", "must be at most 64, got 65"),
+    ("--screen-evals", "0", "must be at least 1, got 0"),
     ("--ftol-rel", "-1e-6", "must be >= 0"),
     ("--xtol-rel", "-1", "must be >= 0"),
     ("--coarse-density", "-1", "must be at least 0"),
@@ -238,9 +242,10 @@ def test_usage_errors_are_one_line(tmp_path, good, args, needles):
     assert "--help" in line
 
 
-@pytest.mark.parametrize("option", ["--maxeval", "--maxtime", "--restarts"])
+@pytest.mark.parametrize("option", ["--maxeval", "--maxtime", "--restarts", "--global-starts"])
 def test_zero_budget_or_restarts_means_none(tmp_path, good, option):
-    # 0 is "no limit" for --maxeval/--maxtime (the 5 s default budget applies) and "no restarts".
+    # 0 is "no limit" for --maxeval/--maxtime (the 5 s default budget applies), "no restarts" and
+    # "no bend search".
     accepted(tmp_path, "optimize", good.name, "--out", "out", option, "0", "--nodes", "3", "--density", "8",
              "--maxtime" if option != "--maxtime" else "--maxeval", "1" if option != "--maxtime" else "50",
              "--quiet")

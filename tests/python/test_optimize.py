@@ -31,6 +31,19 @@ def test_anneal_same_seed_same_bits_and_never_worse_than_start():
     assert a.result.best.J <= a.result.initial.J
 
 
+def test_the_bend_search_reaches_the_issue_figure_at_a_fixed_budget():
+    # Set 1 on irb140-paper at the paper's z = 20 and density 320, inside the limits: the defaults
+    # (bend search, screening, polish) get below 8.815 m in 10,000 evaluations (about 2 s here), the
+    # single start from the straight line does not (the basin of segment 9 alone costs it 13 mm).
+    arm = pathopt.robot("irb140-paper")
+    q = np.asarray(pathopt.default_targets())
+    bent = optimize_path(arm, q, maxeval=10000).summary()
+    straight = optimize_path(arm, q, maxeval=10000, global_starts=0).summary()
+    assert bent["length_m"] < 8.815 and bent["within_limits"]
+    assert straight["length_m"] > 8.815
+    assert bent["segments"][8] < straight["segments"][8] - 0.01
+
+
 def test_lbfgs_respects_the_sampled_limits_and_beats_linear():
     arm = pathopt.robot("irb140-paper")
     run = optimize_path(arm, np.asarray(pathopt.default_targets()), maxeval=1500, nodes=5, density=12)

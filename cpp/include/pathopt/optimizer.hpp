@@ -41,14 +41,20 @@ struct OptimizerOptions {
     int vector_storage = 0;
     //! PerSegment problems: optimise each segment as its own problem (they are independent) [-].
     bool decompose = true;
-    //! Extra starts per segment (NLopt methods). Start k > 0 bends the initial nodes of every segment
-    //! by a smooth seeded perturbation, zero at the targets: joint j moves by
-    //! sum_{m=1..3} a_mj sin(m pi u) / m, a_mj ~ N(0, restart_sigma^2), u in (0, 1) along the segment.
-    //! Starts 2i+1 and 2i+2 are mirror images (x0 + d, x0 - d). Every start is screened for screen_evals
-    //! evaluations; only the best point found is then polished [-].
+    // Beyond one basin (NLopt methods; per segment when decomposed). Candidate starts: the initial nodes,
+    // the best point of the bend search, the restarts. Each candidate is screened for screen_evals
+    // evaluations, then only the best point found is polished with the rest of the budget.
+    //! Bend search: this many seeded starts of a local search over smooth bends of the initial nodes,
+    //! zero at the targets: node k moves, in joint j, by sum_{m=1..bend_modes} a_mj sin(m pi u_k),
+    //! u_k = (k + 1) / (nodes + 1), start a_mj ~ N(0, restart_sigma^2) / m; a search of bend_modes * dof
+    //! variables per segment, run by the method itself; 0 = off. Not for global (GN_*) methods [-].
+    int global_starts = 0;
+    int bend_modes = 1;            //!< sine modes of the bend search [-]
+    int bend_evals = 100;          //!< evaluations of each bend-search start [-]
+    //! Random restarts: smooth bends with three modes, in mirrored pairs (x0 + d, x0 - d) [-].
     int restarts = 0;
-    double restart_sigma = 0.5;    //!< sigma of the restart amplitudes a_mj [rad]
-    int screen_evals = 300;        //!< evaluations each start gets before the best is polished [-]
+    double restart_sigma = 0.5;    //!< sigma of the bend amplitudes a_mj [rad]
+    int screen_evals = 300;        //!< evaluations of each candidate before the best is polished [-]
     //! Coarse-to-fine (NLopt methods): first search at this evaluation density, then polish at the
     //! problem's own density; 0 = off [samples per station interval].
     int coarse_density = 0;
