@@ -172,13 +172,15 @@ nlopt::result run_one(nlopt::algorithm alg, const OptimizerOptions& o, Run& run,
     return r;
 }
 
-//! Seeded bend amplitudes: a ~ N(0, sigma^2) / (m + 1) for mode m.
+constexpr double kHalfTurn = 3.141592653589793;  //!< bound of the bend amplitudes [rad]
+
+//! Seeded bend amplitudes: a ~ N(0, sigma^2) / (m + 1) for mode m, inside +-kHalfTurn.
 Eigen::VectorXd random_amplitudes(const Bends& bends, double sigma, detail::Normal& normal) {
     Eigen::VectorXd a(bends.size());
     for (int s = 0; s < bends.segments; ++s)
         for (int m = 0; m < bends.modes; ++m)
             for (int j = 0; j < bends.dof; ++j) a[(s * bends.modes + m) * bends.dof + j] = sigma * normal() / (m + 1);
-    return a;
+    return a.cwiseMax(-kHalfTurn).cwiseMin(kHalfTurn);
 }
 
 }  // namespace
@@ -235,10 +237,8 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
         const long evals_before = out.evaluations;
         double best_J = std::numeric_limits<double>::infinity(), best_L = 0, best_R = 0;
         Eigen::VectorXd best_x = x0s;
-        // Runs one search from `start` (bend amplitudes when `bends` is set) and returns its best point (the
-        // nodes); box-constrained searches also keep it as the part's best if it beats that.
-        auto search = [&](const Eigen::VectorXd& start, long maxeval, double maxtime, const Bends* bends,
-                          double* found_J) {
+        // The state of one run: whole-path figures in the history, the part's best for progress reports.
+        auto make_run = [&](const Bends* bends) {
             Run run;
             run.problem = &problem;
             run.segment = decompose ? s : -1;
@@ -256,8 +256,16 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
                 run.offset_L = partL.sum() - partL[s];
                 run.offset_R = partR.sum() - partR[s];
             }
-            const Eigen::VectorXd inf = Eigen::VectorXd::Constant(start.size(), HUGE_VAL);
-            const nlopt::result r = bends ? run_one(alg, o, run, -inf, inf, start, maxeval, maxtime)
+            return run;
+        };
+        // Runs one search from `start` (bend amplitudes when `bends` is set) and returns its best point (the
+        // nodes); box-constrained searches also keep it as the part's best if it beats that.
+        auto search = [&](const Eigen::VectorXd& start, long maxeval, double maxtime, const Bends* bends,
+                          double* found_J) {
+            Run run = make_run(bends);
+            // Bend amplitudes beyond half a turn bend nothing new; finite bounds also suit BOBYQA and MMA.
+            const Eigen::VectorXd half_turn = Eigen::VectorXd::Constant(start.size(), kHalfTurn);
+            const nlopt::result r = bends ? run_one(alg, o, run, -half_turn, half_turn, start, maxeval, maxtime)
                                           : run_one(alg, o, run, lo, hi, start, maxeval, maxtime);
             if (!bends && run.best_J < best_J) {
                 best_J = run.best_J; best_L = run.best_L; best_R = run.best_R; best_x = run.best_x;
@@ -275,7 +283,30 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
         // the random restarts; each is screened, then only the best point found is polished.
         std::vector<Eigen::VectorXd> candidates{x0s};
         const Status before = status;  // screening runs end at their small budget by design
-        if (o.global_starts > 0 && !is_global) {
+        if (o.global_starts > 0 && is_global) {
+            // A global method searches the bounded bend space itself (one run, half of the part's budget);
+            // its best bend, clipped into the node box, then competes with the method's run in the box.
+            const Bends bends(decompose ? 1 : problem.num_segments(), problem.options().nodes, o.bend_modes,
+                              problem.dof());
+            const Eigen::VectorXd x =
+                search(Eigen::VectorXd::Zero(bends.size()), part_maxeval > 0 ? std::max<long>(1, part_maxeval / 2) : 0,
+                       part_time > 0 ? 0.5 * part_time : 0.0, &bends, nullptr);
+            if (status != Status::Interrupted) {
+                status = before;
+                Run run = make_run(nullptr);
+                const Eigen::VectorXd box = x.cwiseMax(lo).cwiseMin(hi);
+                try {
+                    objective(static_cast<unsigned>(nv), box.data(), nullptr, &run);
+                } catch (nlopt::forced_stop&) {
+                    status = Status::Interrupted;
+                }
+                if (run.best_J < best_J) { best_J = run.best_J; best_L = run.best_L; best_R = run.best_R; best_x = run.best_x; }
+                if (status != Status::Interrupted) {
+                    const long left = part_maxeval > 0 ? std::max<long>(1, part_maxeval - (out.evaluations - evals_before)) : 0;
+                    search(best_x, left, part_time > 0 ? std::max(1e-3, part_time - since(t_part)) : 0.0, nullptr, nullptr);
+                }
+            }
+        } else if (o.global_starts > 0) {
             const Bends bends(decompose ? 1 : problem.num_segments(), problem.options().nodes, o.bend_modes,
                               problem.dof());
             double bend_J = std::numeric_limits<double>::infinity();
@@ -300,7 +331,9 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
                 candidates.push_back((x0s + (k % 2 == 1 ? 1.0 : -1.0) * d).cwiseMax(lo).cwiseMin(hi));
             }
         }
-        if (candidates.size() == 1 || status == Status::Interrupted) {
+        if (o.global_starts > 0 && is_global) {
+            // done above
+        } else if (candidates.size() == 1 || status == Status::Interrupted) {
             if (status != Status::Interrupted) { status = before; search(x0s, part_maxeval, part_time, nullptr, nullptr); }
         } else {
             const int n = static_cast<int>(candidates.size());

@@ -431,8 +431,8 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--xtol-rel", type=float, default=0.0, help="NLopt relative tolerance on x")
     o.add_argument("--global-starts", type=int, default=16,
                    help="NLopt: seeded starts per segment of the bend search, a search over smooth bends of "
-                        "the straight start (zero at the targets) that finds the basin to polish; 0 = off "
-                        "(default 16)")
+                        "the straight start (zero at the targets) that finds the basin to polish; GN_* "
+                        "methods search that space once instead; 0 = off (default 16)")
     o.add_argument("--bend-modes", type=int, default=1,
                    help="sine modes of the bend search: MODES x joints variables per segment (default 1)")
     o.add_argument("--restarts", type=int, default=0,

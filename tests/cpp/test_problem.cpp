@@ -333,3 +333,21 @@ TEST(Nlopt, EveryStageSharesTheEvaluationBudget) {
     o.vector_storage = -1;
     EXPECT_THROW(optimize(p, o), Error);
 }
+
+TEST(Nlopt, GlobalMethodsSearchTheBendSpace) {
+    // In the 120-dimensional node box a global method does not beat the straight start in 3000
+    // evaluations; in the 6-dimensional bend space it does, by more than 10 cm on this segment.
+    const Problem p = segment9_problem();
+    for (const char* name : {"nlopt:GN_ISRES", "nlopt:GN_CRS2_LM"}) {
+        OptimizerOptions o;
+        o.method = name;
+        o.maxeval = 3000;
+        const OptimizerResult box = optimize(p, o);
+        o.global_starts = 1;
+        const OptimizerResult bent = optimize(p, o);
+        EXPECT_GT(box.best.length, box.initial.length - 0.01) << name;
+        EXPECT_LT(bent.best.length, bent.initial.length - 0.1) << name;
+        EXPECT_TRUE(((bent.x.array() >= p.lower_bounds().array()) && (bent.x.array() <= p.upper_bounds().array())).all());
+        EXPECT_LE(bent.evaluations, o.maxeval + 1);
+    }
+}

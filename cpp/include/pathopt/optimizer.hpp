@@ -47,7 +47,8 @@ struct OptimizerOptions {
     //! Bend search: this many seeded starts of a local search over smooth bends of the initial nodes,
     //! zero at the targets: node k moves, in joint j, by sum_{m=1..bend_modes} a_mj sin(m pi u_k),
     //! u_k = (k + 1) / (nodes + 1), start a_mj ~ N(0, restart_sigma^2) / m; a search of bend_modes * dof
-    //! variables per segment, run by the method itself; 0 = off. Not for global (GN_*) methods [-].
+    //! variables per segment, amplitudes within +-180 deg, run by the method itself; 0 = off. A global
+    //! (GN_*) method instead searches the bend space once with half of the budget, then the node box [-].
     int global_starts = 0;
     int bend_modes = 1;            //!< sine modes of the bend search [-]
     int bend_evals = 100;          //!< evaluations of each bend-search start [-]
