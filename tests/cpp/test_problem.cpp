@@ -27,6 +27,14 @@ ProblemOptions small_options(PathShape shape) {
     return o;
 }
 
+//! Set 1 on irb140-paper with z nodes per segment and the given density, default weights.
+Problem set1_problem(int nodes, int density) {
+    ProblemOptions po;
+    po.nodes = nodes;
+    po.density = density;
+    return Problem(Robot::irb140_paper(), set1_targets_rad(), po);
+}
+
 double max_rel_fd_error(const Problem& p, const Eigen::VectorXd& x) {
     Eigen::VectorXd g;
     p.evaluate(x, &g);
@@ -191,10 +199,7 @@ TEST(Nlopt, LbfgsShortensThePathAndStaysInsideTheLimits) {
 }
 
 TEST(Nlopt, DerivativeFreeAndGlobalAlgorithmsRunByName) {
-    ProblemOptions po;
-    po.nodes = 2;
-    po.density = 8;
-    const Problem p(Robot::irb140_paper(), set1_targets_rad(), po);
+    const Problem p = set1_problem(2, 8);
     for (const char* name : {"nlopt:LN_BOBYQA", "nlopt:LN_SBPLX", "nlopt:GN_CRS2_LM", "nlopt:LD_MMA"}) {
         OptimizerOptions o;
         o.method = name;
@@ -206,10 +211,7 @@ TEST(Nlopt, DerivativeFreeAndGlobalAlgorithmsRunByName) {
 }
 
 TEST(Nlopt, ProgressCallbackStopsAndKeepsTheBest) {
-    ProblemOptions po;
-    po.nodes = 3;
-    po.density = 8;
-    const Problem p(Robot::irb140_paper(), set1_targets_rad(), po);
+    const Problem p = set1_problem(3, 8);
     OptimizerOptions o;
     o.method = "nlopt:LD_LBFGS";
     o.maxeval = 100000;
@@ -234,10 +236,7 @@ TEST(Optimizer, RejectsUnknownNamesAndMissingStoppingRules) {
 }
 
 TEST(Nlopt, DecomposedHistoryReportsWholePathFigures) {
-    ProblemOptions po;
-    po.nodes = 3;
-    po.density = 8;
-    const Problem p(Robot::irb140_paper(), set1_targets_rad(), po);
+    const Problem p = set1_problem(3, 8);
     OptimizerOptions o;
     o.method = "nlopt:LD_LBFGS";
     o.maxeval = 900;
@@ -303,10 +302,7 @@ TEST(Nlopt, RestartsAndBendSearchAreSeededBitForBit) {
 }
 
 TEST(Nlopt, EveryStageSharesTheEvaluationBudget) {
-    ProblemOptions po;
-    po.nodes = 4;
-    po.density = 8;
-    const Problem p(Robot::irb140_paper(), set1_targets_rad(), po);
+    const Problem p = set1_problem(4, 8);
     OptimizerOptions o;
     o.method = "nlopt:LD_LBFGS";
     o.maxeval = 2000;
