@@ -279,19 +279,17 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
             if (found_J) *found_J = run.best_J;
             return run.best_x.size() ? run.best_x : x0s;
         };
-        // Candidate starts in the node box: the initial nodes, the best bend found by the bend search,
-        // the random restarts; each is screened, then only the best point found is polished.
-        std::vector<Eigen::VectorXd> candidates{x0s};
+        auto stopped = [&] { return status == Status::Interrupted; };
         const Status before = status;  // screening runs end at their small budget by design
+        const int bend_segments = decompose ? 1 : problem.num_segments();
         if (o.global_starts > 0 && is_global) {
             // A global method searches the bounded bend space itself (one run, half of the part's budget);
             // its best bend, clipped into the node box, then competes with the method's run in the box.
-            const Bends bends(decompose ? 1 : problem.num_segments(), problem.options().nodes, o.bend_modes,
-                              problem.dof());
+            const Bends bends(bend_segments, problem.options().nodes, o.bend_modes, problem.dof());
             const Eigen::VectorXd x =
                 search(Eigen::VectorXd::Zero(bends.size()), part_maxeval > 0 ? std::max<long>(1, part_maxeval / 2) : 0,
                        part_time > 0 ? 0.5 * part_time : 0.0, &bends, nullptr);
-            if (status != Status::Interrupted) {
+            if (!stopped()) {
                 status = before;
                 Run run = make_run(nullptr);
                 const Eigen::VectorXd box = x.cwiseMax(lo).cwiseMin(hi);
@@ -301,55 +299,47 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
                     status = Status::Interrupted;
                 }
                 if (run.best_J < best_J) { best_J = run.best_J; best_L = run.best_L; best_R = run.best_R; best_x = run.best_x; }
-                if (status != Status::Interrupted) {
-                    const long left = part_maxeval > 0 ? std::max<long>(1, part_maxeval - (out.evaluations - evals_before)) : 0;
-                    search(best_x, left, part_time > 0 ? std::max(1e-3, part_time - since(t_part)) : 0.0, nullptr, nullptr);
-                }
             }
-        } else if (o.global_starts > 0) {
-            const Bends bends(decompose ? 1 : problem.num_segments(), problem.options().nodes, o.bend_modes,
-                              problem.dof());
-            double bend_J = std::numeric_limits<double>::infinity();
-            Eigen::VectorXd bend_x;
-            const long evals = part_maxeval > 0 ? std::max<long>(1, std::min<long>(o.bend_evals, part_maxeval / (4 * o.global_starts)))
-                                                : o.bend_evals;
-            for (int g = 0; g < o.global_starts && status != Status::Interrupted; ++g) {
-                const double t = part_time > 0 ? std::max(1e-3, (0.25 * part_time - since(t_part)) / (o.global_starts - g)) : 0.0;
-                double J = 0.0;
-                const Eigen::VectorXd x = search(random_amplitudes(bends, o.restart_sigma, normal), evals, t, &bends, &J);
-                if (J < bend_J) { bend_J = J; bend_x = x; }
-            }
-            if (bend_x.size()) candidates.push_back(bend_x.cwiseMax(lo).cwiseMin(hi));
-        }
-        if (o.restarts > 0) {
-            // Restarts come in mirrored pairs (x0 + d, x0 - d): a basin on either side of the start is found.
-            const Bends bends(decompose ? 1 : problem.num_segments(), problem.options().nodes, 3, problem.dof());
-            Eigen::VectorXd d;
-            for (int k = 1; k <= o.restarts; ++k) {
-                if (k % 2 == 1) bends.apply(random_amplitudes(bends, o.restart_sigma, normal).data(),
-                                            Eigen::VectorXd::Zero(nv), d);
-                candidates.push_back((x0s + (k % 2 == 1 ? 1.0 : -1.0) * d).cwiseMax(lo).cwiseMin(hi));
-            }
-        }
-        if (o.global_starts > 0 && is_global) {
-            // done above
-        } else if (candidates.size() == 1 || status == Status::Interrupted) {
-            if (status != Status::Interrupted) { status = before; search(x0s, part_maxeval, part_time, nullptr, nullptr); }
-        } else {
-            const int n = static_cast<int>(candidates.size());
+        } else if (o.global_starts > 0 || o.restarts > 0) {
+            // Candidates, each screened: the initial nodes (first, so that every part's history begins
+            // there), the best point of the bend search, the restarts. The best point found is polished.
+            const int n = 1 + (o.global_starts > 0 ? 1 : 0) + o.restarts;
             const long screen = part_maxeval > 0 ? std::max<long>(1, std::min<long>(o.screen_evals, part_maxeval / (4 * n)))
                                                  : o.screen_evals;
-            for (int k = 0; k < n && status != Status::Interrupted; ++k) {
-                const double t = part_time > 0 ? std::max(1e-3, (0.5 * part_time - since(t_part)) / (n - k)) : 0.0;
-                search(candidates[k], screen, t, nullptr, nullptr);
+            const double screen_time = part_time > 0 ? 0.25 * part_time / n : 0.0;
+            search(x0s, screen, screen_time, nullptr, nullptr);
+            if (o.global_starts > 0 && !stopped()) {
+                const Bends bends(bend_segments, problem.options().nodes, o.bend_modes, problem.dof());
+                const long evals = part_maxeval > 0
+                                       ? std::max<long>(1, std::min<long>(o.bend_evals, part_maxeval / (4 * o.global_starts)))
+                                       : o.bend_evals;
+                const auto t_bend = Clock::now();
+                double bend_J = std::numeric_limits<double>::infinity();
+                Eigen::VectorXd bend_x;
+                for (int g = 0; g < o.global_starts && !stopped(); ++g) {
+                    const double t =
+                        part_time > 0 ? std::max(1e-3, (0.25 * part_time - since(t_bend)) / (o.global_starts - g)) : 0.0;
+                    double J = 0.0;
+                    const Eigen::VectorXd x = search(random_amplitudes(bends, o.restart_sigma, normal), evals, t, &bends, &J);
+                    if (J < bend_J) { bend_J = J; bend_x = x; }
+                }
+                if (bend_x.size() && !stopped()) search(bend_x.cwiseMax(lo).cwiseMin(hi), screen, screen_time, nullptr, nullptr);
             }
-            if (status != Status::Interrupted) {
-                status = before;
-                const long left = part_maxeval > 0 ? std::max<long>(1, part_maxeval - (out.evaluations - evals_before)) : 0;
-                const double t = part_time > 0 ? std::max(1e-3, part_time - since(t_part)) : 0.0;
-                const Eigen::VectorXd screened = best_x;
-                search(screened, left, t, nullptr, nullptr);
+            // Restarts come in mirrored pairs (x0 + d, x0 - d): a basin on either side of the start is found.
+            const Bends three(bend_segments, problem.options().nodes, 3, problem.dof());
+            Eigen::VectorXd d;
+            for (int k = 1; k <= o.restarts && !stopped(); ++k) {
+                if (k % 2 == 1) three.apply(random_amplitudes(three, o.restart_sigma, normal).data(), Eigen::VectorXd::Zero(nv), d);
+                search((x0s + (k % 2 == 1 ? 1.0 : -1.0) * d).cwiseMax(lo).cwiseMin(hi), screen, screen_time, nullptr, nullptr);
             }
+            if (!stopped()) status = before;
+        }
+        // The polish (or the only run): the best point so far with what is left of the part's budget.
+        if (!stopped()) {
+            const long left = part_maxeval > 0 ? std::max<long>(1, part_maxeval - (out.evaluations - evals_before)) : 0;
+            const double t = part_time > 0 ? std::max(1e-3, part_time - since(t_part)) : 0.0;
+            const Eigen::VectorXd start = best_x;
+            search(start, left, t, nullptr, nullptr);
         }
         out.x.segment(off, nv) = best_x;
         if (decompose && std::isfinite(best_J)) { partJ[s] = best_J; partL[s] = best_L; partR[s] = best_R; }

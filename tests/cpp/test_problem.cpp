@@ -237,21 +237,25 @@ TEST(Optimizer, RejectsUnknownNamesAndMissingStoppingRules) {
 
 TEST(Nlopt, DecomposedHistoryReportsWholePathFigures) {
     const Problem p = set1_problem(3, 8);
-    OptimizerOptions o;
-    o.method = "nlopt:LD_LBFGS";
-    o.maxeval = 900;
-    const OptimizerResult r = optimize(p, o);
-    ASSERT_FALSE(r.history.empty());
-    // The first row is segment 0's start: the whole path at the initial nodes.
-    EXPECT_NEAR(r.history.front().J, r.initial.J, 1e-9);
-    EXPECT_NEAR(r.history.front().regularization, r.initial.regularization, 1e-9);
-    // The best row is the whole path at the result.
-    double bestJ = r.history.front().J, bestR = 0.0, bestL = 0.0;
-    for (const auto& h : r.history)
-        if (h.J <= bestJ) { bestJ = h.J; bestR = h.regularization; bestL = h.length; }
-    EXPECT_NEAR(bestJ, r.best.J, 1e-9);
-    EXPECT_NEAR(bestL, r.best.length, 1e-9);
-    EXPECT_NEAR(bestR, r.best.regularization, 1e-9);
+    for (int global_starts : {0, 4}) {
+        OptimizerOptions o;
+        o.method = "nlopt:LD_LBFGS";
+        o.maxeval = 900;
+        o.global_starts = global_starts;
+        const OptimizerResult r = optimize(p, o);
+        ASSERT_FALSE(r.history.empty());
+        // The first row is segment 0's start: the whole path at the initial nodes (the bend search
+        // comes after the initial nodes' own screening).
+        EXPECT_NEAR(r.history.front().J, r.initial.J, 1e-9) << global_starts;
+        EXPECT_NEAR(r.history.front().regularization, r.initial.regularization, 1e-9) << global_starts;
+        // The best row is the whole path at the result.
+        double bestJ = r.history.front().J, bestR = 0.0, bestL = 0.0;
+        for (const auto& h : r.history)
+            if (h.J <= bestJ) { bestJ = h.J; bestR = h.regularization; bestL = h.length; }
+        EXPECT_NEAR(bestJ, r.best.J, 1e-9) << global_starts;
+        EXPECT_NEAR(bestL, r.best.length, 1e-9) << global_starts;
+        EXPECT_NEAR(bestR, r.best.regularization, 1e-9) << global_starts;
+    }
 }
 
 namespace {
