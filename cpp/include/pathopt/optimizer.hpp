@@ -25,7 +25,7 @@ std::string to_string(Status status);
 //! Options of every method; each method reads the fields that concern it.
 struct OptimizerOptions {
     std::string method = "nlopt:LD_LBFGS";  //!< "anneal" or "nlopt:<NLopt algorithm name>"
-    std::uint64_t seed = 1;                 //!< RNG seed (annealing moves, nlopt::srand) [-]
+    std::uint64_t seed = 1;                 //!< RNG seed (annealing moves, bend starts, restarts, nlopt::srand) [-]
     // annealing (the paper's method)
     int iterations = 100;          //!< annealing iterations T [-]
     double delta0 = 5.0 * 0.017453292519943295;     //!< initial perturbation sigma delta_0 [rad]
@@ -41,9 +41,10 @@ struct OptimizerOptions {
     int vector_storage = 0;
     //! PerSegment problems: optimise each segment as its own problem (they are independent) [-].
     bool decompose = true;
-    // Beyond one basin (NLopt methods; per segment when decomposed). Candidate starts: the initial nodes,
-    // the best point of the bend search, the restarts. Each candidate is screened for screen_evals
-    // evaluations, then only the best point found is polished with the rest of the budget.
+    // Beyond one basin (NLopt methods; per segment when decomposed). Candidate starts, each screened for
+    // screen_evals evaluations (a quarter of the part's time for all of them): the initial nodes first,
+    // the best point of the bend search (which may use another quarter), the restarts. Then only the best
+    // point found is polished with the rest of the part's budget.
     //! Bend search: this many seeded starts of a local search over smooth bends of the initial nodes,
     //! zero at the targets: node k moves, in joint j, by sum_{m=1..bend_modes} a_mj sin(m pi u_k),
     //! u_k = (k + 1) / (nodes + 1), start a_mj ~ N(0, restart_sigma^2) / m; a search of bend_modes * dof
