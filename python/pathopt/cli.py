@@ -287,7 +287,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench_optimizers(args: argparse.Namespace) -> int:
-    from pathopt.optimize import compare_optimizers
+    from pathopt.optimize import check_options, compare_optimizers
     import numpy as np
 
     arm = _robot(args.robot)
@@ -295,15 +295,21 @@ def _cmd_bench_optimizers(args: argparse.Namespace) -> int:
     methods = args.methods.split(",") if args.methods else ["anneal"] + [
         "nlopt:" + a for a in _core_nlopt_names()]
     show = sys.stderr.isatty()
+    options = {}
+    if args.global_starts is not None:
+        options["global_starts"] = args.global_starts
+        check_options(options, {"global_starts": "--global-starts"})
     rows = compare_optimizers(arm, np.asarray(targets), methods, args.budget,
-                              progress=(lambda m: print(f"  running {m} ...", file=sys.stderr)) if show else None)
+                              progress=(lambda m: print(f"  running {m} ...", file=sys.stderr)) if show else None,
+                              **options)
     if args.json:
         print(json.dumps({"robot": arm.name, "budget_s": args.budget, "rows": rows}, indent=2))
         return 0
     r0 = rows[0]
     print(f"Set of {len(targets)} targets on {arm.name}: z = 20, density 320 per station interval, budget "
           f"{args.budget:g} s per NLopt method (anneal: the paper's 100 iterations); cubic {r0['cubic']:.4f} m, "
-          f"linear {r0['linear']:.4f} m, straight-line bound {r0['bound']:.4f} m")
+          f"linear {r0['linear']:.4f} m, straight-line bound {r0['bound']:.4f} m"
+          + (f"; --global-starts {args.global_starts}" if args.global_starts is not None else ""))
     print(f"| method | length [m] | limit violation [deg] | evaluations | seconds |")
     print(f"|---|---|---|---|---|")
     for r in rows:
@@ -396,6 +402,8 @@ def build_parser() -> argparse.ArgumentParser:
     oz.add_argument("--targets", default=None, help="CSV of targets (default: the paper's set 1)")
     oz.add_argument("--budget", type=float, default=5.0, help="seconds per NLopt method (default 5)")
     oz.add_argument("--methods", default=None, help="comma-separated method names (default: all)")
+    oz.add_argument("--global-starts", type=int, default=None,
+                    help="bend-search starts per segment for the NLopt methods (default: pathopt optimize's)")
     oz.add_argument("--json", action="store_true", help="print one JSON object")
     oz.set_defaults(func=_cmd_bench_optimizers)
     b.set_defaults(func=None, subparser=b)

@@ -252,6 +252,10 @@ def test_zero_budget_or_restarts_means_none(tmp_path, good, option):
     assert (tmp_path / "out" / "summary.json").is_file()
 
 
+def test_bench_optimizers_refuses_a_negative_global_starts(tmp_path):
+    refused(tmp_path, "bench", "optimizers", "--global-starts", "-1", needles=("--global-starts: must be at least 0",))
+
+
 def test_length_density_below_one(tmp_path, good):
     refused(tmp_path, "length", good.name, "--density", "0", needles=("--density: must be at least 1",))
 

@@ -203,4 +203,7 @@ def test_bench_commands_print_their_ratios():
     rows = json.loads(r.stdout)["rows"]
     assert [row["method"] for row in rows] == ["anneal", "nlopt:LD_LBFGS"]
     assert rows[1]["length_m"] < rows[0]["length_m"]
+    r = _cli("bench", "optimizers", "--methods", "nlopt:LD_LBFGS", "--budget", "0.5", "--global-starts", "0")
+    assert r.returncode == 0, r.stderr
+    assert "--global-starts 0" in r.stdout and "| `nlopt:LD_LBFGS` |" in r.stdout
 
