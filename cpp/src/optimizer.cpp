@@ -7,6 +7,9 @@
 
 namespace pathopt {
 
+//! Share of the budget the per-segment warm start of a Global problem uses [-].
+constexpr double kWarmStartShare = 0.4;
+
 std::string to_string(Status status) {
     switch (status) {
         case Status::Finished: return "finished";
@@ -17,6 +20,51 @@ std::string to_string(Status status) {
     }
     return "?";
 }
+
+namespace {
+
+//! `second` continued from `first`: evaluations summed, histories joined, both messages kept.
+OptimizerResult chain(OptimizerResult first, OptimizerResult second, const std::string& first_name,
+                      const std::string& second_name) {
+    second.evaluations += first.evaluations;
+    first.history.insert(first.history.end(), second.history.begin(), second.history.end());
+    second.history = std::move(first.history);
+    second.message = first_name + ": " + first.message + "; " + second_name + ": " + second.message;
+    return second;
+}
+
+//! The budget of `o` scaled by `share` (stage one), or what is left of it (stage two).
+OptimizerOptions share_of(const OptimizerOptions& o, double share, bool first) {
+    OptimizerOptions out = o;
+    // A budget stays a budget in both stages (0 would mean none).
+    const long evals = o.maxeval > 0 ? std::max<long>(1, static_cast<long>(o.maxeval * share)) : 0;
+    out.maxeval = first ? evals : (o.maxeval > 0 ? std::max<long>(1, o.maxeval - evals) : 0);
+    out.maxtime = first ? o.maxtime * share : o.maxtime - o.maxtime * share;
+    return out;
+}
+
+//! An NLopt method, coarse-to-fine when options.coarse_density asks for it.
+OptimizerResult nlopt_coarse_to_fine(const Problem& problem, const OptimizerOptions& options, const Eigen::VectorXd& x0,
+                                     double cubic_length, const ProgressCallback& progress) {
+    const int coarse = options.coarse_density;
+    if (coarse <= 0 || coarse >= problem.options().density)
+        return detail::nlopt_optimize(problem, options, x0, cubic_length, progress);
+    // Stage 1: the same problem sampled coarsely (cheaper evaluations, the same optimum to within the
+    // chord error); stage 2: polish at the requested density.
+    ProblemOptions po = problem.options();
+    po.density = coarse;
+    const Problem rough(problem.robot(), problem.targets(), po);
+    OptimizerOptions o2 = share_of(options, options.coarse_share, false);
+    o2.restarts = 0;
+    o2.global_starts = 0;
+    OptimizerResult first = detail::nlopt_optimize(rough, share_of(options, options.coarse_share, true), x0,
+                                                   cubic_length, progress);
+    if (first.status == Status::Interrupted) return first;
+    OptimizerResult second = detail::nlopt_optimize(problem, o2, first.x, cubic_length, progress);
+    return chain(std::move(first), std::move(second), "coarse (density " + std::to_string(coarse) + ")", "fine");
+}
+
+}  // namespace
 
 OptimizerResult optimize(const Problem& problem, const OptimizerOptions& options, const Eigen::VectorXd& x0_in,
                          double cubic_length, const ProgressCallback& progress) {
@@ -43,35 +91,27 @@ OptimizerResult optimize(const Problem& problem, const OptimizerOptions& options
     if (options.method == "anneal") {
         out = detail::anneal(problem, options, x0, cubic_length, progress);
     } else if (options.method.rfind("nlopt:", 0) == 0) {
-        const int coarse = options.coarse_density;
-        if (coarse < 0) throw Error("coarse_density must be >= 0");
+        if (options.coarse_density < 0) throw Error("coarse_density must be >= 0");
         if (!(options.coarse_share > 0.0 && options.coarse_share < 1.0)) throw Error("coarse_share must be in (0, 1)");
-        if (coarse > 0 && coarse < problem.options().density) {
-            // Stage 1: the same problem sampled coarsely (cheaper evaluations, the same optimum to
-            // within the chord error); stage 2: polish at the requested density.
+        if (problem.options().shape == PathShape::Global && options.global_starts > 0) {
+            // The global shape couples every node; its bend search runs on the per-segment problem
+            // (independent segments, the same stations), whose result starts the global problem.
             ProblemOptions po = problem.options();
-            po.density = coarse;
-            const Problem rough(problem.robot(), problem.targets(), po);
-            OptimizerOptions o1 = options, o2 = options;
-            o1.maxeval = static_cast<long>(options.maxeval * options.coarse_share);
-            o1.maxtime = options.maxtime * options.coarse_share;
-            o2.maxeval = options.maxeval - o1.maxeval;
-            o2.maxtime = options.maxtime - o1.maxtime;
-            o2.restarts = 0;
+            po.shape = PathShape::PerSegment;
+            const Problem segments(problem.robot(), problem.targets(), po);
+            OptimizerOptions o2 = share_of(options, kWarmStartShare, false);
             o2.global_starts = 0;
-            OptimizerResult first = detail::nlopt_optimize(rough, o1, x0, cubic_length, progress);
+            o2.restarts = 0;
+            OptimizerResult first = nlopt_coarse_to_fine(segments, share_of(options, kWarmStartShare, true), x0,
+                                                         cubic_length, progress);
             if (first.status == Status::Interrupted) {
                 out = std::move(first);
             } else {
-                out = detail::nlopt_optimize(problem, o2, first.x, cubic_length, progress);
-                out.evaluations += first.evaluations;
-                first.history.insert(first.history.end(), out.history.begin(), out.history.end());
-                out.history = std::move(first.history);
-                out.message = "coarse (density " + std::to_string(coarse) + "): " + first.message +
-                              "; fine: " + out.message;
+                OptimizerResult second = nlopt_coarse_to_fine(problem, o2, first.x, cubic_length, progress);
+                out = chain(std::move(first), std::move(second), "per-segment warm start", "global");
             }
         } else {
-            out = detail::nlopt_optimize(problem, options, x0, cubic_length, progress);
+            out = nlopt_coarse_to_fine(problem, options, x0, cubic_length, progress);
         }
     } else {
         throw Error("unknown method '" + options.method + "' (expected anneal or nlopt:<ALGORITHM>, e.g. nlopt:LD_LBFGS)");

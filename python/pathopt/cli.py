@@ -237,9 +237,8 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
                 delta_min_deg=args.delta_min, temperature=args.temperature, seed=args.seed,
                 maxeval=args.maxeval, maxtime=args.maxtime, ftol_rel=args.ftol_rel, xtol_rel=args.xtol_rel,
                 restarts=args.restarts, restart_sigma_deg=args.restart_sigma, decompose=not args.no_decompose,
-                coarse_density=args.coarse_density, bend_modes=args.bend_modes, screen_evals=args.screen_evals)
-    if args.global_starts is not None:
-        opts["global_starts"] = args.global_starts
+                coarse_density=args.coarse_density, global_starts=args.global_starts, bend_modes=args.bend_modes,
+                screen_evals=args.screen_evals)
     check_options(opts, {k: _flag(k) for k in opts})
     _check_out_dir(args.out)
     if args.method.startswith("nlopt:") and not (args.maxeval or args.maxtime or args.ftol_rel or args.xtol_rel):
@@ -438,10 +437,10 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--maxtime", type=float, default=0.0, help="NLopt time budget [s] (5 s if no rule is given)")
     o.add_argument("--ftol-rel", type=float, default=0.0, help="NLopt relative tolerance on J")
     o.add_argument("--xtol-rel", type=float, default=0.0, help="NLopt relative tolerance on x")
-    o.add_argument("--global-starts", type=int, default=None,
+    o.add_argument("--global-starts", type=int, default=16,
                    help="NLopt: seeded starts per segment of the bend search, a search over smooth bends of "
                         "the straight start (zero at the targets) that finds the basin to polish; GN_* "
-                        "methods search that space once instead; 0 = off (default 16; 0 with --shape global)")
+                        "methods search that space once instead; with --shape global it runs on the per-segment problem, whose result starts the global one; 0 = off (default 16)")
     o.add_argument("--bend-modes", type=int, default=1,
                    help="sine modes of the bend search: MODES x joints variables per segment (default 1)")
     o.add_argument("--restarts", type=int, default=0,

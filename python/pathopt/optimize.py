@@ -148,10 +148,6 @@ def optimize_path(robot: _core.Robot, targets_rad, *, progress: Optional[Callabl
         raise _core.Error(f"unknown option(s): {', '.join(sorted(unknown))}")
     check_options(options)
     s = {**DEFAULTS, **options}
-    if "global_starts" not in options and s["shape"] == "global":
-        # One coupled problem of every segment's nodes: the bend search measured 8-10 mm worse there
-        # (set 1, irb140-paper, 5 and 20 s), so it is off unless asked for.
-        s["global_starts"] = 0
     q = np.ascontiguousarray(np.asarray(targets_rad, dtype=float))
     po = _core.ProblemOptions()
     po.shape = _core.parse_path_shape(s["shape"])

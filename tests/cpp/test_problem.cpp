@@ -351,3 +351,28 @@ TEST(Nlopt, GlobalMethodsSearchTheBendSpace) {
         EXPECT_LE(bent.evaluations, o.maxeval + 1);
     }
 }
+
+TEST(Nlopt, GlobalShapeStartsFromThePerSegmentBendSearch) {
+    // The global shape couples every node; with the bend search on, the per-segment problem is solved
+    // first and its nodes start the global one: 8.811 against 8.825 m at this budget.
+    ProblemOptions po;
+    po.shape = PathShape::Global;
+    po.nodes = 6;
+    po.density = 12;
+    po.w_limits = 1e4;
+    po.limit_margin = 0.02 * 0.017453292519943295;
+    const Problem p(Robot::irb140_paper(), set1_targets_rad(), po);
+    OptimizerOptions o;
+    o.method = "nlopt:LD_LBFGS";
+    o.maxeval = 6000;
+    o.vector_storage = 120;
+    const OptimizerResult plain = optimize(p, o);
+    o.global_starts = 8;
+    const OptimizerResult warm = optimize(p, o);
+    EXPECT_LT(warm.best.length, plain.best.length - 0.005);
+    EXPECT_EQ(warm.message.rfind("per-segment warm start", 0), 0u) << warm.message;
+    EXPECT_LE(warm.best.max_violation, 1e-9);
+    EXPECT_LE(warm.evaluations, o.maxeval);
+    // Its result is the global problem's: J at x on the global shape.
+    EXPECT_NEAR(warm.best.J, p.evaluate(warm.x).J, 1e-12);
+}

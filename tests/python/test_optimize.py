@@ -44,13 +44,13 @@ def test_the_bend_search_reaches_the_issue_figure_at_a_fixed_budget():
     assert bent["segments"][8] < straight["segments"][8] - 0.01
 
 
-def test_the_bend_search_is_on_per_segment_and_off_for_the_global_shape_unless_asked():
+def test_the_global_shape_starts_from_the_per_segment_bend_search():
     arm = pathopt.robot("irb140-paper")
     q = np.asarray(pathopt.default_targets())
-    assert optimize_path(arm, q, maxeval=300, **SMALL).summary()["global_starts"] == 16
-    assert optimize_path(arm, q, maxeval=300, shape="global", **SMALL).summary()["global_starts"] == 0
-    asked = optimize_path(arm, q, maxeval=300, shape="global", global_starts=2, **SMALL).summary()
-    assert asked["global_starts"] == 2 and asked["length_m"] < asked["linear"]
+    warm = optimize_path(arm, q, maxeval=600, shape="global", **SMALL).summary()
+    assert warm["global_starts"] == 16 and warm["message"].startswith("per-segment warm start")
+    plain = optimize_path(arm, q, maxeval=600, shape="global", global_starts=0, **SMALL).summary()
+    assert "warm start" not in plain["message"]
 
 
 def test_lbfgs_respects_the_sampled_limits_and_beats_linear():
