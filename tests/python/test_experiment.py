@@ -354,8 +354,9 @@ def test_a_dying_worker_costs_only_its_task(tmp_path, tiny, workers):
     exp = load_experiment(tiny)
     out = tmp_path / f"crash{workers}"
     report = run_experiment(exp, out, workers=workers, task_fn=_dies_on_b_lbfgs, show_bar=False)
-    assert list(report.failed) == ["b/lbfgs"] and "died" in report.failed["b/lbfgs"]
-    assert sorted(report.done) == ["a/lbfgs", "a/sa", "b/sa"]
+    seen = (report.failed, report.done)  # shown when an assertion fails (a failure seen once under load)
+    assert list(report.failed) == ["b/lbfgs"] and "died" in report.failed["b/lbfgs"], seen
+    assert sorted(report.done) == ["a/lbfgs", "a/sa", "b/sa"], seen
     assert report.exit_code == 1
     assert sorted(str(p.parent.relative_to(out / "results")) for p in (out / "results").glob("*/*/summary.json")) \
         == ["a/lbfgs", "a/sa", "b/sa"]
