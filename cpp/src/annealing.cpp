@@ -14,8 +14,9 @@ using detail::Normal;
 
 OptimizerResult detail::anneal(const Problem& problem, const OptimizerOptions& o, const Eigen::VectorXd& x0,
                                double cubic_length, const ProgressCallback& progress) {
-    if (!(o.delta0 >= 0.0) || !(o.delta_min >= 0.0)) throw Error("delta0 and delta_min must be >= 0");
-    if (!(o.temperature >= 0.0)) throw Error("temperature must be >= 0");
+    if (!(o.delta0 >= 0.0)) throw Error("delta0 must be >= 0", "delta0");
+    if (!(o.delta_min >= 0.0)) throw Error("delta_min must be >= 0", "delta_min");
+    if (!(o.temperature >= 0.0)) throw Error("temperature must be >= 0", "temperature");
     const Eigen::VectorXd lo = problem.lower_bounds(), hi = problem.upper_bounds();
     auto ws = problem.make_workspace();
     Eigen::VectorXd none;

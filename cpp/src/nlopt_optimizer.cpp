@@ -192,14 +192,15 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
     if (static_cast<int>(a) < 0) {
         std::string known;
         for (const auto& k : nlopt_algorithm_names()) known += (known.empty() ? "" : ", ") + k;
-        throw Error("unknown NLopt algorithm '" + name + "' (e.g. " + known + ")");
+        throw Error("unknown NLopt algorithm '" + name + "' (e.g. " + known + ")", "method");
     }
     const auto alg = static_cast<nlopt::algorithm>(a);
     const bool is_global = name[0] == 'G';
     if (o.maxeval <= 0 && o.maxtime <= 0 && o.ftol_rel <= 0 && o.xtol_rel <= 0)
-        throw Error("method " + o.method + " needs a stopping rule: maxeval, maxtime, ftol_rel or xtol_rel");
+        throw Error("method " + o.method + " needs a stopping rule: maxeval, maxtime, ftol_rel or xtol_rel",
+                    "maxeval,maxtime,ftol_rel,xtol_rel");
     if (is_global && o.maxeval <= 0 && o.maxtime <= 0)
-        throw Error("global method " + o.method + " needs maxeval or maxtime");
+        throw Error("global method " + o.method + " needs maxeval or maxtime", "maxeval,maxtime");
     nlopt::srand(static_cast<unsigned long>(o.seed));
 
     OptimizerResult out;

@@ -73,17 +73,18 @@ OptimizerResult optimize(const Problem& problem, const OptimizerOptions& options
         throw Error("optimize: start has " + std::to_string(x0.size()) + " variables, the problem " +
                     std::to_string(problem.num_variables()));
     if (!x0.allFinite()) throw Error("optimize: start must be finite");
-    if (options.iterations < 0) throw Error("iterations must be >= 0, got " + std::to_string(options.iterations));
-    if (options.maxeval < 0) throw Error("maxeval must be >= 0");
-    if (!(options.maxtime >= 0.0)) throw Error("maxtime must be >= 0");
-    if (!(options.ftol_rel >= 0.0) || !(options.xtol_rel >= 0.0)) throw Error("ftol_rel and xtol_rel must be >= 0");
-    if (options.restarts < 0) throw Error("restarts must be >= 0");
-    if (options.vector_storage < 0) throw Error("vector_storage must be >= 0");
-    if (options.screen_evals < 1) throw Error("screen_evals must be >= 1");
-    if (options.global_starts < 0) throw Error("global_starts must be >= 0");
-    if (options.bend_modes < 1 || options.bend_modes > 64) throw Error("bend_modes must be in 1..64");
-    if (options.bend_evals < 1) throw Error("bend_evals must be >= 1");
-    if (!(options.restart_sigma >= 0.0)) throw Error("restart_sigma must be >= 0");
+    if (options.iterations < 0) throw Error("iterations must be >= 0, got " + std::to_string(options.iterations), "iterations");
+    if (options.maxeval < 0) throw Error("maxeval must be >= 0", "maxeval");
+    if (!(options.maxtime >= 0.0)) throw Error("maxtime must be >= 0", "maxtime");
+    if (!(options.ftol_rel >= 0.0)) throw Error("ftol_rel must be >= 0", "ftol_rel");
+    if (!(options.xtol_rel >= 0.0)) throw Error("xtol_rel must be >= 0", "xtol_rel");
+    if (options.restarts < 0) throw Error("restarts must be >= 0", "restarts");
+    if (options.vector_storage < 0) throw Error("vector_storage must be >= 0", "vector_storage");
+    if (options.screen_evals < 1) throw Error("screen_evals must be >= 1", "screen_evals");
+    if (options.global_starts < 0) throw Error("global_starts must be >= 0", "global_starts");
+    if (options.bend_modes < 1 || options.bend_modes > 64) throw Error("bend_modes must be in 1..64", "bend_modes");
+    if (options.bend_evals < 1) throw Error("bend_evals must be >= 1", "bend_evals");
+    if (!(options.restart_sigma >= 0.0)) throw Error("restart_sigma must be >= 0", "restart_sigma");
     // The start is clipped into the node box.
     x0 = x0.cwiseMax(problem.lower_bounds()).cwiseMin(problem.upper_bounds());
     const auto t0 = std::chrono::steady_clock::now();
@@ -91,8 +92,8 @@ OptimizerResult optimize(const Problem& problem, const OptimizerOptions& options
     if (options.method == "anneal") {
         out = detail::anneal(problem, options, x0, cubic_length, progress);
     } else if (options.method.rfind("nlopt:", 0) == 0) {
-        if (options.coarse_density < 0) throw Error("coarse_density must be >= 0");
-        if (!(options.coarse_share > 0.0 && options.coarse_share < 1.0)) throw Error("coarse_share must be in (0, 1)");
+        if (options.coarse_density < 0) throw Error("coarse_density must be >= 0", "coarse_density");
+        if (!(options.coarse_share > 0.0 && options.coarse_share < 1.0)) throw Error("coarse_share must be in (0, 1)", "coarse_share");
         if (problem.options().shape == PathShape::Global && options.global_starts > 0) {
             // The global shape couples every node; its bend search runs on the per-segment problem
             // (independent segments, the same stations), whose result starts the global problem.
@@ -114,7 +115,8 @@ OptimizerResult optimize(const Problem& problem, const OptimizerOptions& options
             out = nlopt_coarse_to_fine(problem, options, x0, cubic_length, progress);
         }
     } else {
-        throw Error("unknown method '" + options.method + "' (expected anneal or nlopt:<ALGORITHM>, e.g. nlopt:LD_LBFGS)");
+        throw Error("unknown method '" + options.method + "' (expected anneal or nlopt:<ALGORITHM>, e.g. nlopt:LD_LBFGS)",
+                    "method");
     }
     out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     out.best = problem.evaluate(out.x);

@@ -1,6 +1,7 @@
 #include "pathopt/problem.hpp"
 
 #include <cmath>
+#include <utility>
 
 #include "pathopt/error.hpp"
 
@@ -9,7 +10,7 @@ namespace pathopt {
 PathShape parse_path_shape(const std::string& name) {
     if (name == "per_segment") return PathShape::PerSegment;
     if (name == "global") return PathShape::Global;
-    throw Error("unknown path shape '" + name + "' (expected per_segment or global)");
+    throw Error("unknown path shape '" + name + "' (expected per_segment or global)", "shape");
 }
 
 std::string to_string(PathShape shape) { return shape == PathShape::PerSegment ? "per_segment" : "global"; }
@@ -29,10 +30,13 @@ Problem::Problem(const Robot& robot, const Eigen::Ref<const RowMatrixXd>& target
         throw Error("targets have " + std::to_string(targets_.cols()) + " joints, robot '" + robot_.name() +
                     "' has " + std::to_string(robot_.dof()));
     if (!targets_.allFinite()) throw Error("targets must be finite");
-    if (options_.nodes < 1) throw Error("nodes must be at least 1, got " + std::to_string(options_.nodes));
-    if (options_.density < 1) throw Error("density must be at least 1, got " + std::to_string(options_.density));
-    for (double w : {options_.creg, options_.w_travel, options_.w_smooth, options_.w_limits, options_.limit_margin})
-        if (!(std::isfinite(w) && w >= 0.0)) throw Error("objective weights and the limit margin must be finite and >= 0");
+    if (options_.nodes < 1) throw Error("nodes must be at least 1, got " + std::to_string(options_.nodes), "nodes");
+    if (options_.density < 1) throw Error("density must be at least 1, got " + std::to_string(options_.density), "density");
+    const std::pair<double, const char*> weights[] = {{options_.creg, "creg"}, {options_.w_travel, "w_travel"},
+                                                      {options_.w_smooth, "w_smooth"}, {options_.w_limits, "w_limits"},
+                                                      {options_.limit_margin, "limit_margin"}};
+    for (const auto& [w, name] : weights)
+        if (!(std::isfinite(w) && w >= 0.0)) throw Error(std::string(name) + " must be finite and >= 0", name);
     const int S = num_segments();
     const double stations = static_cast<double>(piece_stations(options_, S));
     const double samples = (stations - 1.0) * options_.density + 1.0;
@@ -41,7 +45,8 @@ Problem::Problem(const Robot& robot, const Eigen::Ref<const RowMatrixXd>& target
     if (bytes > 4e9)
         throw Error("problem too large: " + std::to_string(static_cast<long long>(samples)) +
                     " samples per spline piece would need " + std::to_string(static_cast<long long>(bytes / 1e9)) +
-                    " GB of scratch (nodes x density too large)");
+                    " GB of scratch (nodes x density too large)",
+                    "nodes,density");
 
     const int D = options_.density;
     h00_.resize(D + 1); h10_.resize(D + 1); h01_.resize(D + 1); h11_.resize(D + 1);

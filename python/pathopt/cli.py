@@ -186,11 +186,6 @@ _OPTION_FLAGS = {"delta0_deg": "--delta0", "delta_min_deg": "--delta-min", "limi
                  "restart_sigma_deg": "--restart-sigma"}
 
 
-#: The option behind each refusal of the C++ core in ``pathopt optimize`` (by message prefix).
-_CORE_ERROR_FIELDS = (("unknown method", "--method"), ("unknown NLopt algorithm", "--method"),
-                      ("unknown path shape", "--shape"), ("problem too large", "--nodes, --density"))
-
-
 def _flag(name: str) -> str:
     return _OPTION_FLAGS.get(name, "--" + name.replace("_", "-"))
 
@@ -257,11 +252,10 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
         run = optimize_path(arm, np.asarray(targets), progress=progress, baselines=baselines, **opts)
     except InputError:
         raise
-    except Error as e:  # the core's refusals of a method, a shape or a size: name the option
-        field = next((f for prefix, f in _CORE_ERROR_FIELDS if str(e).startswith(prefix)), None)
-        if field is None:
+    except Error as e:  # the core's refusals of an option (a method, a shape, a size) name it: so does the CLI
+        if not getattr(e, "option", None):
             raise
-        raise InputError(str(e), field=field) from None
+        raise InputError(str(e), field=", ".join(_flag(name) for name in e.option.split(","))) from None
     if show:
         print(file=sys.stderr)
     write_results(run, args.out)

@@ -376,3 +376,30 @@ TEST(Nlopt, GlobalShapeStartsFromThePerSegmentBendSearch) {
     // Its result is the global problem's: J at x on the global shape.
     EXPECT_NEAR(warm.best.J, p.evaluate(warm.x).J, 1e-12);
 }
+
+TEST(Error, RefusalsNameTheOption) {
+    auto option_of = [](auto&& f) {
+        try {
+            f();
+        } catch (const Error& e) {
+            return e.option();
+        }
+        return std::string("(no error)");
+    };
+    ProblemOptions po;
+    po.nodes = 0;
+    EXPECT_EQ(option_of([&] { Problem(Robot::irb140_paper(), set1_targets_rad(), po); }), "nodes");
+    po.nodes = 3;
+    po.creg = -1.0;
+    EXPECT_EQ(option_of([&] { Problem(Robot::irb140_paper(), set1_targets_rad(), po); }), "creg");
+    EXPECT_EQ(option_of([] { parse_path_shape("zigzag"); }), "shape");
+    const Problem p = set1_problem(3, 8);
+    OptimizerOptions o;
+    o.maxeval = 10;
+    o.xtol_rel = -1.0;
+    EXPECT_EQ(option_of([&] { optimize(p, o); }), "xtol_rel");
+    o.xtol_rel = 0.0;
+    o.method = "simplex";
+    EXPECT_EQ(option_of([&] { optimize(p, o); }), "method");
+    EXPECT_EQ(Error("not about an option").option(), "");
+}

@@ -207,3 +207,32 @@ def test_bench_commands_print_their_ratios():
     assert r.returncode == 0, r.stderr
     assert "--global-starts 0" in r.stdout and "| `nlopt:LD_LBFGS` |" in r.stdout
 
+
+
+@pytest.mark.parametrize("problem, optimizer, option", [
+    (dict(nodes=0), {}, "nodes"),
+    (dict(density=0), {}, "density"),
+    (dict(w_limits=-1.0), {}, "w_limits"),
+    (dict(nodes=100000, density=100000), {}, "nodes,density"),
+    ({}, dict(bend_modes=65), "bend_modes"),
+    ({}, dict(global_starts=-1), "global_starts"),
+    ({}, dict(method="nlopt:LD_NOPE"), "method"),
+    ({}, dict(method="anneal", delta_min=-1.0), "delta_min"),
+])
+def test_core_refusals_name_the_option(problem, optimizer, option):
+    # A stable field, not a message to parse: the CLI turns it into the flag's name.
+    from pathopt import _core
+    po = _core.ProblemOptions()
+    po.nodes, po.density = 3, 8
+    for k, v in problem.items():
+        setattr(po, k, v)
+    q = np.ascontiguousarray(np.asarray(pathopt.default_targets()))
+    with pytest.raises(pathopt.Error) as e:
+        p = _core.Problem(pathopt.robot("irb140-paper"), q, po)
+        oo = _core.OptimizerOptions()
+        oo.maxeval = 10
+        for k, v in optimizer.items():
+            setattr(oo, k, v)
+        _core.optimize(p, oo)
+    assert e.value.option == option
+    assert pathopt.Error("raised in Python").option is None
