@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <random>
+#include <utility>
 
 #include "pathopt/pathopt.hpp"
 #include "support.hpp"
@@ -270,22 +271,27 @@ Problem segment9_problem() {
     const RowMatrixXd q = set1_targets_rad();
     return Problem(Robot::irb140_paper(), q.bottomRows(2), po);
 }
+
+//! L-BFGS on p at a fixed budget from the straight start only, and with the bend search.
+std::pair<OptimizerResult, OptimizerResult> without_and_with_bends(const Problem& p, long maxeval, int global_starts) {
+    OptimizerOptions o;
+    o.method = "nlopt:LD_LBFGS";
+    o.maxeval = maxeval;
+    o.vector_storage = 120;
+    OptimizerResult plain = optimize(p, o);
+    o.global_starts = global_starts;
+    return {std::move(plain), optimize(p, o)};
+}
 }  // namespace
 
 TEST(Nlopt, BendSearchFindsTheShorterBasin) {
     const Problem p = segment9_problem();
-    OptimizerOptions o;
-    o.method = "nlopt:LD_LBFGS";
-    o.maxeval = 4000;
-    o.vector_storage = 120;
-    const OptimizerResult plain = optimize(p, o);
-    o.global_starts = 8;
-    const OptimizerResult bent = optimize(p, o);
+    const auto [plain, bent] = without_and_with_bends(p, 4000, 8);
     EXPECT_GT(plain.best.length, 0.89);  // the straight start's basin (0.8959 m converged)
     EXPECT_LT(bent.best.length, 0.887);  // the other basin (0.8830 m converged)
     EXPECT_LE(bent.best.max_violation, 1e-9);
     EXPECT_TRUE(((bent.x.array() >= p.lower_bounds().array()) && (bent.x.array() <= p.upper_bounds().array())).all());
-    EXPECT_LE(bent.evaluations, o.maxeval);
+    EXPECT_LE(bent.evaluations, 4000);
 }
 
 TEST(Nlopt, RestartsAndBendSearchAreSeededBitForBit) {
@@ -362,17 +368,11 @@ TEST(Nlopt, GlobalShapeStartsFromThePerSegmentBendSearch) {
     po.w_limits = 1e4;
     po.limit_margin = 0.02 * 0.017453292519943295;
     const Problem p(Robot::irb140_paper(), set1_targets_rad(), po);
-    OptimizerOptions o;
-    o.method = "nlopt:LD_LBFGS";
-    o.maxeval = 6000;
-    o.vector_storage = 120;
-    const OptimizerResult plain = optimize(p, o);
-    o.global_starts = 8;
-    const OptimizerResult warm = optimize(p, o);
+    const auto [plain, warm] = without_and_with_bends(p, 6000, 8);
     EXPECT_LT(warm.best.length, plain.best.length - 0.005);
     EXPECT_EQ(warm.message.rfind("per-segment warm start", 0), 0u) << warm.message;
     EXPECT_LE(warm.best.max_violation, 1e-9);
-    EXPECT_LE(warm.evaluations, o.maxeval);
+    EXPECT_LE(warm.evaluations, 6000);
     // Its result is the global problem's: J at x on the global shape.
     EXPECT_NEAR(warm.best.J, p.evaluate(warm.x).J, 1e-12);
 }
