@@ -16,6 +16,8 @@ void bind_problem(py::module_& m) {
         .value("PerSegment", PathShape::PerSegment, "one natural cubic per segment (the paper's), C0 at targets")
         .value("Global", PathShape::Global, "one natural cubic through every station, C2 at targets");
     m.def("parse_path_shape", &parse_path_shape, py::arg("name"));
+    m.def("recommended_problem_options", &recommended_problem_options,
+          "the CLI's problem: Table 5 with the sampled-limit penalty");
 
     py::class_<ProblemOptions>(m, "ProblemOptions", "J = L + creg R + w_travel T + w_smooth S + w_limits P")
         .def(py::init<>())
@@ -144,6 +146,8 @@ void bind_problem(py::module_& m) {
         .def_readonly("history", &OptimizerResult::history);
 
     m.def("nlopt_algorithm_names", &nlopt_algorithm_names);
+    m.def("recommended_optimizer_options", &recommended_optimizer_options,
+          "the CLI's optimiser: L-BFGS with the bend search, coarse-to-fine, 120 gradients kept");
     m.def(
         "optimize",
         [](const Problem& problem, const OptimizerOptions& options, const Eigen::VectorXd& x0, double cubic_length,

@@ -66,6 +66,20 @@ OptimizerResult nlopt_coarse_to_fine(const Problem& problem, const OptimizerOpti
 
 }  // namespace
 
+OptimizerOptions recommended_optimizer_options() {
+    OptimizerOptions o;
+    o.method = "nlopt:LD_LBFGS";
+    o.global_starts = 16;
+    o.bend_modes = 1;
+    o.bend_evals = 100;
+    o.screen_evals = 300;
+    o.restart_sigma = 30.0 * 0.017453292519943295;
+    o.coarse_density = 24;
+    o.coarse_share = 0.85;
+    o.vector_storage = 120;
+    return o;
+}
+
 OptimizerResult optimize(const Problem& problem, const OptimizerOptions& options, const Eigen::VectorXd& x0_in,
                          double cubic_length, const ProgressCallback& progress) {
     Eigen::VectorXd x0 = x0_in.size() ? x0_in : problem.initial_nodes();

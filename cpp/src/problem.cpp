@@ -15,6 +15,13 @@ PathShape parse_path_shape(const std::string& name) {
 
 std::string to_string(PathShape shape) { return shape == PathShape::PerSegment ? "per_segment" : "global"; }
 
+ProblemOptions recommended_problem_options() {
+    ProblemOptions o;
+    o.w_limits = 1e4;
+    o.limit_margin = 0.02 * 0.017453292519943295;
+    return o;
+}
+
 namespace {
 // Stations in one spline piece, and pieces per problem.
 int piece_stations(const ProblemOptions& o, int segments) {

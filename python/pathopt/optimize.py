@@ -19,15 +19,27 @@ import numpy as np
 from pathopt import _core
 from pathopt._io import InputError, atomic_write
 
-#: Defaults of ``pathopt optimize``: the paper's Table 5, plus the sampled-limit penalty.
+def _deg(rad: float) -> float:
+    return round(math.degrees(rad), 12)  # 0.02 deg stays 0.02 through radians and back
+
+
+_P, _O = _core.recommended_problem_options(), _core.recommended_optimizer_options()
+
+#: Defaults of ``pathopt optimize``: the C++ core's recommended options (the paper's Table 5, the
+#: sampled-limit penalty, L-BFGS with the bend search and coarse-to-fine), in degrees where named so.
 DEFAULTS: Dict[str, Any] = dict(
-    method="nlopt:LD_LBFGS", shape="per_segment", nodes=20, density=320, creg=1e-6,
-    w_travel=0.0, w_smooth=0.0, w_limits=1e4, limit_margin_deg=0.02,
-    iterations=100, delta0_deg=5.0, delta_min_deg=0.1, temperature=1e-3, seed=1,
-    maxeval=0, maxtime=0.0, ftol_rel=0.0, xtol_rel=0.0, restarts=0, restart_sigma_deg=30.0,
-    decompose=True, coarse_density=24, coarse_share=0.85,
-    global_starts=16, bend_modes=1, bend_evals=100, screen_evals=300, vector_storage=120,
+    method=_O.method, shape="per_segment" if _P.shape == _core.PathShape.PerSegment else "global",
+    nodes=_P.nodes, density=_P.density, creg=_P.creg,
+    w_travel=_P.w_travel, w_smooth=_P.w_smooth, w_limits=_P.w_limits, limit_margin_deg=_deg(_P.limit_margin),
+    iterations=_O.iterations, delta0_deg=_deg(_O.delta0), delta_min_deg=_deg(_O.delta_min),
+    temperature=_O.temperature, seed=_O.seed,
+    maxeval=_O.maxeval, maxtime=_O.maxtime, ftol_rel=_O.ftol_rel, xtol_rel=_O.xtol_rel,
+    restarts=_O.restarts, restart_sigma_deg=_deg(_O.restart_sigma),
+    decompose=_O.decompose, coarse_density=_O.coarse_density, coarse_share=_O.coarse_share,
+    global_starts=_O.global_starts, bend_modes=_O.bend_modes, bend_evals=_O.bend_evals,
+    screen_evals=_O.screen_evals, vector_storage=_O.vector_storage,
 )
+del _P, _O
 
 
 #: Smallest allowed value of each numeric option (floats must also be finite).

@@ -236,3 +236,22 @@ def test_core_refusals_name_the_option(problem, optimizer, option):
         _core.optimize(p, oo)
     assert e.value.option == option
     assert pathopt.Error("raised in Python").option is None
+
+
+def test_cli_python_and_cpp_defaults_are_one_set():
+    # DEFAULTS come from the core's recommended options; the CLI's flags must not drift from them.
+    from pathopt import _core
+    from pathopt.cli import build_parser
+    from pathopt.optimize import DEFAULTS
+    args = vars(build_parser().parse_args(["optimize", "t.csv", "--out", "o"]))
+    flag_of = {"delta0_deg": "delta0", "delta_min_deg": "delta_min", "limit_margin_deg": "limit_margin",
+               "restart_sigma_deg": "restart_sigma"}
+    for key, value in DEFAULTS.items():
+        name = flag_of.get(key, key)
+        if key == "decompose":
+            assert args["no_decompose"] is (not value)
+        elif name in args:
+            assert args[name] == value, key
+    o = _core.recommended_optimizer_options()
+    assert (o.global_starts, o.vector_storage, o.coarse_density) == (16, 120, 24)
+    assert DEFAULTS["restart_sigma_deg"] == 30.0 and DEFAULTS["limit_margin_deg"] == 0.02

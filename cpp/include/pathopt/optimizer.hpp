@@ -90,6 +90,11 @@ struct OptimizerResult {
 //! Called from the optimising thread.
 using ProgressCallback = std::function<bool(long iteration, double J, double length)>;
 
+//! What the CLI and Python use: L-BFGS with the bend search (16 starts, 1 mode, sigma 30 deg, 100
+//! evaluations each, 300 to screen), coarse-to-fine (density 24, 85 % of the budget), 120 gradients
+//! kept. The plain defaults of OptimizerOptions are a single local search.
+OptimizerOptions recommended_optimizer_options();
+
 //! The NLopt algorithm names pathopt accepts after "nlopt:".
 std::vector<std::string> nlopt_algorithm_names();
 

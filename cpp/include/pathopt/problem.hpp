@@ -35,6 +35,10 @@ struct ProblemOptions {
     double limit_margin = 0.0; //!< the penalty acts this far inside the joint limits [rad]
 };
 
+//! What the CLI and Python use: the paper's Table 5 (z = 20, density 320, Creg 1e-6) with the sampled
+//! path kept inside the limits (w_limits 1e4 m/rad^2 from 0.02 deg inside them).
+ProblemOptions recommended_problem_options();
+
 //! Every term of J at one point, and the largest sampled joint-limit violation.
 struct Evaluation {
     double J = 0.0;            //!< objective [m]
