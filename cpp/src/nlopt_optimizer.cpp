@@ -31,6 +31,8 @@ struct Run {
     double best_L = 0.0, best_R = 0.0;
     Eigen::VectorXd best_x;
     bool interrupted = false;
+    long limit = 0, count = 0;  //!< this run's evaluation budget (0: none) and its evaluations so far
+    bool exhausted = false;     //!< the budget ran out (NLopt may ask for one more evaluation)
     double offset_J = 0.0, offset_L = 0.0, offset_R = 0.0;  //!< the other segments' part, for reporting
     double prior_J = std::numeric_limits<double>::infinity(), prior_L = 0.0;  //!< best of earlier starts
     //! Bend search: NLopt's variables are bend amplitudes a, the nodes base + bend(a) (see Bends).
@@ -75,6 +77,11 @@ struct Bends {
 double objective(unsigned n, const double* x, double* grad, void* data) {
     Run& run = *static_cast<Run*>(data);
     if (run.interrupted) throw nlopt::forced_stop();  // NLopt may call again before it notices
+    if (run.limit > 0 && run.count >= run.limit) {     // a budget is a hard limit
+        run.exhausted = true;
+        throw nlopt::forced_stop();
+    }
+    ++run.count;
     if (run.bends) {
         run.bends->apply(x, *run.base, run.full);
         run.full_grad.resize(run.full.size());
@@ -147,6 +154,7 @@ nlopt::result run_one(nlopt::algorithm alg, const OptimizerOptions& o, Run& run,
     opt.set_upper_bounds(vhi);
     opt.set_min_objective(objective, &run);
     if (maxeval > 0) opt.set_maxeval(static_cast<int>(std::min<long>(maxeval, std::numeric_limits<int>::max())));
+    run.limit = maxeval;
     if (maxtime > 0) opt.set_maxtime(maxtime);
     if (o.ftol_rel > 0) opt.set_ftol_rel(o.ftol_rel);
     if (o.xtol_rel > 0) opt.set_xtol_rel(o.xtol_rel);
@@ -169,6 +177,7 @@ nlopt::result run_one(nlopt::algorithm alg, const OptimizerOptions& o, Run& run,
         r = nlopt::FAILURE;
     }
     if (run.interrupted) r = nlopt::FORCED_STOP;
+    else if (run.exhausted) r = nlopt::MAXEVAL_REACHED;
     return r;
 }
 
@@ -281,6 +290,7 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
             return run.best_x.size() ? run.best_x : x0s;
         };
         auto stopped = [&] { return status == Status::Interrupted; };
+        const int candidates = 1 + (o.global_starts > 0 ? 1 : 0) + o.restarts;
         const Status before = status;  // screening runs end at their small budget by design
         const int bend_segments = decompose ? 1 : problem.num_segments();
         if (o.global_starts > 0 && is_global) {
@@ -301,25 +311,24 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
                 }
                 if (run.best_J < best_J) { best_J = run.best_J; best_L = run.best_L; best_R = run.best_R; best_x = run.best_x; }
             }
-        } else if (o.global_starts > 0 || o.restarts > 0) {
+        } else if (candidates > 1 && (part_maxeval == 0 || part_maxeval >= 4 * candidates)) {
             // Candidates, each screened: the initial nodes (first, so that every part's history begins
             // there), the best point of the bend search, the restarts. The best point found is polished.
-            const int n = 1 + (o.global_starts > 0 ? 1 : 0) + o.restarts;
-            const long screen = part_maxeval > 0 ? std::max<long>(1, std::min<long>(o.screen_evals, part_maxeval / (4 * n)))
-                                                 : o.screen_evals;
+            // With an evaluation budget the bend search and the screening get a quarter of it each.
+            const int n = candidates;
+            const long screen = part_maxeval > 0 ? std::min<long>(o.screen_evals, part_maxeval / (4 * n)) : o.screen_evals;
             const double screen_time = part_time > 0 ? 0.25 * part_time / n : 0.0;
             search(x0s, screen, screen_time, nullptr, nullptr);
             if (o.global_starts > 0 && !stopped()) {
                 const Bends bends(bend_segments, problem.options().nodes, o.bend_modes, problem.dof());
-                const long evals = part_maxeval > 0
-                                       ? std::max<long>(1, std::min<long>(o.bend_evals, part_maxeval / (4 * o.global_starts)))
-                                       : o.bend_evals;
+                const long pool = part_maxeval / 4;
+                const int starts = part_maxeval > 0 ? static_cast<int>(std::min<long>(o.global_starts, pool)) : o.global_starts;
+                const long evals = part_maxeval > 0 ? std::min<long>(o.bend_evals, pool / starts) : o.bend_evals;
                 const auto t_bend = Clock::now();
                 double bend_J = std::numeric_limits<double>::infinity();
                 Eigen::VectorXd bend_x;
-                for (int g = 0; g < o.global_starts && !stopped(); ++g) {
-                    const double t =
-                        part_time > 0 ? std::max(1e-3, (0.25 * part_time - since(t_bend)) / (o.global_starts - g)) : 0.0;
+                for (int g = 0; g < starts && !stopped(); ++g) {
+                    const double t = part_time > 0 ? std::max(1e-3, (0.25 * part_time - since(t_bend)) / (starts - g)) : 0.0;
                     double J = 0.0;
                     const Eigen::VectorXd x = search(random_amplitudes(bends, o.restart_sigma, normal), evals, t, &bends, &J);
                     if (J < bend_J) { bend_J = J; bend_x = x; }
@@ -337,10 +346,11 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
         }
         // The polish (or the only run): the best point so far with what is left of the part's budget.
         if (!stopped()) {
-            const long left = part_maxeval > 0 ? std::max<long>(1, part_maxeval - (out.evaluations - evals_before)) : 0;
+            const long left = part_maxeval > 0 ? part_maxeval - (out.evaluations - evals_before) : 0;
             const double t = part_time > 0 ? std::max(1e-3, part_time - since(t_part)) : 0.0;
             const Eigen::VectorXd start = best_x;
-            search(start, left, t, nullptr, nullptr);
+            if (part_maxeval == 0 || left > 0) search(start, left, t, nullptr, nullptr);
+            else if (status == Status::Finished) status = Status::MaxEval;
         }
         out.x.segment(off, nv) = best_x;
         if (decompose && std::isfinite(best_J)) { partJ[s] = best_J; partL[s] = best_L; partR[s] = best_R; }

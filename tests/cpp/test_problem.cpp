@@ -322,6 +322,22 @@ TEST(Nlopt, EveryStageSharesTheEvaluationBudget) {
     EXPECT_LE(r.evaluations, o.maxeval);
     EXPECT_GT(r.evaluations, o.maxeval / 2);
     EXPECT_LE(r.best.J, r.initial.J);
+    // A budget is a hard limit through every stage of the recommended settings, both shapes.
+    for (PathShape shape : {PathShape::PerSegment, PathShape::Global}) {
+        ProblemOptions po = recommended_problem_options();
+        po.shape = shape;
+        po.nodes = 4;
+        po.density = 32;
+        const Problem q(Robot::irb140_paper(), set1_targets_rad(), po);
+        for (long budget : {200L, 1234L, 5000L}) {
+            OptimizerOptions ro = recommended_optimizer_options();
+            ro.maxeval = budget;
+            const OptimizerResult rr = optimize(q, ro);
+            EXPECT_LE(rr.evaluations, budget) << to_string(shape);
+            EXPECT_GT(rr.evaluations, budget / 2) << to_string(shape);
+            EXPECT_EQ(static_cast<long>(rr.history.size()), rr.evaluations);
+        }
+    }
     o.global_starts = -1;
     EXPECT_THROW(optimize(p, o), Error);
     o.global_starts = 1;
