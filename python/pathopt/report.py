@@ -602,6 +602,18 @@ def figure_paths_3d(s: SetResult, stem: Path, max_points: int = 1500) -> List[Pa
     return _save(fig, stem)
 
 
+def convergence_ylim(histories: Sequence[np.ndarray], references: Sequence[float],
+                     bound: Optional[float]) -> Tuple[float, float, int]:
+    """Y range of a convergence chart [m] and how many evaluations lie above it. The top is the
+    worst reference (the baselines, each history's start), not the worst evaluation: line searches
+    probe far outside the joint limits, where the penalty makes J a million metres."""
+    allJ = np.concatenate([np.asarray(h, dtype=float) for h in histories])
+    lo = min(float(np.min(allJ)), bound if bound else np.inf)
+    hi = max([float(h[0]) for h in histories if len(h)] + list(references))
+    pad = 0.05 * (hi - lo if hi > lo else 1.0)
+    return lo - pad, hi + pad, int(np.count_nonzero(allJ > hi + pad))
+
+
 def figure_convergence(s: SetResult, stem: Path, max_points: int = 2500) -> List[Path]:
     """J against the recorded evaluation for every method (best so far as a line, every
     evaluation as dots), cubic and linear lengths for reference; log x axis."""
@@ -627,13 +639,14 @@ def figure_convergence(s: SetResult, stem: Path, max_points: int = 2500) -> List
     if bound:
         ax.axhline(bound, color="k", ls=":", lw=1, label=BOUND)
     ax.set_xscale("log")
+    off_chart = 0
     if ys:
-        allJ = np.concatenate(ys)
-        lo = min(float(np.min(allJ)), bound or np.inf)
-        hi = max(float(np.percentile(allJ, 99)), s.cubic() if math.isfinite(s.cubic()) else 0)
-        pad = 0.05 * (hi - lo if hi > lo else 1.0)
-        ax.set_ylim(lo - pad, hi + pad)
-    ax.set_xlabel("evaluation (1-based; annealing: iteration + 1)")
+        refs = [b["total_m"] for b in (s.baselines.get(k) for k in ("cubic", "linear")) if b]
+        low, high, off_chart = convergence_ylim(ys, refs, bound)
+        ax.set_ylim(low, high)
+    ax.set_xlabel("evaluation (1-based; annealing: iteration + 1)"
+                  + (f"\n{off_chart} evaluations above the chart: line-search probes beyond the joint limits, penalised"
+                     if off_chart else ""))
     ax.set_ylabel("J = L + Creg R [m]")
     ax.set_title(f"Convergence, {s.name}")
     ax.grid(True, which="both", alpha=0.3)

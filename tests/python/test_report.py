@@ -245,3 +245,14 @@ def test_reproduce_command(run_cli, tmp_path):
     anneal = json.loads((out / "results" / "irb140-paper-set1" / "anneal" / "summary.json").read_text())
     assert anneal["length_m"] == pytest.approx(10.55109201, abs=1e-7)  # = linear joint interpolation
     assert "What the reproduction found" in text
+
+
+def test_convergence_chart_is_not_scaled_by_penalised_probes():
+    from pathopt.report import convergence_ylim
+    # A start at 10.55 m, descent to 8.8 m, and line-search probes at a million metres.
+    h = np.array([10.55, 1.3e6, 10.2, 9.1, 2.8e6, 8.8])
+    low, high, off = convergence_ylim([h], [11.12, 10.551], 6.889)
+    assert low < 6.889 and 11.12 < high < 11.5
+    assert off == 2
+    low, high, off = convergence_ylim([h[[0, 2, 3, 5]]], [], None)
+    assert low < 8.8 < 10.55 < high < 10.7 and off == 0
