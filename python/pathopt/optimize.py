@@ -23,22 +23,37 @@ def _deg(rad: float) -> float:
     return round(math.degrees(rad), 12)  # 0.02 deg stays 0.02 through radians and back
 
 
+#: The options of ``pathopt optimize`` that are fields of the C++ ProblemOptions / OptimizerOptions,
+#: by their Python name: the field is the name without ``_deg``, which marks an angle in degrees.
+_PROBLEM_KEYS = ("nodes", "density", "creg", "w_travel", "w_smooth", "w_limits", "limit_margin_deg")
+_OPTIMIZER_KEYS = ("iterations", "delta0_deg", "delta_min_deg", "temperature", "seed", "maxeval", "maxtime",
+                   "ftol_rel", "xtol_rel", "restarts", "restart_sigma_deg", "decompose", "coarse_density",
+                   "coarse_share", "global_starts", "bend_modes", "bend_evals", "screen_evals", "vector_storage")
+
+
+def _field(key: str) -> str:
+    return key[:-4] if key.endswith("_deg") else key
+
+
+def _from_core(options: Any, keys: Sequence[str]) -> Dict[str, Any]:
+    return {k: _deg(getattr(options, _field(k))) if k.endswith("_deg") else getattr(options, _field(k))
+            for k in keys}
+
+
+def _to_core(options: Any, keys: Sequence[str], values: Dict[str, Any]) -> Any:
+    for k in keys:
+        v = values[k]
+        setattr(options, _field(k), float(np.radians(v)) if k.endswith("_deg") else type(DEFAULTS[k])(v))
+    return options
+
+
 _P, _O = _core.recommended_problem_options(), _core.recommended_optimizer_options()
 
 #: Defaults of ``pathopt optimize``: the C++ core's recommended options (the paper's Table 5, the
 #: sampled-limit penalty, L-BFGS with the bend search and coarse-to-fine), in degrees where named so.
 DEFAULTS: Dict[str, Any] = dict(
     method=_O.method, shape="per_segment" if _P.shape == _core.PathShape.PerSegment else "global",
-    nodes=_P.nodes, density=_P.density, creg=_P.creg,
-    w_travel=_P.w_travel, w_smooth=_P.w_smooth, w_limits=_P.w_limits, limit_margin_deg=_deg(_P.limit_margin),
-    iterations=_O.iterations, delta0_deg=_deg(_O.delta0), delta_min_deg=_deg(_O.delta_min),
-    temperature=_O.temperature, seed=_O.seed,
-    maxeval=_O.maxeval, maxtime=_O.maxtime, ftol_rel=_O.ftol_rel, xtol_rel=_O.xtol_rel,
-    restarts=_O.restarts, restart_sigma_deg=_deg(_O.restart_sigma),
-    decompose=_O.decompose, coarse_density=_O.coarse_density, coarse_share=_O.coarse_share,
-    global_starts=_O.global_starts, bend_modes=_O.bend_modes, bend_evals=_O.bend_evals,
-    screen_evals=_O.screen_evals, vector_storage=_O.vector_storage,
-)
+    **_from_core(_P, _PROBLEM_KEYS), **_from_core(_O, _OPTIMIZER_KEYS))
 del _P, _O
 
 
@@ -161,37 +176,11 @@ def optimize_path(robot: _core.Robot, targets_rad, *, progress: Optional[Callabl
     check_options(options)
     s = {**DEFAULTS, **options}
     q = np.ascontiguousarray(np.asarray(targets_rad, dtype=float))
-    po = _core.ProblemOptions()
+    po = _to_core(_core.ProblemOptions(), _PROBLEM_KEYS, s)
     po.shape = _core.parse_path_shape(s["shape"])
-    po.nodes = int(s["nodes"])
-    po.density = int(s["density"])
-    po.creg = float(s["creg"])
-    po.w_travel = float(s["w_travel"])
-    po.w_smooth = float(s["w_smooth"])
-    po.w_limits = float(s["w_limits"])
-    po.limit_margin = float(np.radians(s["limit_margin_deg"]))
     problem = _core.Problem(robot, q, po)
-    oo = _core.OptimizerOptions()
+    oo = _to_core(_core.OptimizerOptions(), _OPTIMIZER_KEYS, s)
     oo.method = str(s["method"])
-    oo.seed = int(s["seed"])
-    oo.iterations = int(s["iterations"])
-    oo.delta0 = float(np.radians(s["delta0_deg"]))
-    oo.delta_min = float(np.radians(s["delta_min_deg"]))
-    oo.temperature = float(s["temperature"])
-    oo.maxeval = int(s["maxeval"])
-    oo.maxtime = float(s["maxtime"])
-    oo.ftol_rel = float(s["ftol_rel"])
-    oo.xtol_rel = float(s["xtol_rel"])
-    oo.restarts = int(s["restarts"])
-    oo.decompose = bool(s["decompose"])
-    oo.restart_sigma = float(np.radians(s["restart_sigma_deg"]))
-    oo.coarse_density = int(s["coarse_density"])
-    oo.coarse_share = float(s["coarse_share"])
-    oo.global_starts = int(s["global_starts"])
-    oo.bend_modes = int(s["bend_modes"])
-    oo.bend_evals = int(s["bend_evals"])
-    oo.screen_evals = int(s["screen_evals"])
-    oo.vector_storage = int(s["vector_storage"])
     measured = _baselines(robot, q, po.density, baselines)
     result = _core.optimize(problem, oo, cubic_length=measured["cubic"]["total_m"], progress=progress)
     bound = _core.straight_line_bound(robot, q).total
