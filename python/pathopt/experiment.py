@@ -53,19 +53,17 @@ __all__ = ["Experiment", "ExperimentFile", "MethodSpec", "TargetSet", "Task", "l
 _LABEL_PATTERN = r"^[A-Za-z0-9_][A-Za-z0-9._-]*$"
 _LABEL = re.compile(_LABEL_PATTERN[:-1] + r"\Z")
 
-#: Lower bounds of the numeric options (``ge``), so that a bad value fails when the file is read.
-_AT_LEAST = MINIMUM
-
 Label = Annotated[StrictStr, Field(pattern=_LABEL_PATTERN)]
 
 
 def _option_type(name: str, default: Any) -> Any:
+    # the bounds of pathopt optimize (MINIMUM, MAXIMUM), so that a bad value fails when the file is read
     if isinstance(default, bool):
         return Optional[StrictBool]
     if isinstance(default, int):
-        return Optional[Annotated[StrictInt, Field(ge=_AT_LEAST.get(name), le=MAXIMUM.get(name))]]
+        return Optional[Annotated[StrictInt, Field(ge=MINIMUM.get(name), le=MAXIMUM.get(name))]]
     if isinstance(default, float):
-        return Optional[Annotated[float, Field(ge=_AT_LEAST.get(name), allow_inf_nan=False)]]
+        return Optional[Annotated[float, Field(ge=MINIMUM.get(name), allow_inf_nan=False)]]
     return Optional[StrictStr]
 
 
