@@ -268,6 +268,10 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
             }
             return run;
         };
+        // A box-constrained run's best point becomes the part's best if it beats that.
+        auto keep = [&](const Run& run) {
+            if (run.best_J < best_J) { best_J = run.best_J; best_L = run.best_L; best_R = run.best_R; best_x = run.best_x; }
+        };
         // Runs one search from `start` (bend amplitudes when `bends` is set) and returns its best point (the
         // nodes); box-constrained searches also keep it as the part's best if it beats that.
         auto search = [&](const Eigen::VectorXd& start, long maxeval, double maxtime, const Bends* bends,
@@ -277,9 +281,7 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
             const Eigen::VectorXd half_turn = Eigen::VectorXd::Constant(start.size(), kHalfTurn);
             const nlopt::result r = bends ? run_one(alg, o, run, -half_turn, half_turn, start, maxeval, maxtime)
                                           : run_one(alg, o, run, lo, hi, start, maxeval, maxtime);
-            if (!bends && run.best_J < best_J) {
-                best_J = run.best_J; best_L = run.best_L; best_R = run.best_R; best_x = run.best_x;
-            }
+            if (!bends) keep(run);
             if (r == nlopt::FORCED_STOP) status = Status::Interrupted;
             else if (status != Status::Interrupted) {
                 const Status st = status_of(r);
@@ -309,7 +311,7 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
                 } catch (nlopt::forced_stop&) {
                     status = Status::Interrupted;
                 }
-                if (run.best_J < best_J) { best_J = run.best_J; best_L = run.best_L; best_R = run.best_R; best_x = run.best_x; }
+                keep(run);
             }
         } else if (candidates > 1 && (part_maxeval == 0 || part_maxeval >= 4 * candidates)) {
             // Candidates, each screened: the initial nodes (first, so that every part's history begins
