@@ -45,7 +45,6 @@ struct Run {
 //! sum_m B(k, m) a[(s * modes + m) * dof + j] with B(k, m) = sin((m + 1) pi u_k), u_k = (k + 1) / (nodes + 1).
 struct Bends {
     Bends(int segments, int nodes, int modes, int dof) : segments(segments), modes(modes), dof(dof), B(nodes, modes) {
-        constexpr double kPi = 3.141592653589793;
         for (int k = 0; k < nodes; ++k)
             for (int m = 0; m < modes; ++m) B(k, m) = std::sin((m + 1) * kPi * (k + 1) / (nodes + 1));
     }
@@ -181,7 +180,7 @@ nlopt::result run_one(nlopt::algorithm alg, const OptimizerOptions& o, Run& run,
     return r;
 }
 
-constexpr double kHalfTurn = 3.141592653589793;  //!< bound of the bend amplitudes [rad]
+constexpr double kHalfTurn = kPi;  //!< bound of the bend amplitudes [rad]
 
 //! Seeded bend amplitudes: a ~ N(0, sigma^2) / (m + 1) for mode m, inside +-kHalfTurn.
 Eigen::VectorXd random_amplitudes(const Bends& bends, double sigma, detail::Normal& normal) {

@@ -73,7 +73,7 @@ OptimizerOptions recommended_optimizer_options() {
     o.bend_modes = 1;
     o.bend_evals = 100;
     o.screen_evals = 300;
-    o.restart_sigma = 30.0 * 0.017453292519943295;
+    o.restart_sigma = 30.0 * kRadPerDeg;
     o.coarse_density = 24;
     o.coarse_share = 0.85;
     o.vector_storage = 120;

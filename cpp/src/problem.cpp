@@ -18,7 +18,7 @@ std::string to_string(PathShape shape) { return shape == PathShape::PerSegment ?
 ProblemOptions recommended_problem_options() {
     ProblemOptions o;
     o.w_limits = 1e4;
-    o.limit_margin = 0.02 * 0.017453292519943295;
+    o.limit_margin = 0.02 * kRadPerDeg;
     return o;
 }
 

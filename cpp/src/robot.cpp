@@ -15,12 +15,11 @@ namespace pathopt {
 
 namespace {
 
-constexpr double kDeg = M_PI / 180.0;
 
 Eigen::VectorXd deg(std::initializer_list<double> values) {
     Eigen::VectorXd v(static_cast<Eigen::Index>(values.size()));
     Eigen::Index i = 0;
-    for (double x : values) v[i++] = x * kDeg;
+    for (double x : values) v[i++] = x * kRadPerDeg;
     return v;
 }
 
@@ -31,7 +30,7 @@ std::vector<DhJoint> irb140_table2() {
     const double d[] = {0.352, 0, 0, 0.380, 0, 0.065};
     const double theta[] = {0, -90, 0, 0, 0, 180};
     std::vector<DhJoint> rows;
-    for (int i = 0; i < 6; ++i) rows.push_back({a[i], alpha[i] * kDeg, d[i], theta[i] * kDeg});
+    for (int i = 0; i < 6; ++i) rows.push_back({a[i], alpha[i] * kRadPerDeg, d[i], theta[i] * kRadPerDeg});
     return rows;
 }
 

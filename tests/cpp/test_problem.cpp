@@ -267,7 +267,7 @@ Problem segment9_problem() {
     po.nodes = 20;
     po.density = 24;
     po.w_limits = 1e4;
-    po.limit_margin = 0.02 * 0.017453292519943295;
+    po.limit_margin = 0.02 * kRadPerDeg;
     const RowMatrixXd q = set1_targets_rad();
     return Problem(Robot::irb140_paper(), q.bottomRows(2), po);
 }
@@ -382,7 +382,7 @@ TEST(Nlopt, GlobalShapeStartsFromThePerSegmentBendSearch) {
     po.nodes = 6;
     po.density = 12;
     po.w_limits = 1e4;
-    po.limit_margin = 0.02 * 0.017453292519943295;
+    po.limit_margin = 0.02 * kRadPerDeg;
     const Problem p(Robot::irb140_paper(), set1_targets_rad(), po);
     const auto [plain, warm] = without_and_with_bends(p, 6000, 8);
     EXPECT_LT(warm.best.length, plain.best.length - 0.005);

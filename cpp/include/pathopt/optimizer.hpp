@@ -28,8 +28,8 @@ struct OptimizerOptions {
     std::uint64_t seed = 1;                 //!< RNG seed (annealing moves, bend starts, restarts, nlopt::srand) [-]
     // annealing (the paper's method)
     int iterations = 100;          //!< annealing iterations T [-]
-    double delta0 = 5.0 * 0.017453292519943295;     //!< initial perturbation sigma delta_0 [rad]
-    double delta_min = 0.1 * 0.017453292519943295;  //!< final perturbation sigma delta_min [rad]
+    double delta0 = 5.0 * kRadPerDeg;     //!< initial perturbation sigma delta_0 [rad]
+    double delta_min = 0.1 * kRadPerDeg;  //!< final perturbation sigma delta_min [rad]
     double temperature = 1e-3;     //!< initial Metropolis temperature, decreasing linearly to 0 [m]
     // NLopt stopping rules (0 = unset)
     long maxeval = 0;              //!< evaluation budget [-]

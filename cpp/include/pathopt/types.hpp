@@ -1,5 +1,5 @@
 #pragma once
-//! \file types.hpp Matrix aliases shared by every header.
+//! \file types.hpp Matrix aliases and angle constants shared by every header.
 
 #include <Eigen/Core>
 
@@ -11,5 +11,8 @@ using RowMatrixXd = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen:
 using RowMatrixX3d = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
 //! 3 x n position Jacobian [m/rad].
 using Matrix3Xd = Eigen::Matrix<double, 3, Eigen::Dynamic>;
+
+inline constexpr double kPi = 3.141592653589793;    //!< [rad]
+inline constexpr double kRadPerDeg = kPi / 180.0;   //!< degrees -> radians [rad/deg]
 
 }  // namespace pathopt
