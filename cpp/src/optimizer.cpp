@@ -33,9 +33,11 @@ OptimizerResult chain(OptimizerResult first, OptimizerResult second, const std::
     return second;
 }
 
-//! The budget of `o` scaled by `share` (stage one), or what is left of it (stage two).
+//! The budget of `o` scaled by `share` (stage one), or what is left of it (stage two, a polish of stage
+//! one's result: no bend search, no restarts).
 OptimizerOptions share_of(const OptimizerOptions& o, double share, bool first) {
     OptimizerOptions out = o;
+    if (!first) { out.restarts = 0; out.global_starts = 0; }
     // A budget stays a budget in both stages (0 would mean none).
     const long evals = o.maxeval > 0 ? std::max<long>(1, static_cast<long>(o.maxeval * share)) : 0;
     out.maxeval = first ? evals : (o.maxeval > 0 ? std::max<long>(1, o.maxeval - evals) : 0);
@@ -54,13 +56,11 @@ OptimizerResult nlopt_coarse_to_fine(const Problem& problem, const OptimizerOpti
     ProblemOptions po = problem.options();
     po.density = coarse;
     const Problem rough(problem.robot(), problem.targets(), po);
-    OptimizerOptions o2 = share_of(options, options.coarse_share, false);
-    o2.restarts = 0;
-    o2.global_starts = 0;
     OptimizerResult first = detail::nlopt_optimize(rough, share_of(options, options.coarse_share, true), x0,
                                                    cubic_length, progress);
     if (first.status == Status::Interrupted) return first;
-    OptimizerResult second = detail::nlopt_optimize(problem, o2, first.x, cubic_length, progress);
+    OptimizerResult second = detail::nlopt_optimize(problem, share_of(options, options.coarse_share, false), first.x,
+                                                    cubic_length, progress);
     return chain(std::move(first), std::move(second), "coarse (density " + std::to_string(coarse) + ")", "fine");
 }
 
@@ -114,15 +114,13 @@ OptimizerResult optimize(const Problem& problem, const OptimizerOptions& options
             ProblemOptions po = problem.options();
             po.shape = PathShape::PerSegment;
             const Problem segments(problem.robot(), problem.targets(), po);
-            OptimizerOptions o2 = share_of(options, kWarmStartShare, false);
-            o2.global_starts = 0;
-            o2.restarts = 0;
             OptimizerResult first = nlopt_coarse_to_fine(segments, share_of(options, kWarmStartShare, true), x0,
                                                          cubic_length, progress);
             if (first.status == Status::Interrupted) {
                 out = std::move(first);
             } else {
-                OptimizerResult second = nlopt_coarse_to_fine(problem, o2, first.x, cubic_length, progress);
+                OptimizerResult second = nlopt_coarse_to_fine(problem, share_of(options, kWarmStartShare, false),
+                                                              first.x, cubic_length, progress);
                 out = chain(std::move(first), std::move(second), "per-segment warm start", "global");
             }
         } else {
