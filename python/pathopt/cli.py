@@ -291,7 +291,7 @@ def _cmd_bench_optimizers(args: argparse.Namespace) -> int:
     options = {}
     if args.global_starts is not None:
         options["global_starts"] = args.global_starts
-        check_options(options, {"global_starts": "--global-starts"})
+        check_options(options, {k: _flag(k) for k in options})
     rows = compare_optimizers(arm, np.asarray(targets), methods, args.budget,
                               progress=(lambda m: print(f"  running {m} ...", file=sys.stderr)) if show else None,
                               **options)

@@ -241,13 +241,11 @@ def test_core_refusals_name_the_option(problem, optimizer, option):
 def test_cli_python_and_cpp_defaults_are_one_set():
     # DEFAULTS come from the core's recommended options; the CLI's flags must not drift from them.
     from pathopt import _core
-    from pathopt.cli import build_parser
+    from pathopt.cli import _flag, build_parser
     from pathopt.optimize import DEFAULTS
     args = vars(build_parser().parse_args(["optimize", "t.csv", "--out", "o"]))
-    flag_of = {"delta0_deg": "delta0", "delta_min_deg": "delta_min", "limit_margin_deg": "limit_margin",
-               "restart_sigma_deg": "restart_sigma"}
     for key, value in DEFAULTS.items():
-        name = flag_of.get(key, key)
+        name = _flag(key)[2:].replace("-", "_")  # the argparse destination of the option's flag
         if key == "decompose":
             assert args["no_decompose"] is (not value)
         elif name in args:
