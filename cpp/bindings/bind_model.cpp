@@ -26,6 +26,7 @@ void bind_model(py::module_& m) {
         .value("Standard", DhConvention::Standard, "T_i = Rz(q+theta) Tz(d) Tx(a) Rx(alpha)")
         .value("Modified", DhConvention::Modified, "Craig 1989: T_i = Rx(alpha_{i-1}) Tx(a_{i-1}) Rz(q+theta) Tz(d)");
     m.def("parse_dh_convention", &parse_dh_convention, py::arg("name"));
+    m.attr("ASSUMED_ACCELERATION_PER_SPEED") = kAssumedAccelerationPerSpeed;
 
     py::class_<DhJoint>(m, "DhJoint", "One DH row: a [m], alpha [rad], d [m], theta offset [rad]")
         .def(py::init([](double a, double alpha, double d, double theta) { return DhJoint{a, alpha, d, theta}; }),
@@ -42,9 +43,9 @@ void bind_model(py::module_& m) {
     py::class_<Robot>(m, "Robot",
                       "An immutable serial arm of revolute joints built from a DH table. Radians and metres.")
         .def(py::init<std::string, DhConvention, std::vector<DhJoint>, Eigen::VectorXd, Eigen::VectorXd,
-                      Eigen::VectorXd>(),
+                      Eigen::VectorXd, Eigen::VectorXd>(),
              py::arg("name"), py::arg("convention"), py::arg("joints"), py::arg("lower"), py::arg("upper"),
-             py::arg("max_velocity") = Eigen::VectorXd())
+             py::arg("max_velocity") = Eigen::VectorXd(), py::arg("max_acceleration") = Eigen::VectorXd())
         .def_static("irb140", &Robot::irb140, "The real ABB IRB140 (Table 2 read as modified DH)")
         .def_static("irb140_paper", &Robot::irb140_paper, "The paper's kinematics (Table 2 read as standard DH)")
         .def_static("preset", &Robot::preset, py::arg("name"))
@@ -56,6 +57,10 @@ void bind_model(py::module_& m) {
         .def_property_readonly("lower", &Robot::lower, "lower joint limits [rad]")
         .def_property_readonly("upper", &Robot::upper, "upper joint limits [rad]")
         .def_property_readonly("max_velocity", &Robot::max_velocity, "maximum axis speeds [rad/s] (may be empty)")
+        .def_property_readonly("max_acceleration", &Robot::max_acceleration,
+                               "maximum axis accelerations [rad/s^2] (empty when the speeds are unknown)")
+        .def_property_readonly("acceleration_assumed", &Robot::acceleration_assumed,
+                               "the accelerations are the assumed default (5 x speed per second)")
         .def("limit_violation", &Robot::limit_violation, py::arg("q"),
              "largest amount by which q [rad] leaves the joint limits [rad]; 0 inside")
         .def("tcp_position", &Robot::tcp_position, py::arg("q"), "TCP position [m] of one configuration q [rad]")

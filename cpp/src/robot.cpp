@@ -53,13 +53,15 @@ std::string to_string(DhConvention convention) {
 }
 
 Robot::Robot(std::string name, DhConvention convention, std::vector<DhJoint> joints,
-             Eigen::VectorXd lower, Eigen::VectorXd upper, Eigen::VectorXd max_velocity)
+             Eigen::VectorXd lower, Eigen::VectorXd upper, Eigen::VectorXd max_velocity,
+             Eigen::VectorXd max_acceleration)
     : name_(std::move(name)),
       convention_(convention),
       joints_(std::move(joints)),
       lower_(std::move(lower)),
       upper_(std::move(upper)),
-      max_velocity_(std::move(max_velocity)) {
+      max_velocity_(std::move(max_velocity)),
+      max_acceleration_(std::move(max_acceleration)) {
     const int n = dof();
     if (n < 1) throw Error("robot '" + name_ + "': the DH table has no joints");
     if (n > kMaxDof)
@@ -72,6 +74,11 @@ Robot::Robot(std::string name, DhConvention convention, std::vector<DhJoint> joi
     if (max_velocity_.size() != 0 && max_velocity_.size() != n)
         throw Error("robot '" + name_ + "': " + std::to_string(n) + " joints but " +
                     std::to_string(max_velocity_.size()) + " maximum velocities");
+    if (max_acceleration_.size() != 0 && max_acceleration_.size() != n)
+        throw Error("robot '" + name_ + "': " + std::to_string(n) + " joints but " +
+                    std::to_string(max_acceleration_.size()) + " maximum accelerations");
+    if (max_acceleration_.size() != 0 && max_velocity_.size() == 0)
+        throw Error("robot '" + name_ + "': maximum accelerations given without maximum velocities");
     for (int i = 0; i < n; ++i) {
         const DhJoint& j = joints_[i];
         const std::string where = "robot '" + name_ + "', joint " + std::to_string(i + 1) + ": ";
@@ -79,8 +86,14 @@ Robot::Robot(std::string name, DhConvention convention, std::vector<DhJoint> joi
             throw Error(where + "DH parameters must be finite");
         if (!finite(lower_[i]) || !finite(upper_[i]) || !(lower_[i] < upper_[i]))
             throw Error(where + "joint limits must be finite with lower < upper");
-        if (max_velocity_.size() && !(max_velocity_[i] > 0.0))
-            throw Error(where + "maximum velocity must be positive");
+        if (max_velocity_.size() && !(max_velocity_[i] > 0.0 && finite(max_velocity_[i])))
+            throw Error(where + "maximum velocity must be positive and finite");
+        if (max_acceleration_.size() && !(max_acceleration_[i] > 0.0 && finite(max_acceleration_[i])))
+            throw Error(where + "maximum acceleration must be positive and finite");
+    }
+    if (max_velocity_.size() != 0 && max_acceleration_.size() == 0) {
+        max_acceleration_ = kAssumedAccelerationPerSpeed * max_velocity_;
+        acceleration_assumed_ = true;
     }
 
     // Fast evaluator parameters: per joint, Tx(pre_a) Rx(pre_alpha) Rz(q + theta) Tz(d) Tx(post_a) Rx(post_alpha).

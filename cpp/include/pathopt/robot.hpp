@@ -32,6 +32,10 @@ struct DhJoint {
     double theta = 0.0;  //!< Joint angle offset added to q [rad]
 };
 
+//! Axis acceleration assumed where the maker publishes none: this many times the axis speed, per
+//! second (the IRB140's axes reach full speed in 0.2 s). ABB does not publish the IRB140's [1/s].
+inline constexpr double kAssumedAccelerationPerSpeed = 5.0;
+
 //! Largest number of joints the fast evaluator handles.
 inline constexpr int kMaxDof = 16;
 
@@ -42,8 +46,11 @@ class Robot {
 public:
     //! \param lower, upper  joint limits [rad], each of size dof
     //! \param max_velocity  maximum axis speeds [rad/s]; empty means unknown (infinite)
+    //! \param max_acceleration  maximum axis accelerations [rad/s^2]; empty with speeds given means
+    //!        the assumed default, kAssumedAccelerationPerSpeed times each speed (acceleration_assumed())
     Robot(std::string name, DhConvention convention, std::vector<DhJoint> joints,
-          Eigen::VectorXd lower, Eigen::VectorXd upper, Eigen::VectorXd max_velocity = {});
+          Eigen::VectorXd lower, Eigen::VectorXd upper, Eigen::VectorXd max_velocity = {},
+          Eigen::VectorXd max_acceleration = {});
 
     //! The real ABB IRB140: the paper's Table 2 read as modified DH, ABB's axis ranges and speeds.
     static Robot irb140();
@@ -60,6 +67,10 @@ public:
     const Eigen::VectorXd& lower() const { return lower_; }                 //!< [rad]
     const Eigen::VectorXd& upper() const { return upper_; }                 //!< [rad]
     const Eigen::VectorXd& max_velocity() const { return max_velocity_; }   //!< [rad/s], may be empty
+    //! [rad/s^2]; empty only when the speeds are unknown too
+    const Eigen::VectorXd& max_acceleration() const { return max_acceleration_; }
+    //! The accelerations are the assumed default (kAssumedAccelerationPerSpeed x speed), not the maker's.
+    bool acceleration_assumed() const { return acceleration_assumed_; }
     //! The KDL chain built from the DH table (Frame::DH or Frame::DH_Craig1989).
     const KDL::Chain& chain() const { return chain_; }
 
@@ -90,7 +101,8 @@ private:
     std::string name_;
     DhConvention convention_;
     std::vector<DhJoint> joints_;
-    Eigen::VectorXd lower_, upper_, max_velocity_;
+    Eigen::VectorXd lower_, upper_, max_velocity_, max_acceleration_;
+    bool acceleration_assumed_ = false;
     KDL::Chain chain_;
     //! Per joint: the fixed transform before the joint, Tx(pre_a) Rx(pre_alpha), and after it,
     //! Tz(d) Tx(post_a) Rx(post_alpha). Standard DH has pre = 0; modified DH shifts a/alpha forward.
