@@ -11,9 +11,13 @@ A robot file is YAML (see ``pathopt/data/irb140.yaml``, the shipped example)::
       - ...
 
 Per joint ``a``, ``alpha``, ``d``, ``theta`` (the DH row: lengths and angles), ``lower`` <
-``upper`` (joint limits, angles) and optionally ``max_velocity`` (axis speed, angle per second;
-for every joint or for none). No other keys are allowed. The file's units are converted once
-to the radians and metres of :class:`pathopt.Robot`.
+``upper`` (joint limits, angles), optionally ``max_velocity`` (axis speed, angle per second;
+for every joint or for none) and optionally ``max_acceleration`` (axis acceleration, angle per
+second squared, e.g. deg/s^2; for every joint or for none, and only beside ``max_velocity``).
+Speeds without accelerations give assumed accelerations of 5 x speed per second
+(``pathopt._core.ASSUMED_ACCELERATION_PER_SPEED``; ``Robot.acceleration_assumed`` is then
+true). No other keys are allowed. The file's units are converted once to the radians and
+metres of :class:`pathopt.Robot`.
 
 Errors are :class:`pathopt.InputError` naming the file, the line and the key:
 ``irb.yaml:12: joints[2].alpha: Input should be a finite number (got .nan)``.
@@ -47,7 +51,7 @@ class Units(BaseModel):
 
 
 class JointSpec(BaseModel):
-    """One revolute joint of a robot file, in the file's units (lengths; angles; angle/s)."""
+    """One revolute joint of a robot file, in the file's units (lengths; angles; angle/s; angle/s^2)."""
 
     model_config = ConfigDict(extra="forbid", strict=True)
 
@@ -58,6 +62,7 @@ class JointSpec(BaseModel):
     lower: Finite
     upper: Finite
     max_velocity: Optional[Annotated[Finite, Field(gt=0)]] = None
+    max_acceleration: Optional[Annotated[Finite, Field(gt=0)]] = None
 
     @field_validator("upper")
     @classmethod
@@ -66,6 +71,14 @@ class JointSpec(BaseModel):
         if lower is not None and not upper > lower:
             raise ValueError(f"must be greater than lower ({lower:g}); got upper = {upper:g}")
         return upper
+
+    @field_validator("max_acceleration")
+    @classmethod
+    def _acceleration_beside_speed(cls, acceleration: Optional[float], info) -> Optional[float]:
+        # max_velocity is absent from info.data when it failed its own check: that error suffices.
+        if acceleration is not None and "max_velocity" in info.data and info.data["max_velocity"] is None:
+            raise ValueError("given without max_velocity (an axis acceleration needs the axis speed too)")
+        return acceleration
 
 
 class RobotFile(BaseModel):
@@ -89,6 +102,10 @@ class RobotFile(BaseModel):
         if given and len(given) != len(joints):
             missing = ", ".join(f"joints[{i}]" for i, j in enumerate(joints) if j.max_velocity is None)
             raise ValueError(f"max_velocity must be given for every joint or for none; missing in {missing}")
+        given = [i for i, j in enumerate(joints) if j.max_acceleration is not None]
+        if given and len(given) != len(joints):
+            missing = ", ".join(f"joints[{i}]" for i, j in enumerate(joints) if j.max_acceleration is None)
+            raise ValueError(f"max_acceleration must be given for every joint or for none; missing in {missing}")
         return joints
 
     def to_robot(self) -> Robot:
@@ -103,7 +120,8 @@ class RobotFile(BaseModel):
         lower = np.array([to_rad(j.lower) for j in self.joints])
         upper = np.array([to_rad(j.upper) for j in self.joints])
         speed = np.array([to_rad(j.max_velocity) for j in self.joints if j.max_velocity is not None])
-        return Robot(self.name, parse_dh_convention(self.convention), rows, lower, upper, speed)
+        accel = np.array([to_rad(j.max_acceleration) for j in self.joints if j.max_acceleration is not None])
+        return Robot(self.name, parse_dh_convention(self.convention), rows, lower, upper, speed, accel)
 
 
 # --------------------------------------------------------------------------------------------

@@ -98,6 +98,56 @@ TEST(RobotConstructor, KeepsWhatItWasGiven) {
     EXPECT_EQ(r.max_velocity(), vec({3, 4}));
 }
 
+TEST(RobotAcceleration, ExplicitAccelerationsAreKeptAndNotAssumed) {
+    const Robot r("arm", DhConvention::Standard, two_rows(), vec({-1, -2}), vec({1, 2}), vec({3, 4}), vec({7, 9}));
+    EXPECT_EQ(r.max_velocity(), vec({3, 4}));
+    EXPECT_EQ(r.max_acceleration(), vec({7, 9}));
+    EXPECT_FALSE(r.acceleration_assumed());
+}
+
+TEST(RobotAcceleration, SpeedsAloneGiveFiveTimesSpeedPerSecondAssumed) {
+    const Robot r("arm", DhConvention::Standard, two_rows(), vec({-1, -2}), vec({1, 2}), vec({3, 4}));
+    EXPECT_EQ(r.max_acceleration(), vec({15, 20}));
+    EXPECT_TRUE(r.acceleration_assumed());
+}
+
+TEST(RobotAcceleration, NoSpeedsGiveNoAccelerationsNotAssumed) {
+    const Robot r("arm", DhConvention::Standard, two_rows(), vec({-1, -2}), vec({1, 2}));
+    EXPECT_EQ(r.max_velocity().size(), 0);
+    EXPECT_EQ(r.max_acceleration().size(), 0);
+    EXPECT_FALSE(r.acceleration_assumed());
+}
+
+TEST(RobotAcceleration, RejectsSizeMismatch) {
+    EXPECT_THROW(Robot("r", DhConvention::Standard, two_rows(), vec({-1, -1}), vec({1, 1}), vec({1, 1}), vec({1})),
+                 Error);
+    EXPECT_THROW(Robot("r", DhConvention::Standard, two_rows(), vec({-1, -1}), vec({1, 1}), vec({1, 1}),
+                       vec({1, 1, 1})),
+                 Error);
+}
+
+TEST(RobotAcceleration, RejectsZeroAndNegative) {
+    for (double bad : {0.0, -1.0, -0.0})
+        EXPECT_THROW(Robot("r", DhConvention::Standard, two_rows(), vec({-1, -1}), vec({1, 1}), vec({1, 1}),
+                           vec({5, bad})),
+                     Error)
+            << bad;
+}
+
+TEST(RobotAcceleration, RejectsNanAndInfinity) {
+    for (double bad : {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()})
+        EXPECT_THROW(Robot("r", DhConvention::Standard, two_rows(), vec({-1, -1}), vec({1, 1}), vec({1, 1}),
+                           vec({bad, 5})),
+                     Error)
+            << bad;
+}
+
+TEST(RobotAcceleration, RejectsAccelerationsWithoutSpeeds) {
+    EXPECT_THROW(Robot("r", DhConvention::Standard, two_rows(), vec({-1, -1}), vec({1, 1}), Eigen::VectorXd(),
+                       vec({5, 5})),
+                 Error);
+}
+
 TEST(RobotPreset, UnknownNameThrows) {
     EXPECT_THROW(Robot::preset("irb141"), Error);
     EXPECT_THROW(Robot::preset(""), Error);
@@ -120,6 +170,16 @@ TEST(RobotPreset, Irb140HasAbbAxisRangesAndSpeeds) {
         EXPECT_TRUE(r.lower().isApprox(lower, 1e-15)) << r.name();
         EXPECT_TRUE(r.upper().isApprox(upper, 1e-15)) << r.name();
         EXPECT_TRUE(r.max_velocity().isApprox(speed, 1e-15)) << r.name();
+    }
+}
+
+TEST(RobotPreset, Irb140AccelerationsAreFiveTimesItsSpeedsAndAssumed) {
+    EXPECT_EQ(kAssumedAccelerationPerSpeed, 5.0);
+    for (const Robot& r : {Robot::irb140(), Robot::irb140_paper()}) {
+        const Eigen::VectorXd accel = vec({1000, 1000, 1300, 1800, 1800, 2250}) * kDeg;  // 5 x ABB's speeds
+        ASSERT_EQ(r.max_acceleration().size(), 6) << r.name();
+        EXPECT_TRUE(r.max_acceleration().isApprox(accel, 1e-15)) << r.name();
+        EXPECT_TRUE(r.acceleration_assumed()) << r.name();
     }
 }
 

@@ -284,6 +284,8 @@ def test_unknown_method_and_algorithm(tmp_path, good):
 ROBOT_HEAD = "name: r\nconvention: standard\nunits: {length: m, angle: deg}\njoints:\n"
 SIX_JOINTS = "".join(f"  - {{a: {0.1 * (j + 1):g}, alpha: 90, d: 0.1, theta: 0, lower: -170, upper: 170}}\n"
                      for j in range(6))
+WITH_SPEEDS = SIX_JOINTS.replace("upper: 170}", "upper: 170, max_velocity: 100}")
+WITH_ACCEL = WITH_SPEEDS.replace("max_velocity: 100}", "max_velocity: 100, max_acceleration: 500}")
 
 
 @pytest.mark.parametrize("joints, needles", [
@@ -296,7 +298,18 @@ SIX_JOINTS = "".join(f"  - {{a: {0.1 * (j + 1):g}, alpha: 90, d: 0.1, theta: 0, 
      (":6: joints[1].upper: ", "must be greater than lower (171)")),
     (SIX_JOINTS.replace("upper: 170}", "upper: 170, max_velocity: 100}", 4),
      (":5: joints: ", "max_velocity must be given for every joint or for none", "missing in joints[4], joints[5]")),
-], ids=["valid", "all-zero-lengths", "lower-equals-upper", "lower-above-upper", "max-velocity-list-short"])
+    (WITH_ACCEL, None),
+    (WITH_SPEEDS.replace("max_velocity: 100}", "max_velocity: 100, max_acceleration: 500}", 4),
+     (":5: joints: ", "max_acceleration must be given for every joint or for none", "missing in joints[4], joints[5]")),
+    (WITH_ACCEL.replace("max_acceleration: 500}\n  - {a: 0.4", "max_acceleration: -1}\n  - {a: 0.4"),
+     (":7: joints[2].max_acceleration: ", "Input should be greater than 0 (got -1)")),
+    (WITH_ACCEL.replace("max_acceleration: 500}\n  - {a: 0.4", "max_acceleration: .nan}\n  - {a: 0.4"),
+     (":7: joints[2].max_acceleration: ", "Input should be a finite number")),
+    (SIX_JOINTS.replace("upper: 170}", "upper: 170, max_acceleration: 500}"),
+     (":5: joints[0].max_acceleration: ", "given without max_velocity", "(and 5 more errors)")),
+], ids=["valid", "all-zero-lengths", "lower-equals-upper", "lower-above-upper", "max-velocity-list-short",
+        "valid-with-accelerations", "max-acceleration-list-short", "max-acceleration-negative",
+        "max-acceleration-nan", "max-acceleration-without-max-velocity"])
 def test_bad_robot_file(tmp_path, good, joints, needles):
     (tmp_path / "r.yaml").write_text(ROBOT_HEAD + joints)
     if needles is None:  # the fixture itself is a valid robot: only the edit makes it bad

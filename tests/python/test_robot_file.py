@@ -28,6 +28,8 @@ def assert_same_robot(a, b, fk_tol=1e-12):
     np.testing.assert_allclose(a.lower, b.lower, rtol=0, atol=1e-15)
     np.testing.assert_allclose(a.upper, b.upper, rtol=0, atol=1e-15)
     np.testing.assert_allclose(a.max_velocity, b.max_velocity, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(a.max_acceleration, b.max_acceleration, rtol=0, atol=1e-13)
+    assert a.acceleration_assumed == b.acceleration_assumed
     rng = np.random.default_rng(11)
     Q = rng.uniform(-np.pi, np.pi, size=(500, a.dof))
     np.testing.assert_allclose(a.tcp_positions(Q), b.tcp_positions(Q), rtol=0, atol=fk_tol)
@@ -63,8 +65,9 @@ def to_m_rad(text):
     for j in data["joints"]:
         for k in ("a", "d"):
             j[k] = j[k] / 1000.0
-        for k in ("alpha", "theta", "lower", "upper", "max_velocity"):
-            j[k] = j[k] * math.pi / 180.0
+        for k in ("alpha", "theta", "lower", "upper", "max_velocity", "max_acceleration"):
+            if k in j:
+                j[k] = j[k] * math.pi / 180.0
     return yaml.safe_dump(data)
 
 
@@ -111,6 +114,16 @@ JOINT3 = "{a: 360, alpha: 0,"  # the start of joints[2] in the example
     (("lower: -230, upper: 50", "lower: 50, upper: 50"), "joints[2].upper", "greater than lower"),
     (("lower: -230, upper: 50", "lower: 60, upper: 50"), "joints[2].upper", "greater than lower"),
     (("max_velocity: 260}", "max_velocity: -1}"), "joints[2].max_velocity", "greater than 0"),
+    (("max_velocity: 260}", "max_velocity: 260, max_acceleration: -1}"), "joints[2].max_acceleration",
+     "greater than 0"),
+    (("max_velocity: 260}", "max_velocity: 260, max_acceleration: 0}"), "joints[2].max_acceleration",
+     "greater than 0"),
+    (("max_velocity: 260}", "max_velocity: 260, max_acceleration: .nan}"), "joints[2].max_acceleration",
+     "finite"),
+    (("max_velocity: 260}", "max_velocity: 260, max_acceleration: .inf}"), "joints[2].max_acceleration",
+     "finite"),
+    (("max_velocity: 260}", "max_acceleration: 1300}"), "joints[2].max_acceleration",
+     "given without max_velocity"),
     (("convention: modified", "convention: craig"), "convention", "'standard' or 'modified'"),
     (("{length: mm, angle: deg}", "{length: inch, angle: deg}"), "units.length", "'mm' or 'm'"),
     (("name: irb140", "name: irb140\ncolour: orange"), "colour", "unknown key"),
@@ -148,6 +161,9 @@ HEAD = "name: r\nconvention: standard\nunits: {length: m, angle: rad}\n"
      "  - {a: 0, alpha: 0, d: 0, theta: 0, lower: -1, upper: 1}\n", "joints", "singular"),
     ("joints:\n  - {a: 1, alpha: 0, d: 0, theta: 0, lower: -1, upper: 1, max_velocity: 2}\n"
      "  - {a: 1, alpha: 0, d: 0, theta: 0, lower: -1, upper: 1}\n", "joints", "missing in joints[1]"),
+    ("joints:\n  - {a: 1, alpha: 0, d: 0, theta: 0, lower: -1, upper: 1, max_velocity: 2, max_acceleration: 9}\n"
+     "  - {a: 1, alpha: 0, d: 0, theta: 0, lower: -1, upper: 1, max_velocity: 2}\n", "joints",
+     "max_acceleration must be given for every joint or for none; missing in joints[1]"),
 ])
 def test_physically_impossible_tables_are_rejected(tmp_path, joints, field, message):
     f = tmp_path / "r.yaml"
@@ -156,6 +172,73 @@ def test_physically_impossible_tables_are_rejected(tmp_path, joints, field, mess
         pathopt.robot(str(f))
     assert (info.value.line, info.value.field) == (4 if joints.startswith("joints: []") else 5, field)
     assert message in str(info.value)
+
+
+def with_accelerations(text, deg_per_s2):
+    """The example with max_acceleration [deg/s^2] appended to every joint, in joint order."""
+    lines = text.splitlines(True)
+    joints = [i for i, line in enumerate(lines) if "max_velocity:" in line and line.lstrip().startswith("- {")]
+    assert len(joints) == len(deg_per_s2)
+    for i, acc in zip(joints, deg_per_s2):
+        assert lines[i].rstrip().endswith("}")
+        lines[i] = lines[i].rstrip()[:-1] + f", max_acceleration: {acc}}}\n"
+    return "".join(lines)
+
+
+ACCEL_DEG = [1000, 1500, 1300, 1800, 2000, 2250]  # deg/s^2, not all 5 x speed
+
+
+def test_max_acceleration_in_deg_per_s2_loads_to_rad_per_s2(tmp_path):
+    f = tmp_path / "acc.yaml"
+    f.write_text(with_accelerations(example_text(), ACCEL_DEG))
+    r = pathopt.robot(str(f))
+    np.testing.assert_allclose(r.max_acceleration, [a * math.pi / 180.0 for a in ACCEL_DEG], rtol=0, atol=1e-13)
+    assert not r.acceleration_assumed
+    np.testing.assert_allclose(r.max_velocity, pathopt.Robot.irb140().max_velocity, rtol=0, atol=1e-15)
+
+
+def test_max_acceleration_in_rad_file_equals_deg_file(tmp_path):
+    deg = tmp_path / "acc_deg.yaml"
+    deg.write_text(with_accelerations(example_text(), ACCEL_DEG))
+    rad = tmp_path / "acc_rad.yaml"
+    rad.write_text(to_m_rad(deg.read_text()))
+    assert "max_acceleration" in rad.read_text()
+    assert_same_robot(pathopt.robot(str(deg)), pathopt.robot(str(rad)), fk_tol=1e-15)
+
+
+def test_without_max_acceleration_the_robot_reports_assumed_five_times_speed():
+    assert "max_acceleration:" not in "".join(l for l in example_text().splitlines(True) if not l.startswith("#"))
+    r = pathopt.robot(str(EXAMPLE))
+    assert r.acceleration_assumed
+    assert pathopt._core.ASSUMED_ACCELERATION_PER_SPEED == 5.0
+    np.testing.assert_allclose(r.max_acceleration, 5.0 * np.asarray(r.max_velocity), rtol=1e-15, atol=0)
+    np.testing.assert_allclose(r.max_acceleration, np.radians([1000, 1000, 1300, 1800, 1800, 2250]),
+                               rtol=0, atol=1e-13)
+
+
+def test_max_acceleration_without_max_velocity_is_located_on_its_own_line(tmp_path):
+    text = (HEAD + "joints:\n"
+            "  - {a: 1, alpha: 0, d: 0, theta: 0, lower: -1, upper: 1}\n"
+            "  - a: 1\n    alpha: 0\n    d: 0\n    theta: 0\n    lower: -1\n    upper: 1\n"
+            "    max_acceleration: 3\n")
+    f = tmp_path / "r.yaml"
+    f.write_text(text)
+    with pytest.raises(pathopt.InputError) as info:
+        pathopt.robot(str(f))
+    assert (info.value.line, info.value.field) == (line_of(text, "max_acceleration"), "joints[1].max_acceleration")
+    assert str(info.value) == (f"{f}:{info.value.line}: joints[1].max_acceleration: given without max_velocity "
+                               "(an axis acceleration needs the axis speed too)")
+
+
+def test_a_bad_max_velocity_beside_an_acceleration_is_the_only_error(tmp_path):
+    """A max_velocity that fails its own check is not also reported as missing for max_acceleration."""
+    f = tmp_path / "r.yaml"
+    f.write_text(HEAD + "joints:\n  - {a: 1, alpha: 0, d: 0, theta: 0, lower: -1, upper: 1, "
+                 "max_velocity: -2, max_acceleration: 3}\n")
+    with pytest.raises(pathopt.InputError) as info:
+        pathopt.robot(str(f))
+    assert info.value.field == "joints[0].max_velocity"
+    assert "more error" not in str(info.value)
 
 
 def test_a_planar_two_link_arm_from_yaml(tmp_path):
@@ -171,6 +254,7 @@ def test_a_planar_two_link_arm_from_yaml(tmp_path):
                                 0.3 * math.sin(q1) + 0.2 * math.sin(q1 + q2), 0.0], atol=1e-15)
     np.testing.assert_allclose(r.upper, np.radians([170, 170]), atol=1e-15)
     assert r.max_velocity.size == 0
+    assert r.max_acceleration.size == 0 and not r.acceleration_assumed
 
 
 @pytest.mark.parametrize("text, line", [

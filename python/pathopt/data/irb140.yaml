@@ -14,7 +14,11 @@
 #               a, alpha, d, theta: the DH row (lengths, angles)
 #               lower, upper: joint limits (angles), lower < upper
 #               max_velocity (optional, for every joint or none): axis speed (angle per second)
-# Joint limits and speeds: ABB IRB140 product specification 3HAC041346.
+#               max_acceleration (optional, for every joint or none, only with max_velocity):
+#                 axis acceleration (angle per second squared, e.g. deg/s^2)
+# Joint limits and speeds: ABB IRB140 product specification 3HAC041346. ABB publishes no axis
+# accelerations for the IRB140, so this file gives none: they are then assumed 5 x speed per
+# second (e.g. 1000 deg/s^2 for axis 1), and Robot.acceleration_assumed is true.
 name: irb140
 description: ABB IRB140, Table 2 of the paper read as modified DH (the real arm)
 convention: modified
