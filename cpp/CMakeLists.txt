@@ -4,6 +4,7 @@ add_library(pathopt
   src/spline.cpp
   src/tool_path.cpp
   src/bench.cpp
+  src/timing.cpp
   src/problem.cpp
   src/optimizer.cpp
   src/annealing.cpp

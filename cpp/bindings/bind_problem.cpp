@@ -28,7 +28,13 @@ void bind_problem(py::module_& m) {
         .def_readwrite("w_travel", &ProblemOptions::w_travel, "weight of joint-space length [m/rad]")
         .def_readwrite("w_smooth", &ProblemOptions::w_smooth, "weight of mean ||q''||^2 [m/rad^2]")
         .def_readwrite("w_limits", &ProblemOptions::w_limits, "weight of squared sampled limit excess [m/rad^2]")
-        .def_readwrite("limit_margin", &ProblemOptions::limit_margin, "penalty acts this far inside the limits [rad]");
+        .def_readwrite("limit_margin", &ProblemOptions::limit_margin, "penalty acts this far inside the limits [rad]")
+        .def_readwrite("segment_times", &ProblemOptions::segment_times,
+                       "duration of each segment's timing law [s]; empty: no time term")
+        .def_readwrite("w_time", &ProblemOptions::w_time, "weight of the speed/acceleration excess C [m]")
+        .def_readwrite("time_margin", &ProblemOptions::time_margin, "C acts from (1 - time_margin) of the limits")
+        .def_readwrite("vel_scale", &ProblemOptions::vel_scale, "axis speeds scaled by this, in (0, 1]")
+        .def_readwrite("acc_scale", &ProblemOptions::acc_scale, "axis accelerations scaled by this, in (0, 1]");
 
     py::class_<Evaluation>(m, "Evaluation", "Every term of J at one point")
         .def_readonly("J", &Evaluation::J)
@@ -38,7 +44,11 @@ void bind_problem(py::module_& m) {
         .def_readonly("smoothness", &Evaluation::smoothness)
         .def_readonly("limit_penalty", &Evaluation::limit_penalty)
         .def_readonly("max_violation", &Evaluation::max_violation, "[rad]")
-        .def_readonly("segments", &Evaluation::segments, "[m]");
+        .def_readonly("segments", &Evaluation::segments, "[m]")
+        .def_readonly("time_penalty", &Evaluation::time_penalty, "C, the time term [-]")
+        .def_readonly("segment_durations", &Evaluation::segment_durations,
+                      "per segment, the shortest duration of its timing law within the limits [s]")
+        .def_readonly("duration", &Evaluation::duration, "sum of segment_durations [s]");
 
     py::class_<Problem>(m, "Problem", "Nodes -> spline -> sampled TCP path -> J; variables in radians")
         .def(py::init<const Robot&, const Eigen::Ref<const RowMatrixXd>&, ProblemOptions>(), py::arg("robot"),
@@ -49,6 +59,7 @@ void bind_problem(py::module_& m) {
         .def_property_readonly("num_variables", &Problem::num_variables)
         .def_property_readonly("num_segments", &Problem::num_segments)
         .def_property_readonly("samples_per_evaluation", &Problem::samples_per_evaluation)
+        .def_property_readonly("has_time_term", &Problem::has_time_term)
         .def("initial_nodes", &Problem::initial_nodes)
         .def("lower_bounds", &Problem::lower_bounds)
         .def("upper_bounds", &Problem::upper_bounds)
@@ -81,6 +92,26 @@ void bind_problem(py::module_& m) {
                 return py::make_tuple(Q, seg, u);
             },
             py::arg("x"), "(samples [rad], segment of each row, u of each row)");
+
+    py::class_<AxisLimits>(m, "AxisLimits", "Axis speeds [rad/s] and accelerations [rad/s^2] a path is timed under")
+        .def_readonly("velocity", &AxisLimits::velocity)
+        .def_readonly("acceleration", &AxisLimits::acceleration);
+    m.def("axis_limits", &axis_limits, py::arg("robot"), py::arg("vel_scale") = 1.0, py::arg("acc_scale") = 1.0,
+          "the robot's limits, scaled (each scale in (0, 1])");
+    py::class_<MoveJProfile>(m, "MoveJProfile", "Rest-to-rest synchronised trapezoid on the straight joint line")
+        .def_readonly("duration", &MoveJProfile::duration, "[s]")
+        .def_readonly("ramp", &MoveJProfile::ramp, "acceleration time [s]")
+        .def_readonly("bottleneck", &MoveJProfile::bottleneck, "the slowest joint (-1: nothing moves)");
+    m.def("movej_profile", &movej_profile, py::arg("delta"), py::arg("limits"));
+    m.def("movej_times", &movej_times, py::arg("targets"), py::arg("limits"),
+          "MoveJ's rest-to-rest time of each segment between consecutive targets [s]");
+    py::class_<TrapezoidLaw>(m, "TrapezoidLaw", "Normalised trapezoidal timing law f = phi(tau)")
+        .def(py::init<double>(), py::arg("ramp_fraction"))
+        .def_property_readonly("ramp_fraction", &TrapezoidLaw::ramp_fraction)
+        .def("position", &TrapezoidLaw::position, py::arg("tau"))
+        .def("rate", &TrapezoidLaw::rate, py::arg("tau"))
+        .def("curvature", &TrapezoidLaw::curvature, py::arg("tau"))
+        .def("inverse", &TrapezoidLaw::inverse, py::arg("f"));
 
     py::class_<ObjectiveBench>(m, "ObjectiveBench")
         .def_readonly("eval_ms", &ObjectiveBench::eval_ms)

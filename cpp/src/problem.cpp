@@ -19,6 +19,8 @@ ProblemOptions recommended_problem_options() {
     ProblemOptions o;
     o.w_limits = 1e4;
     o.limit_margin = 0.02 * kRadPerDeg;
+    o.w_time = 1e3;
+    o.time_margin = 0.0;
     return o;
 }
 
@@ -41,7 +43,8 @@ Problem::Problem(const Robot& robot, const Eigen::Ref<const RowMatrixXd>& target
     if (options_.density < 1) throw Error("density must be at least 1, got " + std::to_string(options_.density), "density");
     const std::pair<double, const char*> weights[] = {{options_.creg, "creg"}, {options_.w_travel, "w_travel"},
                                                       {options_.w_smooth, "w_smooth"}, {options_.w_limits, "w_limits"},
-                                                      {options_.limit_margin, "limit_margin"}};
+                                                      {options_.limit_margin, "limit_margin"}, {options_.w_time, "w_time"},
+                                                      {options_.time_margin, "time_margin"}};
     for (const auto& [w, name] : weights)
         if (!(std::isfinite(w) && w >= 0.0)) throw Error(std::string(name) + " must be finite and >= 0", name);
     const int S = num_segments();
@@ -65,9 +68,49 @@ Problem::Problem(const Robot& robot, const Eigen::Ref<const RowMatrixXd>& target
         d00_[i] = 12 * t - 6; d10_[i] = 6 * t - 4; d01_[i] = 6 - 12 * t; d11_[i] = 6 * t - 2;
     }
     const int M = static_cast<int>(stations);
+    if (has_time_term()) init_time_term();
     thomas_inv_.resize(M);
     thomas_inv_[0] = 0.5;
     for (int i = 1; i < M; ++i) thomas_inv_[i] = 1.0 / ((i == M - 1 ? 2.0 : 4.0) - thomas_inv_[i - 1]);
+}
+
+void Problem::init_time_term() {
+    const int S = num_segments(), z = options_.nodes, D = options_.density;
+    const Eigen::VectorXd& T = options_.segment_times;
+    if (T.size() != S)
+        throw Error("segment_times: " + std::to_string(T.size()) + " durations for " + std::to_string(S) + " segments",
+                    "segment_times");
+    for (int s = 0; s < S; ++s)
+        if (!(std::isfinite(T[s]) && T[s] > 0.0))
+            throw Error("segment_times: segment " + std::to_string(s + 1) + " must take a finite time > 0 s, got " +
+                        std::to_string(T[s]), "segment_times");
+    if (!(options_.time_margin < 1.0)) throw Error("time_margin must be < 1", "time_margin");
+    limits_ = axis_limits(robot_, options_.vel_scale, options_.acc_scale);
+    inv_v_ = limits_.velocity.cwiseInverse();
+    inv_a_ = limits_.acceleration.cwiseInverse();
+    e00_.resize(D + 1); e10_.resize(D + 1); e01_.resize(D + 1); e11_.resize(D + 1);
+    for (int i = 0; i <= D; ++i) {
+        const double t = static_cast<double>(i) / D, t2 = t * t;
+        e00_[i] = 6 * t2 - 6 * t; e10_[i] = 3 * t2 - 4 * t + 1;
+        e01_[i] = 6 * t - 6 * t2; e11_[i] = 3 * t2 - 2 * t;
+    }
+    // The law's factors per sample. The path parameter sigma runs over (nodes + 1) station intervals per
+    // segment; at time fraction tau, dsigma/dt = Sigma phi'(tau) / T and d2sigma/dt2 = Sigma phi''(tau) / T^2.
+    const long per = static_cast<long>(z + 1) * D + 1;
+    const double Sigma = z + 1.0;
+    law_a_.resize(S * per); law_b_.resize(S * per); law_c_.resize(S * per);
+    for (int s = 0; s < S; ++s) {
+        const MoveJProfile mj = movej_profile((targets_.row(s + 1) - targets_.row(s)).transpose(), limits_);
+        const double ramp = mj.bottleneck >= 0 ? std::min(mj.ramp, 0.5 * T[s]) : 0.5 * T[s];
+        const TrapezoidLaw law(std::min(0.5, ramp / T[s]));
+        for (long i = 0; i < per; ++i) {
+            const double tau = law.inverse(static_cast<double>(i) / (per - 1));
+            const double r = Sigma * law.rate(tau) / T[s];
+            law_a_[s * per + i] = r;
+            law_b_[s * per + i] = r * r;
+            law_c_[s * per + i] = Sigma * law.curvature(tau) / (T[s] * T[s]);
+        }
+    }
 }
 
 Problem::~Problem() = default;
@@ -276,6 +319,61 @@ Evaluation Problem::evaluate_piece(int piece, const double* x, double* grad, det
         ev.smoothness = acc / total_samples;
     }
 
+    // Time term: the sampled speed and acceleration of each segment run by its timing law.
+    if (has_time_term()) {
+        const int segs = per_segment ? 1 : nseg;
+        const long per = static_cast<long>(z + 1) * D + 1;
+        const double lim = 1.0 - options_.time_margin;
+        const double g2 = want_grad && options_.w_time > 0 ? 2.0 * options_.w_time / D : 0.0;
+        ev.segment_durations = Eigen::VectorXd::Zero(segs);
+        for (int ls = 0; ls < segs; ++ls) {
+            const int seg = per_segment ? piece : ls;
+            const double* la = law_a_.data() + seg * per;
+            const double* lb = law_b_.data() + seg * per;
+            const double* lc = law_c_.data() + seg * per;
+            double rv_max = 0.0, ra_max = 0.0, pen = 0.0;
+            long i = 0;
+            for (int kl = 0; kl <= z; ++kl) {
+                const int k = ls * (z + 1) + kl;  // station starting this interval
+                const double* s0 = S.row(k).data(); const double* s1 = S.row(k + 1).data();
+                const double* v0 = V.row(k).data(); const double* v1 = V.row(k + 1).data();
+                double* gs0 = want_grad ? gS.row(k).data() : nullptr;
+                double* gs1 = want_grad ? gS.row(k + 1).data() : nullptr;
+                double* gv0 = want_grad ? gV.row(k).data() : nullptr;
+                double* gv1 = want_grad ? gV.row(k + 1).data() : nullptr;
+                const int tend = kl == z ? D : D - 1;  // the last interval also owns the target at its end
+                for (int ti = 0; ti <= tend; ++ti, ++i) {
+                    const double A = la[i], B = lb[i], C = lc[i];
+                    for (int j = 0; j < n; ++j) {
+                        const double pd = e00_[ti] * s0[j] + e10_[ti] * v0[j] + e01_[ti] * s1[j] + e11_[ti] * v1[j];
+                        const double pdd = d00_[ti] * s0[j] + d10_[ti] * v0[j] + d01_[ti] * s1[j] + d11_[ti] * v1[j];
+                        const double qd = A * pd, qdd = B * pdd + C * pd;
+                        const double rv = std::abs(qd) * inv_v_[j], ra = std::abs(qdd) * inv_a_[j];
+                        rv_max = std::max(rv_max, rv);
+                        ra_max = std::max(ra_max, ra);
+                        const double ev_ = rv - lim, ea = ra - lim;
+                        if (ev_ <= 0.0 && ea <= 0.0) continue;
+                        double gpd = 0.0, gpdd = 0.0;
+                        if (ev_ > 0.0) { pen += ev_ * ev_; gpd += g2 * ev_ * (qd > 0 ? 1.0 : -1.0) * inv_v_[j] * A; }
+                        if (ea > 0.0) {
+                            pen += ea * ea;
+                            const double t = g2 * ea * (qdd > 0 ? 1.0 : -1.0) * inv_a_[j];
+                            gpdd += t * B;
+                            gpd += t * C;
+                        }
+                        if (g2 != 0.0) {
+                            gs0[j] += e00_[ti] * gpd + d00_[ti] * gpdd; gv0[j] += e10_[ti] * gpd + d10_[ti] * gpdd;
+                            gs1[j] += e01_[ti] * gpd + d01_[ti] * gpdd; gv1[j] += e11_[ti] * gpd + d11_[ti] * gpdd;
+                        }
+                    }
+                }
+            }
+            ev.time_penalty += pen / D;
+            ev.segment_durations[ls] = options_.segment_times[seg] * std::max(rv_max, std::sqrt(ra_max));
+        }
+        ev.duration = ev.segment_durations.sum();
+    }
+
     // Regularisation over consecutive stations.
     for (int k = 0; k + 1 < M; ++k) {
         const auto dlt = S.row(k + 1) - S.row(k);
@@ -309,7 +407,8 @@ Evaluation Problem::evaluate_piece(int piece, const double* x, double* grad, det
     }
 
     ev.J = ev.length + options_.creg * ev.regularization + options_.w_travel * ev.travel +
-           options_.w_smooth * ev.smoothness + options_.w_limits * ev.limit_penalty;
+           options_.w_smooth * ev.smoothness + options_.w_limits * ev.limit_penalty +
+           options_.w_time * ev.time_penalty;
     return ev;
 }
 
@@ -322,6 +421,7 @@ Evaluation Problem::evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::
     const Eigen::VectorXd xc = x;  // contiguous
     Evaluation total;
     total.segments = Eigen::VectorXd::Zero(num_segments());
+    if (has_time_term()) total.segment_durations = Eigen::VectorXd::Zero(num_segments());
     const int pieces = piece_count(options_, num_segments());
     for (int p = 0; p < pieces; ++p) {
         const long off = options_.shape == PathShape::PerSegment ? static_cast<long>(p) * variables_per_segment() : 0;
@@ -329,8 +429,14 @@ Evaluation Problem::evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::
         total.J += ev.J; total.length += ev.length; total.regularization += ev.regularization;
         total.travel += ev.travel; total.smoothness += ev.smoothness; total.limit_penalty += ev.limit_penalty;
         total.max_violation = std::max(total.max_violation, ev.max_violation);
-        if (options_.shape == PathShape::PerSegment) total.segments[p] = ev.segments[0];
-        else total.segments = ev.segments;
+        total.time_penalty += ev.time_penalty; total.duration += ev.duration;
+        if (options_.shape == PathShape::PerSegment) {
+            total.segments[p] = ev.segments[0];
+            if (has_time_term()) total.segment_durations[p] = ev.segment_durations[0];
+        } else {
+            total.segments = ev.segments;
+            total.segment_durations = ev.segment_durations;
+        }
     }
     return total;
 }

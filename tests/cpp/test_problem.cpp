@@ -100,6 +100,88 @@ TEST(Problem, GradientMatchesFiniteDifferencesGlobalModified) {
     EXPECT_LT(max_rel_fd_error(p, perturbed(p, 0.3, 4)), 1e-6);
 }
 
+//! Set 1 on the irb140 with the time term on: each segment's law runs `factor` x MoveJ's time.
+Problem timed_set1(PathShape shape, double factor, int nodes = 3, int density = 12) {
+    ProblemOptions o = small_options(shape);
+    o.nodes = nodes;
+    o.density = density;
+    o.w_time = 50.0;
+    o.time_margin = 0.01;
+    const Robot arm = Robot::irb140();
+    o.segment_times = factor * movej_times(set1_targets_rad(), axis_limits(arm));
+    return Problem(arm, set1_targets_rad(), o);
+}
+
+TEST(Problem, TimeTermGradientMatchesFiniteDifferencesPerSegment) {
+    // 0.8 x MoveJ's time: the straight line itself is too fast for the law, the penalty is active everywhere.
+    const Problem p = timed_set1(PathShape::PerSegment, 0.8);
+    const Eigen::VectorXd x = perturbed(p, 0.1, 5);
+    ASSERT_GT(p.evaluate(x).time_penalty, 0.0);
+    EXPECT_LT(max_rel_fd_error(p, x), 1e-6);
+}
+
+TEST(Problem, TimeTermGradientMatchesFiniteDifferencesGlobal) {
+    const Problem p = timed_set1(PathShape::Global, 0.8);
+    const Eigen::VectorXd x = perturbed(p, 0.1, 6);
+    ASSERT_GT(p.evaluate(x).time_penalty, 0.0);
+    EXPECT_LT(max_rel_fd_error(p, x), 1e-6);
+}
+
+TEST(Problem, TheStraightLineUnderTheTimeTermTakesMoveJsTime) {
+    // MoveJ is the law on the straight line: its shortest duration is MoveJ's time.
+    const Eigen::VectorXd movej = movej_times(set1_targets_rad(), axis_limits(Robot::irb140()));
+    const Problem p = timed_set1(PathShape::PerSegment, 1.0, 20, 40);
+    const Evaluation ev = p.evaluate(p.initial_nodes());
+    ASSERT_EQ(ev.segment_durations.size(), 9);
+    EXPECT_LT((ev.segment_durations - movej).cwiseAbs().maxCoeff(), 1e-9 * movej.maxCoeff());
+    EXPECT_NEAR(ev.duration, movej.sum(), 1e-9);
+    // At exactly the limits the excess over 1 - margin is the margin: penalised; with 2 % slack, nothing is.
+    EXPECT_GT(ev.time_penalty, 0.0);
+    const Problem slack = timed_set1(PathShape::PerSegment, 1.02, 20, 40);
+    EXPECT_EQ(slack.evaluate(slack.initial_nodes()).time_penalty, 0.0);
+}
+
+TEST(Problem, NoPathThatStopsAtBothTargetsBeatsMoveJ) {
+    // The global spline through the straight-line nodes bends at the targets: still never faster than MoveJ.
+    const Eigen::VectorXd movej = movej_times(set1_targets_rad(), axis_limits(Robot::irb140()));
+    for (PathShape shape : {PathShape::PerSegment, PathShape::Global}) {
+        const Problem p = timed_set1(shape, 1.0, 5, 40);
+        for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+            const Evaluation ev = p.evaluate(perturbed(p, 0.2, seed));
+            for (int s = 0; s < 9; ++s) EXPECT_GE(ev.segment_durations[s], movej[s] * (1 - 1e-9)) << s;
+        }
+    }
+}
+
+TEST(Problem, TimeTermRefusesBadDurationsAndRobotsWithoutSpeeds) {
+    ProblemOptions o;
+    const RowMatrixXd q = set1_targets_rad();
+    auto refused = [&](const Robot& robot, const ProblemOptions& po) {
+        try {
+            Problem p(robot, q.leftCols(robot.dof()), po);
+        } catch (const Error& e) {
+            return e.option();
+        }
+        return std::string("accepted");
+    };
+    o.segment_times = Eigen::VectorXd::Ones(8);
+    EXPECT_EQ(refused(Robot::irb140(), o), "segment_times");
+    o.segment_times = Eigen::VectorXd::Ones(9);
+    o.segment_times[3] = 0.0;
+    EXPECT_EQ(refused(Robot::irb140(), o), "segment_times");
+    o.segment_times[3] = std::nan("");
+    EXPECT_EQ(refused(Robot::irb140(), o), "segment_times");
+    o.segment_times[3] = 1.0;
+    o.vel_scale = 0.0;
+    EXPECT_EQ(refused(Robot::irb140(), o), "vel_scale");
+    o.vel_scale = 1.0;
+    o.w_time = -1.0;
+    EXPECT_EQ(refused(Robot::irb140(), o), "w_time");
+    o.w_time = 1.0;
+    EXPECT_EQ(refused(pathopt::test::planar_2r(), o), "max_velocity");
+    EXPECT_EQ(refused(Robot::irb140(), o), "accepted");
+}
+
 TEST(Problem, SegmentsSumToTheWholePath) {
     const Problem p(Robot::irb140(), set1_targets_rad(), small_options(PathShape::PerSegment));
     const Eigen::VectorXd x = perturbed(p, 0.2, 5);

@@ -7,5 +7,6 @@
 #include "pathopt/spline.hpp"
 #include "pathopt/tool_path.hpp"
 #include "pathopt/types.hpp"
+#include "pathopt/timing.hpp"
 #include "pathopt/problem.hpp"
 #include "pathopt/optimizer.hpp"

@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 
 #include "pathopt/robot.hpp"
+#include "pathopt/timing.hpp"
 #include "pathopt/types.hpp"
 
 namespace pathopt {
@@ -23,7 +24,16 @@ enum class PathShape {
 PathShape parse_path_shape(const std::string& name);  //!< "per_segment" / "global"
 std::string to_string(PathShape shape);
 
-//! The objective J = L + creg * R + w_travel * T + w_smooth * S + w_limits * P, a sum of terms.
+//! The objective J = L + creg * R + w_travel * T + w_smooth * S + w_limits * P + w_time * C, a sum of terms.
+//!
+//! The time term C: each segment s is run in segment_times[s] seconds along its path parameter by a
+//! trapezoidal timing law (TrapezoidLaw, at rest at both targets, the ramp time of MoveJ's profile for
+//! that segment); C integrates, over the path parameter, the squared excess of every joint's sampled
+//! |q'(t)| / v and |q''(t)| / a over 1 - time_margin. With C = 0 the path runs in segment_times under the
+//! limits (at the samples), so a time-optimal parameterisation is at least as fast. The nodes shape the
+//! path and its parameterisation together, so the fixed law restricts nothing but the spline's freedom.
+//! Both shapes use it per segment (the global shape is then timed as if it stopped at every target, a
+//! bound on its fly-by time).
 struct ProblemOptions {
     PathShape shape = PathShape::PerSegment;  //!< path shape [-]
     int nodes = 20;                           //!< internal nodes per segment z [-]
@@ -33,10 +43,17 @@ struct ProblemOptions {
     double w_smooth = 0.0;     //!< weight of mean ||q''||^2 over the samples (u in station intervals) [m/rad^2]
     double w_limits = 0.0;     //!< weight of sum over samples of squared joint-limit excess [m/rad^2]
     double limit_margin = 0.0; //!< the penalty acts this far inside the joint limits [rad]
+    //! Duration of each segment's timing law [s], all > 0; empty: no time term.
+    Eigen::VectorXd segment_times;
+    double w_time = 0.0;       //!< weight of C, the integrated squared speed/acceleration excess [m]
+    double time_margin = 0.0;  //!< C acts from (1 - time_margin) of the limits [-]
+    double vel_scale = 1.0;    //!< the robot's axis speeds are scaled by this, in (0, 1] [-]
+    double acc_scale = 1.0;    //!< the robot's axis accelerations are scaled by this, in (0, 1] [-]
 };
 
 //! What the CLI and Python use: the paper's Table 5 (z = 20, density 320, Creg 1e-6) with the sampled
-//! path kept inside the limits (w_limits 1e4 m/rad^2 from 0.02 deg inside them).
+//! path kept inside the limits (w_limits 1e4 m/rad^2 from 0.02 deg inside them), and the time term's
+//! weight and margin (it is on when segment_times are set).
 ProblemOptions recommended_problem_options();
 
 //! Every term of J at one point, and the largest sampled joint-limit violation.
@@ -49,6 +66,12 @@ struct Evaluation {
     double limit_penalty = 0.0;  //!< sum of squared limit excess beyond the margin [rad^2]
     double max_violation = 0.0;  //!< largest sampled joint-limit violation [rad]
     Eigen::VectorXd segments;  //!< TCP length per segment [m]
+    //! Time term only (segment_times set):
+    double time_penalty = 0.0;   //!< C [-]
+    //! Per segment, the shortest duration of its timing law that keeps the samples within the limits:
+    //! segment_times[s] * max(largest |q'|/v, sqrt(largest |q''|/a)) [s]; empty without the time term.
+    Eigen::VectorXd segment_durations;
+    double duration = 0.0;       //!< sum of segment_durations [s]
 };
 
 namespace detail {
@@ -67,6 +90,9 @@ public:
     const Robot& robot() const { return robot_; }
     const ProblemOptions& options() const { return options_; }
     const RowMatrixXd& targets() const { return targets_; }
+    bool has_time_term() const { return options_.segment_times.size() > 0; }
+    //! The limits the time term uses (the robot's, scaled); empty without the time term.
+    const AxisLimits& limits() const { return limits_; }
     int dof() const { return robot_.dof(); }
     int num_segments() const { return static_cast<int>(targets_.rows()) - 1; }
     int num_variables() const { return num_segments() * options_.nodes * dof(); }
@@ -101,6 +127,7 @@ public:
     std::unique_ptr<detail::Workspace> make_workspace() const;
 
 private:
+    void init_time_term();
     Evaluation evaluate_piece(int piece, const double* x, double* grad, detail::Workspace& ws) const;
 
     const Robot robot_;
@@ -110,6 +137,12 @@ private:
     Eigen::VectorXd h00_, h10_, h01_, h11_, d00_, d10_, d01_, d11_;
     // Thomas factorisation of the natural-cubic velocity system for one piece.
     Eigen::VectorXd thomas_c_, thomas_inv_;
+    // Time term: first-derivative Hermite basis at t = i / density; the limits; per segment and sample
+    // (segment-major, (nodes + 1) * density + 1 each) the law's factors: q' = a p', q'' = b p'' + c p'.
+    Eigen::VectorXd e00_, e10_, e01_, e11_;
+    AxisLimits limits_;
+    Eigen::VectorXd inv_v_, inv_a_;
+    Eigen::VectorXd law_a_, law_b_, law_c_;
 };
 
 namespace detail {
