@@ -103,6 +103,7 @@ void bind_problem(py::module_& m) {
         .def_readonly("ramp", &MoveJProfile::ramp, "acceleration time [s]")
         .def_readonly("bottleneck", &MoveJProfile::bottleneck, "the slowest joint (-1: nothing moves)");
     m.def("movej_profile", &movej_profile, py::arg("delta"), py::arg("limits"));
+    m.attr("MOVEJ_TIME_TOLERANCE") = kMoveJTimeTolerance;
     m.def("movej_times", &movej_times, py::arg("targets"), py::arg("limits"),
           "MoveJ's rest-to-rest time of each segment between consecutive targets [s]");
     py::class_<TrapezoidLaw>(m, "TrapezoidLaw", "Normalised trapezoidal timing law f = phi(tau)")

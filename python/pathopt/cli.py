@@ -233,7 +233,10 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
                 maxeval=args.maxeval, maxtime=args.maxtime, ftol_rel=args.ftol_rel, xtol_rel=args.xtol_rel,
                 restarts=args.restarts, restart_sigma_deg=args.restart_sigma, decompose=not args.no_decompose,
                 coarse_density=args.coarse_density, global_starts=args.global_starts, bend_modes=args.bend_modes,
-                screen_evals=args.screen_evals)
+                screen_evals=args.screen_evals, vel_scale=args.vel_scale, acc_scale=args.acc_scale,
+                w_time=args.w_time)
+    if args.time_budget is not None:
+        opts["time_budget"] = args.time_budget
     check_options(opts, {k: _flag(k) for k in opts})
     _check_out_dir(args.out)
     if args.method.startswith("nlopt:") and not (args.maxeval or args.maxtime or args.ftol_rel or args.xtol_rel):
@@ -272,10 +275,21 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
         print(f"  {100.0 * (s['cubic'] - s['length_m']) / s['cubic']:.2f} % shorter than the cubic spline")
     else:
         print("  the cubic spline has length 0 (every target is the same): nothing to shorten")
+    if s["cycle_time_s"] is not None:
+        budget = "" if s["time_budget"] == "none" else f", budget {s['time_budget_s']:.4f} s ({s['time_budget']})"
+        assumed = " (accelerations assumed 5 x speed/s)" if s["acceleration_assumed"] else ""
+        print(f"  cycle time {s['cycle_time_s']:.4f} s{budget}; MoveJ {s['movej_time_s']:.4f} s, "
+              f"cubic {s['baselines']['cubic']['cycle_time_s']:.4f} s{assumed}")
+        print(f"  against MoveJ: length {100 * s['length_vs_movej']:.2f} %, cycle time "
+              f"{100 * s['cycle_time_vs_movej']:.2f} %")
+    else:
+        print("  cycle time: not timed (the robot has no axis speeds)")
     v = s["max_limit_violation_deg"]
     print(f"  largest sampled joint-limit violation: {v:.4f} deg"
           + ("" if s["within_limits"] else "  -- THIS PATH LEAVES THE JOINT LIMITS"))
-    print(f"  results in {args.out}/ (summary.json, stations.csv, samples.csv, history.csv)")
+    written = "summary.json, stations.csv, samples.csv, history.csv" + (
+        ", trajectory.csv" if s["cycle_time_s"] is not None else "")
+    print(f"  results in {args.out}/ ({written})")
     return 130 if run.result.status.name == "Interrupted" else 0
 
 
@@ -422,6 +436,16 @@ def build_parser() -> argparse.ArgumentParser:
                    help="weight of the squared sampled joint-limit excess [m/rad^2] (default 1e4)")
     o.add_argument("--limit-margin", type=float, default=0.02,
                    help="the limit penalty acts this far inside the limits [deg] (default 0.02)")
+    o.add_argument("--time-budget", default=None, metavar="movej|none|SECONDS|PCT%",
+                   help="minimise TCP length subject to the cycle time: movej (default for a robot with axis "
+                        "speeds): every segment within its own MoveJ time (+0.5 %%); PCT%%: within PCT %% of it; "
+                        "SECONDS: the whole cycle, shared in proportion to MoveJ's segment times; none: pure "
+                        "length (the paper's objective)")
+    o.add_argument("--vel-scale", type=float, default=1.0, help="scale of the axis speeds, in (0, 1] (default 1)")
+    o.add_argument("--acc-scale", type=float, default=1.0,
+                   help="scale of the axis accelerations, in (0, 1] (default 1)")
+    o.add_argument("--w-time", type=float, default=1e3,
+                   help="weight of the sampled speed/acceleration excess of the time budget [m] (default 1e3)")
     o.add_argument("--iterations", type=int, default=100, help="annealing iterations (default 100)")
     o.add_argument("--delta0", type=float, default=5.0, help="annealing initial sigma [deg] (default 5)")
     o.add_argument("--delta-min", type=float, default=0.1, help="annealing final sigma [deg] (default 0.1)")

@@ -12,7 +12,7 @@ import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Dict, Optional, Sequence, Union
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -25,7 +25,8 @@ def _deg(rad: float) -> float:
 
 #: The options of ``pathopt optimize`` that are fields of the C++ ProblemOptions / OptimizerOptions,
 #: by their Python name: the field is the name without ``_deg``, which marks an angle in degrees.
-_PROBLEM_KEYS = ("nodes", "density", "creg", "w_travel", "w_smooth", "w_limits", "limit_margin_deg")
+_PROBLEM_KEYS = ("nodes", "density", "creg", "w_travel", "w_smooth", "w_limits", "limit_margin_deg", "w_time",
+                 "time_margin", "vel_scale", "acc_scale")
 _OPTIMIZER_KEYS = ("iterations", "delta0_deg", "delta_min_deg", "temperature", "seed", "maxeval", "maxtime",
                    "ftol_rel", "xtol_rel", "restarts", "restart_sigma_deg", "decompose", "coarse_density",
                    "coarse_share", "global_starts", "bend_modes", "bend_evals", "screen_evals", "vector_storage")
@@ -53,13 +54,13 @@ _P, _O = _core.recommended_problem_options(), _core.recommended_optimizer_option
 #: sampled-limit penalty, L-BFGS with the bend search and coarse-to-fine), in degrees where named so.
 DEFAULTS: Dict[str, Any] = dict(
     method=_O.method, shape="per_segment" if _P.shape == _core.PathShape.PerSegment else "global",
-    **_from_core(_P, _PROBLEM_KEYS), **_from_core(_O, _OPTIMIZER_KEYS))
+    time_budget="movej", **_from_core(_P, _PROBLEM_KEYS), **_from_core(_O, _OPTIMIZER_KEYS))
 del _P, _O
 
 
 #: Smallest allowed value of each numeric option (floats must also be finite).
 MINIMUM: Dict[str, float] = dict(
-    nodes=1, density=1, creg=0, w_travel=0, w_smooth=0, w_limits=0, limit_margin_deg=0,
+    nodes=1, density=1, creg=0, w_travel=0, w_smooth=0, w_limits=0, limit_margin_deg=0, w_time=0, time_margin=0,
     iterations=0, delta0_deg=0, delta_min_deg=0, temperature=0, maxeval=0, maxtime=0,
     ftol_rel=0, xtol_rel=0, restarts=0, restart_sigma_deg=0, coarse_density=0, coarse_share=0,
     global_starts=0, bend_modes=1, bend_evals=1, screen_evals=1, vector_storage=0,
@@ -98,23 +99,93 @@ def check_options(options: Dict[str, Any], names: Optional[Dict[str, str]] = Non
     share = options.get("coarse_share")
     if share is not None and not 0.0 < float(share) < 1.0:
         raise InputError(f"must be in (0, 1), got {float(share):g}", field=names.get("coarse_share", "coarse_share"))
+    for key in ("vel_scale", "acc_scale"):
+        if key not in options:
+            continue
+        try:
+            scale = float(options[key])
+        except (TypeError, ValueError):
+            raise InputError(f"expected a number, got {options[key]!r}", field=names.get(key, key)) from None
+        if not 0.0 < scale <= 1.0:  # NaN fails too
+            raise InputError(f"must be in (0, 1], got {options[key]!r}", field=names.get(key, key))
+    margin = options.get("time_margin")
+    if margin is not None and isinstance(margin, (int, float)) and not float(margin) < 1.0:
+        raise InputError(f"must be < 1, got {margin!r}", field=names.get("time_margin", "time_margin"))
+    if "time_budget" in options:
+        parse_time_budget(options["time_budget"], field=names.get("time_budget", "time_budget"))
+
+
+#: A ``movej`` budget is MoveJ's time plus this stated tolerance (MoveJ is the lower bound of a path that
+#: stops at every target: paths reach it, none beats it) [-].
+MOVEJ_TOLERANCE = _core.MOVEJ_TIME_TOLERANCE
+
+
+def parse_time_budget(value: Any, field: str = "time_budget") -> Tuple[str, Optional[float]]:
+    """``"none"`` (pure length, the paper's objective), ``"movej"`` (every segment within its own
+    MoveJ time, + :data:`MOVEJ_TOLERANCE`), ``SECONDS`` (the cycle, shared by the segments in
+    proportion to their MoveJ times) or ``"PCT%"`` (every segment within PCT % of its MoveJ time):
+    returns (``"none" | "movej" | "seconds" | "percent"``, the number or None). Raises
+    :class:`pathopt.InputError` naming ``field``."""
+    text = str(value).strip()
+    if text in ("none", "movej"):
+        return text, None
+    unit = "percent" if text.endswith("%") else "seconds"
+    number = text[:-1].strip() if unit == "percent" else text
+    try:
+        x = float(number)
+    except ValueError:
+        raise InputError(f"expected movej, none, a number of seconds or a percentage like 110%, got {value!r}",
+                         field=field) from None
+    if isinstance(value, bool) or not math.isfinite(x) or x <= 0:
+        raise InputError(f"must be movej, none, or a positive finite time or percentage, got {value!r}", field=field)
+    return unit, x
+
+
+def segment_time_budget(budget: Any, movej_s: np.ndarray, field: str = "time_budget") -> Optional[np.ndarray]:
+    """Each segment's time [s] under ``budget`` (see :func:`parse_time_budget`), from MoveJ's time per
+    segment ``movej_s`` [s]; None for ``none``. A budget below MoveJ's time is refused: no path that
+    stops at every target is faster. A segment that does not move gets 1 ms."""
+    kind, x = parse_time_budget(budget, field)
+    movej_s = np.asarray(movej_s, dtype=float)
+    total = float(movej_s.sum())
+    if kind == "none":
+        return None
+    if kind == "movej":
+        t = movej_s * (1.0 + MOVEJ_TOLERANCE)
+    elif kind == "percent":
+        if x < 100.0:
+            raise InputError(f"{x:g}% is below MoveJ's time (100%): no path that stops at every target is "
+                             "faster than MoveJ", field=field)
+        t = movej_s * (x / 100.0)
+    else:
+        if x < total:
+            raise InputError(f"{x:g} s is below MoveJ's {total:.4f} s, the shortest cycle of a path that stops at "
+                             f"every target ({100 * (total - x) / total:.1f} % short)", field=field)
+        t = movej_s * (x / total) if total > 0 else np.full_like(movej_s, x / max(len(movej_s), 1))
+    return np.maximum(t, 1e-3)
 
 
 @dataclass
 class OptimizationRun:
-    """A finished optimisation: the C++ problem and result, the baselines and the settings."""
+    """A finished optimisation: the C++ problem and result, the baselines and the settings, and (for a
+    robot with axis speeds) the timing of the optimised path under ``limits``."""
     robot: _core.Robot
     problem: _core.Problem
     result: _core.OptimizerResult
     settings: Dict[str, Any]
-    baselines: Dict[str, Dict[str, float]] = field(default_factory=dict)
+    baselines: Dict[str, Dict[str, Any]] = field(default_factory=dict)
     straight_line_bound: float = 0.0
+    limits: Optional[_core.AxisLimits] = None
+    movej_s: Optional[np.ndarray] = None          #: MoveJ's time per segment [s]
+    segment_budget_s: Optional[np.ndarray] = None  #: the time term's duration per segment [s]; None: no term
+    timing: Any = None                             #: :class:`pathopt.timing.PathTiming` of the best path
 
     def summary(self, extra: Optional[Dict[str, Any]] = None) -> Dict[str, Any]:
         """Everything ``summary.json`` holds (metres, degrees, seconds); ``extra`` (e.g. the
         experiment's set id, method label, seed, robot spec) is merged in last. The totals of the
         baselines linear, cubic and quintic are top-level keys when they were measured (see
-        :func:`optimize_path`)."""
+        :func:`optimize_path`); ``cycle_time_s`` is the time-optimal cycle of the optimised path
+        under the limits stated beside it (None for a robot without axis speeds)."""
         r = self.result
         b = r.best
         out = {
@@ -123,6 +194,7 @@ class OptimizationRun:
             "status": r.status.name.lower(),
             "message": r.message,
             "length_m": b.length,
+            "cycle_time_s": None,
             "J": b.J,
             "R": b.regularization,
             "creg_R": self.settings["creg"] * b.regularization,
@@ -139,16 +211,76 @@ class OptimizationRun:
             "max_limit_violation_deg": float(np.degrees(b.max_violation)),
             "within_limits": bool(b.max_violation <= 1e-9),
         }
+        out.update(self._time_summary())
         out.update(extra or {})
         return out
+
+    def _time_summary(self) -> Dict[str, Any]:
+        if self.limits is None:
+            return {"time_budget": "none", "timing": "the robot has no axis speeds (max_velocity): not timed"}
+        t = self.timing
+        movej = float(np.sum(self.movej_s))
+        linear = self.baselines.get("linear", {}).get("total_m")
+        out = {
+            "cycle_time_s": t.cycle_time_s,
+            "segment_cycle_times_s": t.segment_times_s,
+            "movej_time_s": movej,
+            "cycle_time_vs_movej": t.cycle_time_s / movej if movej > 0 else None,
+            "length_vs_movej": self.result.best.length / linear if linear else None,
+            "max_velocity_deg_s": [float(v) for v in np.degrees(self.limits.velocity)],
+            "max_acceleration_deg_s2": [float(v) for v in np.degrees(self.limits.acceleration)],
+            "acceleration_assumed": bool(self.robot.acceleration_assumed),
+            "timing": _timing_note(self.robot, self.settings["shape"]),
+            "timing_methods": [p.method for p in t.pieces],
+        }
+        if self.segment_budget_s is not None:
+            b = self.result.best
+            out["segment_time_budget_s"] = [float(v) for v in self.segment_budget_s]
+            out["time_budget_s"] = float(np.sum(self.segment_budget_s))
+            out["time_term_bound_s"] = b.duration
+            out["time_penalty"] = b.time_penalty
+        return out
+
+
+def _timing_note(robot: _core.Robot, shape: str) -> str:
+    stops = ("stopping at every target" if shape == "per_segment" else
+             "flying through the targets, at rest at the first and the last")
+    acc = (f"accelerations assumed {_core.ASSUMED_ACCELERATION_PER_SPEED:g} x speed per second"
+           if robot.acceleration_assumed else "accelerations from the robot file")
+    return f"time-optimal under the axis speeds and accelerations ({acc}), {stops} (toppra)"
+
+
+def _pieces(spline_kind: str, q: np.ndarray, stop_at_targets: bool):
+    spline = _core.JointSpline(_core.parse_interpolation(spline_kind), q)
+    if stop_at_targets:
+        return [(spline, float(k), float(k + 1)) for k in range(len(q) - 1)]
+    return [(spline, 0.0, float(len(q) - 1))]
+
+
+def path_pieces(problem: _core.Problem, x: np.ndarray):
+    """The optimised path through the nodes ``x`` as timing pieces ``(spline, u0, u1)``: per segment its
+    natural cubic through its stations (stopping at every target), or the global natural cubic through
+    every station (flying through the targets)."""
+    st = problem.stations(x)
+    z = problem.options.nodes
+    if problem.options.shape == _core.PathShape.PerSegment:
+        return [(_core.JointSpline(_core.Interpolation.Cubic, st[s * (z + 1):(s + 1) * (z + 1) + 1]), 0.0, z + 1.0)
+                for s in range(problem.num_segments)]
+    return [(_core.JointSpline(_core.Interpolation.Cubic, st), 0.0, float(len(st) - 1))]
+
+
+def time_path(pieces, limits: _core.AxisLimits):
+    """:func:`pathopt.timing.time_pieces` under ``limits``."""
+    from pathopt.timing import time_pieces
+    return time_pieces(pieces, limits.velocity, limits.acceleration)
 
 
 #: Baselines measured by default (cubic is always measured: the optimisers compare against it).
 BASELINES = ("linear", "cubic", "quintic")
 
 
-def _baselines(robot: _core.Robot, q: np.ndarray, density: int,
-               kinds: Sequence[str] = BASELINES) -> Dict[str, Dict[str, float]]:
+def _baselines(robot: _core.Robot, q: np.ndarray, density: int, kinds: Sequence[str] = BASELINES,
+               limits: Optional[_core.AxisLimits] = None) -> Dict[str, Dict[str, Any]]:
     out = {}
     for kind in dict.fromkeys([*kinds, "cubic"]):
         spline = _core.JointSpline(_core.parse_interpolation(kind), q)
@@ -158,6 +290,11 @@ def _baselines(robot: _core.Robot, q: np.ndarray, density: int,
             "segments_m": [float(v) for v in pl.segments],
             "max_limit_violation_deg": float(np.degrees(_core.max_limit_violation(robot, spline, density))),
         }
+        if limits is not None:
+            # MoveJ stops at every target (fine points); a spline through the targets flies through them.
+            timing = time_path(_pieces(kind, q, stop_at_targets=kind == "linear"), limits)
+            out[kind]["cycle_time_s"] = timing.cycle_time_s
+            out[kind]["timing"] = "stopping at every target" if kind == "linear" else "flying through the targets"
     return out
 
 
@@ -178,13 +315,26 @@ def optimize_path(robot: _core.Robot, targets_rad, *, progress: Optional[Callabl
     q = np.ascontiguousarray(np.asarray(targets_rad, dtype=float))
     po = _to_core(_core.ProblemOptions(), _PROBLEM_KEYS, s)
     po.shape = _core.parse_path_shape(s["shape"])
+    limits = movej = budget = None
+    if robot.max_velocity.size:
+        limits = _core.axis_limits(robot, s["vel_scale"], s["acc_scale"])
+        movej = _core.movej_times(q, limits)
+        budget = segment_time_budget(s["time_budget"], movej)
+    elif "time_budget" in options and parse_time_budget(options["time_budget"])[0] != "none":
+        raise InputError(f"robot '{robot.name}' has no max_velocity (axis speeds): a time budget needs them "
+                         "(give max_velocity in the robot file, or time_budget none)", field="time_budget")
+    else:
+        s["time_budget"] = "none"  # the default budget needs axis speeds: this robot has none
+    if budget is not None:
+        po.segment_times = budget
     problem = _core.Problem(robot, q, po)
     oo = _to_core(_core.OptimizerOptions(), _OPTIMIZER_KEYS, s)
     oo.method = str(s["method"])
-    measured = _baselines(robot, q, po.density, baselines)
+    measured = _baselines(robot, q, po.density, baselines, limits)
     result = _core.optimize(problem, oo, cubic_length=measured["cubic"]["total_m"], progress=progress)
     bound = _core.straight_line_bound(robot, q).total
-    return OptimizationRun(robot, problem, result, s, measured, bound)
+    timing = time_path(path_pieces(problem, result.x), limits) if limits is not None else None
+    return OptimizationRun(robot, problem, result, s, measured, bound, limits, movej, budget, timing)
 
 
 def _csv(header, rows) -> str:
@@ -197,8 +347,8 @@ def _csv(header, rows) -> str:
 
 def write_results(run: OptimizationRun, out_dir: Union[str, os.PathLike],
                   extra: Optional[Dict[str, Any]] = None) -> Path:
-    """Write summary.json, stations.csv, samples.csv and history.csv into ``out_dir`` (degrees in the
-    CSVs). Each file is written to a temporary name and renamed when complete. ``extra`` is merged
+    """Write summary.json, stations.csv, samples.csv, history.csv and (for a timed run) trajectory.csv
+    (t, q, qd, qdd of the time-optimal timing) into ``out_dir`` (degrees in the CSVs). Each file is written to a temporary name and renamed when complete. ``extra`` is merged
     into summary.json (see :meth:`OptimizationRun.summary`)."""
     out = Path(out_dir)
     try:
@@ -224,12 +374,16 @@ def write_results(run: OptimizationRun, out_dir: Union[str, os.PathLike],
     hist = [[h.iteration, repr(float(np.degrees(h.delta))), repr(h.J), repr(h.length), repr(h.regularization),
              int(h.accepted), int(h.shorter)] for h in run.result.history]
     # Everything is formatted before anything is written: an error leaves no file behind.
-    files = {
+    files = {}
+    if run.timing is not None:
+        from pathopt.timing import write_trajectory_csv
+        files["trajectory.csv"] = write_trajectory_csv(run.timing, out / "trajectory.csv", names)
+    files.update({
         "stations.csv": _csv(["segment", "station", "kind", *names], st_rows),
         "samples.csv": _csv(["segment", "u", *names], sm_rows),
         "history.csv": _csv(["iteration", "delta_deg", "J", "length_m", "R", "accepted", "shorter_than_cubic"], hist),
         "summary.json": json.dumps(run.summary(extra), indent=2) + "\n",
-    }
+    })
     for name, text in files.items():
         atomic_write(out / name, text)
     return out

@@ -9,6 +9,10 @@
 
 namespace pathopt {
 
+//! MoveJ's time is a bound no path that stops at both targets can beat, only reach: a budget of "MoveJ's
+//! time" is that time with this stated tolerance (smooth paths reach it within 0.02-0.2 %) [-].
+inline constexpr double kMoveJTimeTolerance = 0.005;
+
 //! The limits a path is timed under: the robot's axis speeds and accelerations, scaled.
 struct AxisLimits {
     Eigen::VectorXd velocity;      //!< per joint [rad/s]
