@@ -1,0 +1,388 @@
+"""Time-optimal timing of joint paths under per-joint speed and acceleration boxes.
+
+Everything here is radians and seconds: a path is a :class:`pathopt.JointSpline` over an
+interval ``[u0, u1]`` of its parameter (target k sits at u = k), the robot at rest at both ends;
+``vmax`` [rad/s] and ``amax`` [rad/s^2] are per-joint bounds ``|qd| <= vmax``, ``|qdd| <= amax``.
+
+Each piece is timed twice, on the same grid of ``grid + 1`` points uniform in u:
+
+- by toppra 0.6.10 (``TOPPRA`` with ``ParametrizeConstAccel``), the spline wrapped as a toppra
+  geometric path (no re-splining of samples);
+- by a reference pass in this module: a 1-D backward pass over x = sdot^2 [(u/s)^2] that finds
+  each grid point's controllable set [0, X_i] (its bound solved exactly, as the minimum of linear
+  caps, vectorised over joints: what a bisection per grid point converges to, 10 x faster), then
+  a forward pass that takes the largest sddot [u/s^2] keeping x inside the next controllable set
+  (constant sddot per interval). No LP, nothing shared with toppra but the spline.
+
+toppra returns None/nan or overestimates by up to 13 % where two joints are nearly co-limiting
+(``CYCLE_TIME.md``); the reference pass never fails. A piece uses the smaller feasible duration
+of the two, and reports both. Degrees appear only in :func:`write_trajectory_csv`.
+"""
+from __future__ import annotations
+
+import io
+import math
+from dataclasses import dataclass
+from typing import List, Literal, Optional, Sequence, Tuple
+
+import numpy as np
+import toppra
+import toppra.algorithm
+import toppra.constraint
+import toppra.interpolator
+
+from pathopt._core import Error, JointSpline
+
+__all__ = ["PathTiming", "PieceTiming", "Trajectory", "time_piece", "time_pieces",
+           "write_trajectory_csv"]
+
+#: Grid intervals per piece, uniform in u [-]. Both methods converge as 1/grid from above (the
+#: discrete timing is conservative): on set 1, stopping at each target, 800 overestimates a cubic
+#: segment by at most 0.11 % (quintic 0.07 %, linear 0.0002 %) against 6400, and costs about
+#: 25 ms per piece for both methods together; 6400 costs 180 ms. The cost grows as grid.
+DEFAULT_GRID = 800
+#: A piece whose trajectory breaks the limits by more than LIMIT_TOLERANCE between grid points
+#: (a long fly-through: set 1's cubic over [0, 9] breaks them by 0.6 % at 800) is timed again on
+#: a grid twice as fine, at most this many times [-].
+MAX_REFINEMENTS = 3
+#: Sample period of the returned trajectories [s] (250 samples per second of motion).
+DEFAULT_DT = 0.004
+#: Allowed excess of a sampled trajectory over the limits [-] (ratio above 1).
+LIMIT_TOLERANCE = 1e-3
+#: Below this |dq/du| [rad/u] a joint is treated as not moving at a grid point.
+_STILL = 1e-12
+
+Method = Literal["toppra", "reference", "none"]
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A joint trajectory sampled in time: ``t`` (m,) [s]; ``q``, ``qd``, ``qdd`` (m, dof)
+    [rad, rad/s, rad/s^2]."""
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+
+
+@dataclass(frozen=True)
+class PieceTiming:
+    """The time-optimal rest-to-rest timing of one piece (a spline over [u0, u1])."""
+
+    duration: float            #: Duration of the piece as used [s]
+    toppra_duration: float     #: toppra's duration [s]; nan where toppra failed
+    reference_duration: float  #: The reference pass's duration [s]
+    method: Method             #: Which method's timing the piece uses ("none": a still piece, 0 s)
+    grid: int                  #: Grid intervals the timing used (after any refinement) [-]
+    trajectory: Trajectory     #: The used method's trajectory, uniform in time from t = 0 [s]
+
+
+@dataclass(frozen=True)
+class PathTiming:
+    """Pieces timed in sequence, the robot stopping between them."""
+
+    pieces: List[PieceTiming]  #: One timing per piece, in order
+    vmax: np.ndarray           #: Joint speed limits the timing used [rad/s]
+    amax: np.ndarray           #: Joint acceleration limits the timing used [rad/s^2]
+    trajectory: Trajectory     #: All pieces, t continuing across them [s]
+
+    @property
+    def cycle_time_s(self) -> float:
+        """Total duration [s]."""
+        return float(sum(p.duration for p in self.pieces))
+
+    @property
+    def segment_times_s(self) -> List[float]:
+        """Duration of each piece [s]."""
+        return [p.duration for p in self.pieces]
+
+    def max_ratios(self) -> Tuple[np.ndarray, np.ndarray]:
+        """Largest |qd|/vmax and |qdd|/amax over the sampled trajectory, per joint [-]
+        (at most 1 + ``LIMIT_TOLERANCE`` for a correct timing)."""
+        return _ratios(self.trajectory, self.vmax, self.amax)
+
+
+class _SplinePath(toppra.interpolator.AbstractGeometricPath):
+    """A JointSpline over [u0, u1] as a toppra geometric path (s = u).
+
+    Derivatives at u1 are taken from the left: the core picks segment floor(u), so at an
+    interior knot u1 it would otherwise return the next segment's slope (a linear spline's
+    velocity jumps there)."""
+
+    def __init__(self, spline: JointSpline, u0: float, u1: float):
+        self._spline = spline
+        self._u0 = float(u0)
+        self._u1 = float(u1)
+        self._u1_left = float(np.nextafter(self._u1, -np.inf))
+
+    def __call__(self, path_positions, order: int = 0):
+        u = np.atleast_1d(np.asarray(path_positions, dtype=float))
+        if order > 0:
+            u = np.clip(u, self._u0, self._u1_left)
+        out = self._spline.evaluate(u, int(order))
+        return out[0] if np.ndim(path_positions) == 0 else out
+
+    @property
+    def dof(self) -> int:
+        return int(self._spline.dof)
+
+    @property
+    def path_interval(self) -> np.ndarray:
+        return np.array([self._u0, self._u1])
+
+
+def _ratios(traj: Trajectory, vmax: np.ndarray, amax: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    if len(traj.t) == 0:
+        return np.zeros(len(vmax)), np.zeros(len(amax))
+    return np.max(np.abs(traj.qd), axis=0) / vmax, np.max(np.abs(traj.qdd), axis=0) / amax
+
+
+def _sample_times(duration: float, dt: float) -> np.ndarray:
+    n = max(2, int(math.ceil(duration / dt - 1e-9)) + 1)
+    return np.linspace(0.0, duration, n)
+
+
+def _toppra(path: _SplinePath, grid: np.ndarray, vmax, amax):
+    """toppra's trajectory (a ParametrizeConstAccel) or None where it fails."""
+    constraints = [toppra.constraint.JointVelocityConstraint(vmax),
+                   toppra.constraint.JointAccelerationConstraint(amax)]
+    algo = toppra.algorithm.TOPPRA(constraints, path, gridpoints=grid,
+                                   parametrizer="ParametrizeConstAccel")
+    try:
+        traj = algo.compute_trajectory(0, 0)
+    except Exception:  # noqa: BLE001 - toppra raises assorted errors on infeasible grids
+        return None
+    if traj is None or not np.isfinite(traj.duration) or not traj.duration > 0:
+        return None
+    return traj
+
+
+def _accel_rows(dq: np.ndarray, ddq: np.ndarray, amax: np.ndarray):
+    """Per grid point, joint acceleration limits as bounds on sddot: ``-A - B x <= u <= A - B x``
+    (A [u/s^2], B [-]) for the joints that move, and a cap on x [(u/s)^2] from the joints that
+    do not (|ddq| x <= amax)."""
+    moving = np.abs(dq) > _STILL
+    safe = np.where(moving, dq, 1.0)
+    A = np.where(moving, amax / np.abs(safe), np.inf)
+    B = np.where(moving, ddq / safe, 0.0)
+    with np.errstate(divide="ignore"):
+        still_cap = np.where(moving, np.inf, amax / np.abs(ddq))
+    return A, B, np.min(still_cap, axis=1)
+
+
+def _reference_x(s: np.ndarray, dq: np.ndarray, ddq: np.ndarray, vmax: np.ndarray,
+                 amax: np.ndarray) -> np.ndarray:
+    """x = sdot^2 [(u/s)^2] at the grid points s (time-optimal, at rest at both ends).
+
+    Interval i carries a constant u = sddot [u/s^2]; the joint accelerations are enforced at both
+    of its ends, at (s_i, x_i) and at (s_{i+1}, x_i + 2 ds u) (toppra's "interpolation" scheme),
+    each as ``-A_r - B_r x_i <= u <= A_r - B_r x_i`` for a row r. The controllable set of grid
+    point i is K_i = [0, X_i] (x = 0 with u = 0 always stays at rest). For a given x_i the
+    admissible u form the interval [max(max_r(-A_r - B_r x), -x/(2 ds)), min(min_r(A_r - B_r x),
+    (X_{i+1} - x)/(2 ds))]; it is non-empty iff every lower bound is below every upper bound,
+    i.e. iff x_i satisfies a set of linear caps c x_i <= d with d >= 0. X_i is their minimum,
+    solved exactly here (where a bisection on the same test would converge to it): the caps that
+    do not involve X_{i+1} for all grid points at once, the rest in the backward loop.
+    Returns x with x[0] = x[-1] = 0."""
+    n = len(s)
+    ds = np.diff(s)
+    h = (0.5 / ds)[:, None]  # (n - 1, 1) [1/u]
+    moving = np.abs(dq) > _STILL
+    xv = np.min(np.where(moving, (vmax / np.where(moving, np.abs(dq), 1.0)) ** 2, np.inf), axis=1)
+    A0, B0, cap0 = _accel_rows(dq[:-1], ddq[:-1], amax)
+    # at the interval's far end: dq1 u + ddq1 (x + 2 ds u) = (dq1 + 2 ds ddq1) u + ddq1 x
+    A1, B1, cap1 = _accel_rows(dq[1:] + 2.0 * ds[:, None] * ddq[1:], ddq[1:], amax)
+    A = np.hstack([A0, A1])  # (n - 1, R): the rows of interval i
+    B = np.hstack([B0, B1])
+
+    def caps(c: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """min over the last axis of d / c where c > 0 (c x <= d, d >= 0; c <= 0 never binds)."""
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.min(np.where(c > 0, d / np.where(c > 0, c, 1.0), np.inf), axis=-1)
+
+    # lower row r below upper row r': (B_r' - B_r) x <= A_r + A_r'
+    pair = caps(B[:, None, :] - B[:, :, None], A[:, :, None] + A[:, None, :]).min(axis=1)
+    # -x/(2 ds) below upper row r' (x_{i+1} >= 0 reachable): (B_r' - h) x <= A_r'
+    brake = caps(B - h, A)
+    static = np.minimum.reduce([xv[:-1], cap0, cap1, pair, brake])
+    # lower row r below (X_{i+1} - x)/(2 ds): (h - B_r) x <= A_r + h X_{i+1}
+    c_next = h - B
+    pos = c_next > 0
+    inv = np.where(pos, 1.0 / np.where(pos, c_next, 1.0), 0.0)
+    a_over = np.where(pos, A * inv, np.inf)
+    h_over = np.where(pos, h * inv, 0.0)
+
+    X = np.zeros(n)  # K_{n-1} = {0}: rest at the end
+    for i in range(n - 2, -1, -1):
+        X[i] = min(static[i], float(np.min(a_over[i] + h_over[i] * X[i + 1])))
+    X[0] = 0.0  # rest at the start
+
+    x = np.zeros(n)
+    for i in range(n - 1):
+        u_hi = float(np.min(A[i] - B[i] * x[i]))
+        x[i + 1] = min(max(x[i] + 2.0 * ds[i] * u_hi, 0.0), X[i + 1])
+    return x
+
+
+def _reference_times(s: np.ndarray, x: np.ndarray) -> np.ndarray:
+    sd = np.sqrt(x)
+    den = sd[:-1] + sd[1:]
+    with np.errstate(divide="ignore"):
+        dt = np.where(den > 0, 2.0 * np.diff(s) / den, np.inf)
+    return np.concatenate([[0.0], np.cumsum(dt)])
+
+
+def _reference_trajectory(path: _SplinePath, s, x, ts, t) -> Trajectory:
+    """Samples at times t [s] of s(t) with constant sddot per grid interval."""
+    sd = np.sqrt(x)
+    u = (x[1:] - x[:-1]) / (2.0 * np.diff(s))
+    i = np.clip(np.searchsorted(ts, t, side="right") - 1, 0, len(s) - 2)
+    tau = t - ts[i]
+    ss = np.clip(s[i] + sd[i] * tau + 0.5 * u[i] * tau ** 2, s[0], s[-1])
+    sdot = np.maximum(sd[i] + u[i] * tau, 0.0)
+    d1, d2 = path(ss, 1), path(ss, 2)
+    q = path(ss, 0)
+    return Trajectory(t=t, q=q, qd=d1 * sdot[:, None],
+                      qdd=d1 * u[i][:, None] + d2 * (sdot ** 2)[:, None])
+
+
+def _check_limits(vmax, amax, dof: int) -> Tuple[np.ndarray, np.ndarray]:
+    vmax = np.asarray(vmax, dtype=float).reshape(-1)
+    amax = np.asarray(amax, dtype=float).reshape(-1)
+    for name, arr in (("vmax", vmax), ("amax", amax)):
+        if arr.shape != (dof,):
+            raise Error(f"timing: {name} has {arr.size} values for a {dof}-joint path")
+        if not np.all(np.isfinite(arr) & (arr > 0)):
+            raise Error(f"timing: {name} must be positive and finite (got {arr.tolist()})")
+    return vmax, amax
+
+
+def time_piece(spline: JointSpline, u0: float, u1: float, vmax, amax, *,
+               grid: int = DEFAULT_GRID, dt: float = DEFAULT_DT) -> PieceTiming:
+    """Time-optimal rest-to-rest timing of ``spline`` over [u0, u1] [u].
+
+    ``vmax`` [rad/s] and ``amax`` [rad/s^2]: per-joint limits (length ``spline.dof``); ``grid``:
+    grid intervals, uniform in u, of both toppra and the reference pass [-]; ``dt``: sample
+    period of the returned trajectory [s]. A spline that does not move over the piece takes
+    0 s (method "none"). Where the used trajectory, sampled every dt, breaks a limit by more than
+    ``LIMIT_TOLERANCE`` between grid points, the piece is timed again on a twice finer grid (at
+    most ``MAX_REFINEMENTS`` times; ``PieceTiming.grid`` says which grid counted). A linear spline
+    over an interior knot has a velocity jump there, which no timing at finite acceleration
+    crosses without stopping: its result breaks the limits, and ``max_ratios`` shows it. Raises
+    :class:`pathopt.Error` on bad arguments."""
+    vmax, amax = _check_limits(vmax, amax, int(spline.dof))
+    u0, u1 = float(u0), float(u1)
+    if not (np.isfinite(u0) and np.isfinite(u1) and u1 > u0):
+        raise Error(f"timing: piece [{u0}, {u1}] must have u1 > u0")
+    if not (u0 >= 0.0 and u1 <= spline.num_segments):
+        raise Error(f"timing: piece [{u0}, {u1}] outside the spline's [0, {spline.num_segments}]")
+    if int(grid) < 2:
+        raise Error(f"timing: grid must be at least 2 intervals (got {grid})")
+    if not dt > 0:
+        raise Error(f"timing: dt must be positive (got {dt})")
+    path = _SplinePath(spline, u0, u1)
+    g = int(grid)
+    while True:
+        timing, excess = _time_on_grid(path, np.linspace(u0, u1, g + 1), vmax, amax, dt)
+        if excess <= LIMIT_TOLERANCE or g >= int(grid) << MAX_REFINEMENTS:
+            return timing
+        g *= 2
+
+
+def _time_on_grid(path: _SplinePath, s: np.ndarray, vmax, amax, dt) -> Tuple[PieceTiming, float]:
+    """The piece timed on grid s [u], and the used trajectory's largest excess over the limits
+    [-] (0 where it keeps them)."""
+    q, dq, ddq = path(s, 0), path(s, 1), path(s, 2)
+    grid = len(s) - 1
+    scale = np.max(np.abs(q)) + 1.0
+    if np.max(np.abs(q - q[0])) <= 1e-12 * scale and np.max(np.abs(dq)) <= _STILL:
+        z = np.zeros((1, len(vmax)))
+        return PieceTiming(0.0, 0.0, 0.0, "none", grid,
+                           Trajectory(np.zeros(1), q[:1].copy(), z, z.copy())), 0.0
+
+    def excess(tr: Trajectory) -> float:
+        rv, ra = _ratios(tr, vmax, amax)
+        return max(0.0, float(max(rv.max(), ra.max())) - 1.0)
+
+    x = _reference_x(s, dq, ddq, vmax, amax)
+    ts = _reference_times(s, x)
+    t_ref = float(ts[-1])
+    if not np.isfinite(t_ref):  # cannot happen: K_i always has X_i > 0 where a joint moves
+        raise Error(f"timing: the reference pass stalled on [{s[0]}, {s[-1]}]")
+    ref = _reference_trajectory(path, s, x, ts, _sample_times(t_ref, dt))
+    candidates = [(t_ref, excess(ref), "reference", ref)]
+
+    traj = _toppra(path, s, vmax, amax)
+    t_top = float(traj.duration) if traj is not None else math.nan
+    if traj is not None:
+        tt = _sample_times(t_top, dt)
+        top = Trajectory(tt, traj(tt, 0), traj(tt, 1), traj(tt, 2))
+        candidates.append((t_top, excess(top), "toppra", top))
+    feasible = [c for c in candidates if c[1] <= LIMIT_TOLERANCE]
+    # the smaller feasible duration (the reference on a tie); else the smaller excess
+    duration, over, method, tr = (min(feasible, key=lambda c: c[0]) if feasible
+                                  else min(candidates, key=lambda c: c[1]))
+    return PieceTiming(duration, t_top, t_ref, method, grid, tr), over
+
+
+def time_pieces(pieces: Sequence[Tuple[JointSpline, float, float]], vmax, amax, *,
+                grid: int = DEFAULT_GRID, dt: float = DEFAULT_DT) -> PathTiming:
+    """Pieces ``(spline, u0, u1)`` timed in sequence, the robot stopping between them.
+
+    Each piece ends where the next starts (within 1e-9 rad, else :class:`pathopt.Error`). The
+    concatenated trajectory's time runs on across pieces [s]; the shared rest sample at a joint
+    between two pieces appears once. ``vmax`` [rad/s], ``amax`` [rad/s^2], ``grid`` and ``dt``
+    as in :func:`time_piece`."""
+    if len(pieces) == 0:
+        raise Error("timing: no pieces")
+    timed: List[PieceTiming] = []
+    parts: List[Trajectory] = []
+    t0 = 0.0
+    prev_end: Optional[np.ndarray] = None
+    for k, (spline, u0, u1) in enumerate(pieces):
+        pt = time_piece(spline, u0, u1, vmax, amax, grid=grid, dt=dt)
+        start, end = pt.trajectory.q[0], pt.trajectory.q[-1]
+        if prev_end is not None and np.max(np.abs(start - prev_end)) > 1e-9:
+            gap = float(np.max(np.abs(start - prev_end)))
+            raise Error(f"timing: piece {k} starts {gap:.3g} rad away from where piece {k - 1} ends")
+        tr = pt.trajectory
+        keep = slice(1, None) if prev_end is not None else slice(None)
+        parts.append(Trajectory(tr.t[keep] + t0, tr.q[keep], tr.qd[keep], tr.qdd[keep]))
+        t0 += pt.duration
+        prev_end = end
+        timed.append(pt)
+    whole = Trajectory(*(np.concatenate([getattr(p, f) for p in parts])
+                         for f in ("t", "q", "qd", "qdd")))
+    v, a = _check_limits(vmax, amax, whole.q.shape[1])
+    return PathTiming(timed, v, a, whole)
+
+
+def _movej_time(delta_rad, vmax, amax) -> float:
+    """Closed-form rest-to-rest time [s] of a straight joint move by ``delta_rad`` [rad] with a
+    synchronised trapezoidal profile: the slowest joint's time, d/v + v/a if d >= v^2/a, else
+    2 sqrt(d/a). For tests (the C++ core owns the production ``movej_times``)."""
+    d = np.abs(np.asarray(delta_rad, dtype=float))
+    v = np.asarray(vmax, dtype=float)
+    a = np.asarray(amax, dtype=float)
+    t = np.where(d >= v * v / a, d / v + v / a, 2.0 * np.sqrt(d / a))
+    return float(np.max(t))
+
+
+def write_trajectory_csv(path_timing: PathTiming, path, joint_names: Sequence[str]) -> str:
+    """The text of a CSV of the timed trajectory: header ``t,q1..qn,qd1..qdn,qdd1..qddn``, then
+    one row per sample, time [s], joint positions [deg], speeds [deg/s] and accelerations
+    [deg/s^2] as repr floats. ``path`` names the destination (for messages only: the caller
+    writes the text, e.g. with :func:`pathopt.atomic_write`); ``joint_names`` must have one name
+    per joint (the columns are numbered q1..qn regardless)."""
+    tr = path_timing.trajectory
+    dof = tr.q.shape[1]
+    if len(joint_names) != dof:
+        raise Error(f"{path}: {len(joint_names)} joint names for a {dof}-joint trajectory")
+    cols = ["t"] + [f"{p}{j}" for p in ("q", "qd", "qdd") for j in range(1, dof + 1)]
+    data = np.hstack([tr.t[:, None], np.degrees(tr.q), np.degrees(tr.qd), np.degrees(tr.qdd)])
+    out = io.StringIO()
+    out.write(",".join(cols) + "\n")
+    for row in data:
+        out.write(",".join(repr(float(v)) for v in row) + "\n")
+    return out.getvalue()
