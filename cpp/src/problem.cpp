@@ -20,7 +20,7 @@ ProblemOptions recommended_problem_options() {
     o.w_limits = 1e4;
     o.limit_margin = 0.02 * kRadPerDeg;
     o.w_time = 1e3;
-    o.time_margin = 0.0;
+    o.time_margin = 0.002;
     return o;
 }
 

@@ -253,7 +253,9 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     baselines = BASELINES if len(targets) >= 3 else tuple(b for b in BASELINES if b != "quintic")
     try:
         run = optimize_path(arm, np.asarray(targets), progress=progress, baselines=baselines, **opts)
-    except InputError:
+    except InputError as e:  # an option refused by its Python name (e.g. time_budget): name the flag
+        if e.path is None and e.field in opts:
+            raise InputError(e.reason, field=_flag(e.field)) from None
         raise
     except Error as e:  # the core's refusals of an option (a method, a shape, a size) name it: so does the CLI
         if not getattr(e, "option", None):
@@ -280,8 +282,9 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
         assumed = " (accelerations assumed 5 x speed/s)" if s["acceleration_assumed"] else ""
         print(f"  cycle time {s['cycle_time_s']:.4f} s{budget}; MoveJ {s['movej_time_s']:.4f} s, "
               f"cubic {s['baselines']['cubic']['cycle_time_s']:.4f} s{assumed}")
-        print(f"  against MoveJ: length {100 * s['length_vs_movej']:.2f} %, cycle time "
-              f"{100 * s['cycle_time_vs_movej']:.2f} %")
+        if s["length_vs_movej"] is not None and s["cycle_time_vs_movej"] is not None:
+            print(f"  against MoveJ: length {100 * s['length_vs_movej']:.2f} %, cycle time "
+                  f"{100 * s['cycle_time_vs_movej']:.2f} %")
     else:
         print("  cycle time: not timed (the robot has no axis speeds)")
     v = s["max_limit_violation_deg"]

@@ -37,8 +37,8 @@ def test_the_bend_search_reaches_the_issue_figure_at_a_fixed_budget():
     # single start from the straight line does not (the basin of segment 9 alone costs it 13 mm).
     arm = pathopt.robot("irb140-paper")
     q = np.asarray(pathopt.default_targets())
-    bent = optimize_path(arm, q, maxeval=10000).summary()
-    straight = optimize_path(arm, q, maxeval=10000, global_starts=0).summary()
+    bent = optimize_path(arm, q, maxeval=10000, time_budget="none").summary()
+    straight = optimize_path(arm, q, maxeval=10000, global_starts=0, time_budget="none").summary()
     assert bent["length_m"] < 8.815 and bent["within_limits"]
     assert straight["length_m"] > 8.815
     assert bent["segments"][8] < straight["segments"][8] - 0.01
@@ -55,7 +55,8 @@ def test_the_global_shape_starts_from_the_per_segment_bend_search():
 
 def test_lbfgs_respects_the_sampled_limits_and_beats_linear():
     arm = pathopt.robot("irb140-paper")
-    run = optimize_path(arm, np.asarray(pathopt.default_targets()), maxeval=1500, nodes=5, density=12)
+    run = optimize_path(arm, np.asarray(pathopt.default_targets()), maxeval=1500, nodes=5, density=12,
+                        time_budget="none")
     s = run.summary()
     assert s["within_limits"] and s["max_limit_violation_deg"] <= 1e-7
     assert s["length_m"] < s["linear"] - 1.0
@@ -151,7 +152,8 @@ def test_interrupt_keeps_the_best_so_far(tmp_path, signame):
     assert summary["status"] == "interrupted"
     assert summary["length_m"] < summary["linear"]  # the progress made before the interrupt is kept
     assert summary["seconds"] < 60
-    assert sorted(p.name for p in out.iterdir()) == ["history.csv", "samples.csv", "stations.csv", "summary.json"]
+    assert sorted(p.name for p in out.iterdir()) == ["history.csv", "samples.csv", "stations.csv", "summary.json",
+                                                      "trajectory.csv"]
 
 
 def test_progress_callback_reaches_python_and_can_stop():
@@ -248,6 +250,8 @@ def test_cli_python_and_cpp_defaults_are_one_set():
         name = _flag(key)[2:].replace("-", "_")  # the argparse destination of the option's flag
         if key == "decompose":
             assert args["no_decompose"] is (not value)
+        elif key == "time_budget":  # not passed unless given: movej for a robot with axis speeds, else none
+            assert args["time_budget"] is None and value == "movej"
         elif name in args:
             assert args[name] == value, key
     o = _core.recommended_optimizer_options()

@@ -53,7 +53,7 @@ struct ProblemOptions {
 
 //! What the CLI and Python use: the paper's Table 5 (z = 20, density 320, Creg 1e-6) with the sampled
 //! path kept inside the limits (w_limits 1e4 m/rad^2 from 0.02 deg inside them), and the time term's
-//! weight and margin (it is on when segment_times are set).
+//! weight 1e3 m and margin 0.2 % (it is on when segment_times are set).
 ProblemOptions recommended_problem_options();
 
 //! Every term of J at one point, and the largest sampled joint-limit violation.

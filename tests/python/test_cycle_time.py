@@ -1,0 +1,177 @@
+"""Cycle time: the time budget of `pathopt optimize` (issue 9), checked against toppra on the paths written."""
+import csv
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+import toppra
+import toppra.algorithm
+import toppra.constraint
+
+import pathopt
+from pathopt import _core
+from pathopt.optimize import optimize_path, segment_time_budget, write_results
+from cli_checks import assert_one_line_error
+
+#: Set 1 at the paper's z = 20 and density 320, a fixed evaluation budget (about 3 s here).
+BUDGET = dict(maxeval=20000)
+
+
+@pytest.fixture(scope="module")
+def timed_runs():
+    """The default (movej budget) on set 1 on both presets."""
+    q = np.asarray(pathopt.default_targets())
+    return {name: optimize_path(pathopt.robot(name), q, **BUDGET) for name in ("irb140", "irb140-paper")}
+
+
+@pytest.mark.parametrize("name, length_pct", [("irb140", 82.0), ("irb140-paper", 90.0)])
+def test_movej_budget_is_no_slower_than_movej_and_much_shorter(timed_runs, name, length_pct):
+    s = timed_runs[name].summary()
+    assert s["time_budget"] == "movej"
+    assert s["movej_time_s"] == pytest.approx(9.7757, abs=1e-4)  # CYCLE_TIME.md
+    assert s["baselines"]["linear"]["cycle_time_s"] == pytest.approx(s["movej_time_s"], rel=1e-4)
+    assert s["cycle_time_s"] <= 1.005 * s["movej_time_s"]  # the stated tolerance of a movej budget
+    assert s["length_m"] <= length_pct / 100 * s["linear"]
+    # every segment within its own MoveJ time, not only the sum
+    movej = _core.movej_times(np.asarray(pathopt.default_targets()), _core.axis_limits(pathopt.robot(name)))
+    assert np.all(np.asarray(s["segment_cycle_times_s"]) <= movej * 1.005 + 1e-9)
+    assert s["within_limits"]
+
+
+def test_the_pure_length_path_is_much_slower(timed_runs):
+    # The paper's objective: shorter still, but far slower than MoveJ (the issue's 164-179 %).
+    q = np.asarray(pathopt.default_targets())
+    s = optimize_path(pathopt.robot("irb140"), q, time_budget="none", **BUDGET).summary()
+    assert s["length_m"] < timed_runs["irb140"].summary()["length_m"]
+    assert s["cycle_time_s"] > 1.3 * s["movej_time_s"]
+    assert "time_term_bound_s" not in s
+
+
+def test_the_time_term_agrees_with_toppra_on_the_paths_it_produces(timed_runs):
+    for run in timed_runs.values():
+        s = run.summary()
+        assert s["time_term_bound_s"] >= s["cycle_time_s"] * (1 - 1e-3)  # a feasible timing: not faster
+        assert s["time_term_bound_s"] == pytest.approx(s["cycle_time_s"], rel=0.01)
+
+
+def _toppra_on_samples(samples_csv, vmax, amax):
+    """toppra (800 grid points, splines through the written samples) per segment, stopping at each."""
+    rows = list(csv.DictReader(open(samples_csv)))
+    names = [k for k in rows[0] if k.startswith("q")]
+    total = 0.0
+    for seg in sorted({int(r["segment"]) for r in rows}):
+        part = [r for r in rows if int(r["segment"]) == seg]
+        u = np.array([float(r["u"]) for r in part])
+        Q = np.radians([[float(r[n]) for n in names] for r in part])
+        path = toppra.SplineInterpolator(u - u[0], Q)
+        algo = toppra.algorithm.TOPPRA(
+            [toppra.constraint.JointVelocityConstraint(vmax), toppra.constraint.JointAccelerationConstraint(amax)],
+            path, gridpoints=np.linspace(0, u[-1] - u[0], 801), parametrizer="ParametrizeConstAccel")
+        traj = algo.compute_trajectory(0, 0)
+        assert traj is not None, f"toppra failed on segment {seg}"
+        total += traj.duration
+    return total
+
+
+def test_summary_cycle_time_matches_toppra_on_the_samples_written(timed_runs, tmp_path):
+    run = timed_runs["irb140"]
+    write_results(run, tmp_path)
+    s = json.loads((tmp_path / "summary.json").read_text())
+    vmax = np.radians(s["max_velocity_deg_s"])
+    amax = np.radians(s["max_acceleration_deg_s2"])
+    assert s["acceleration_assumed"] and np.allclose(amax, 5 * vmax)
+    assert _toppra_on_samples(tmp_path / "samples.csv", vmax, amax) == pytest.approx(s["cycle_time_s"], rel=0.03)
+    # trajectory.csv: the timing itself, at rest at both ends, within the limits, ending at the cycle time
+    data = np.loadtxt(tmp_path / "trajectory.csv", delimiter=",", skiprows=1)
+    header = (tmp_path / "trajectory.csv").read_text().splitlines()[0].split(",")
+    assert header[:2] == ["t", "q1"] and header[7] == "qd1" and header[13] == "qdd1" and len(header) == 19
+    assert data[-1, 0] == pytest.approx(s["cycle_time_s"], abs=5e-3)
+    assert np.all(np.diff(data[:, 0]) > 0)
+    assert np.abs(data[0, 7:13]).max() < 1e-6 and np.abs(data[-1, 7:13]).max() < 1e-6
+    assert np.all(np.abs(data[:, 7:13]) <= np.degrees(vmax) * (1 + 1e-3))
+    assert np.all(np.abs(data[:, 13:19]) <= np.degrees(amax) * (1 + 1e-3))
+    targets = pathopt.default_targets().degrees
+    np.testing.assert_allclose(data[0, 1:7], targets[0], atol=1e-9)
+    np.testing.assert_allclose(data[-1, 1:7], targets[-1], atol=1e-9)
+
+
+def test_percent_and_seconds_budgets_trade_time_for_length():
+    arm = pathopt.robot("irb140")
+    q = np.asarray(pathopt.default_targets())
+    s = optimize_path(arm, q, time_budget="130%", maxeval=8000).summary()
+    tight = optimize_path(arm, q, time_budget="movej", maxeval=8000).summary()
+    assert s["time_budget_s"] == pytest.approx(1.3 * s["movej_time_s"])
+    assert s["movej_time_s"] * 1.005 < s["cycle_time_s"] <= 1.3 * s["movej_time_s"] * 1.001
+    assert s["length_m"] < tight["length_m"]
+    sec = optimize_path(arm, q, time_budget=12.0, maxeval=3000).summary()
+    assert sec["time_budget_s"] == pytest.approx(12.0)
+    assert sec["cycle_time_s"] <= 12.0 * 1.001
+
+
+def test_scales_slow_the_robot_down_by_the_right_factor():
+    arm = pathopt.robot("irb140")
+    q = np.asarray(pathopt.default_targets())
+    s = optimize_path(arm, q, vel_scale=0.5, acc_scale=0.25, maxeval=3000).summary()
+    assert s["movej_time_s"] == pytest.approx(2 * 9.7757, abs=2e-4)  # v/2 and a/4: every time doubles
+    np.testing.assert_allclose(s["max_velocity_deg_s"], [100, 100, 130, 180, 180, 225])
+    np.testing.assert_allclose(s["max_acceleration_deg_s2"], [250, 250, 325, 450, 450, 562.5])
+    assert s["cycle_time_s"] <= 1.005 * s["movej_time_s"]
+
+
+def test_same_seed_same_bits_with_the_time_term():
+    arm = pathopt.robot("irb140")
+    q = np.asarray(pathopt.default_targets())
+    a = optimize_path(arm, q, maxeval=2000, nodes=5, density=20)
+    b = optimize_path(arm, q, maxeval=2000, nodes=5, density=20)
+    assert a.result.x.tobytes() == b.result.x.tobytes()
+    assert a.summary()["cycle_time_s"] == b.summary()["cycle_time_s"]
+
+
+def test_budget_below_movej_is_refused_with_the_shortfall():
+    movej = np.array([1.0, 2.0])
+    with pytest.raises(pathopt.InputError, match=r"time_budget: 2.7 s is below MoveJ's 3.0000 s, .*\(10.0 % short\)"):
+        segment_time_budget(2.7, movej)
+    with pytest.raises(pathopt.InputError, match=r"time_budget: 99% is below MoveJ's time"):
+        segment_time_budget("99%", movej)
+    np.testing.assert_allclose(segment_time_budget("movej", movej), movej * 1.005)
+    np.testing.assert_allclose(segment_time_budget(6, movej), [2.0, 4.0])  # shared in proportion
+    np.testing.assert_allclose(segment_time_budget("150%", np.array([0.0, 2.0])), [1e-3, 3.0])  # a still segment
+    assert segment_time_budget("none", movej) is None
+    for bad in ("fast", "-5", "0%", "nan", True):
+        with pytest.raises(pathopt.InputError, match="time_budget"):
+            segment_time_budget(bad, movej)
+
+
+@pytest.mark.parametrize("args, needles", [
+    (["--time-budget", "9"], ["--time-budget: 9 s is below MoveJ's 9.7757 s"]),
+    (["--time-budget", "90%"], ["--time-budget: 90% is below MoveJ's time"]),
+    (["--time-budget", "soon"], ["--time-budget: expected movej, none"]),
+    (["--vel-scale", "0"], ["--vel-scale: must be in (0, 1], got 0.0"]),
+    (["--acc-scale", "1.5"], ["--acc-scale: must be in (0, 1], got 1.5"]),
+    (["--acc-scale", "nan"], ["--acc-scale: must be in (0, 1]"]),
+    (["--w-time", "-1"], ["--w-time: must be >= 0"]),
+])
+def test_bad_time_options_are_one_line_errors(run_cli, reference, tmp_path, args, needles):
+    proc = run_cli("optimize", reference("irb140_set1_targets.csv"), "--out", tmp_path / "o", *args)
+    assert_one_line_error(proc, *needles)
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_robot_without_speeds_needs_none(run_cli, reference, tmp_path):
+    robot = tmp_path / "slow.yaml"
+    text = (Path(pathopt.__file__).parent / "data" / "irb140.yaml").read_text()
+    robot.write_text(re.sub(r",\s*max_velocity:\s*\d+", "", text))
+    proc = run_cli("optimize", reference("irb140_set1_targets.csv"), "--robot", robot, "--out", tmp_path / "o",
+                   "--time-budget", "movej", "--maxeval", "200")
+    assert_one_line_error(proc, "--time-budget", "has no max_velocity")
+    # Without the flag the default is the pure length, and the result says it is not timed.
+    proc = run_cli("optimize", reference("irb140_set1_targets.csv"), "--robot", robot, "--out", tmp_path / "o",
+                   "--maxeval", "200", "--nodes", "3", "--density", "10")
+    assert proc.returncode == 0, proc.stderr
+    s = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert s["time_budget"] == "none" and s["cycle_time_s"] is None
+    assert not (tmp_path / "o" / "trajectory.csv").exists()
+    assert "not timed" in proc.stdout
+
