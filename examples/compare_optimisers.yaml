@@ -1,5 +1,6 @@
 # The paper's annealing against three NLopt algorithms on set 1 of the real IRB140 (modified DH),
-# 3 s each for the NLopt ones: about 12 s on 2 workers. Run it with
+# 3 s each for the NLopt ones, each within MoveJ's cycle time (the default time budget), and L-BFGS
+# on the pure length (time_budget: none) for comparison: about 15 s on 2 workers. Run it with
 #   pathopt run examples/compare_optimisers.yaml --workers 2
 # NLopt methods stop on their time budget, so their figures move a little from run to run.
 robot: irb140
@@ -9,5 +10,6 @@ methods:
   - {name: lbfgs, method: "nlopt:LD_LBFGS", maxtime: 3}
   - {name: slsqp, method: "nlopt:LD_SLSQP", maxtime: 3}
   - {name: bobyqa, method: "nlopt:LN_BOBYQA", maxtime: 3}
+  - {name: lbfgs-length, method: "nlopt:LD_LBFGS", maxtime: 3, time_budget: none}
 seeds: [1]
 output: ../results/compare_optimisers

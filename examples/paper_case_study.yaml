@@ -16,5 +16,6 @@ methods:
     iterations: 100
     delta0_deg: 5          # initial perturbation sigma [deg]
     delta_min_deg: 0.1     # final perturbation sigma [deg]
+    time_budget: none      # the paper's objective: length alone (pathopt's default keeps MoveJ's cycle time)
 seeds: [1]
 output: ../results/paper_case_study

@@ -39,9 +39,10 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictInt, StrictStr, create_model, \
     field_validator
 
-from pathopt._core import Error, Robot, interpolation_names, nlopt_algorithm_names, parse_path_shape
+from pathopt._core import Error, Robot, axis_limits, interpolation_names, movej_times, nlopt_algorithm_names, \
+    parse_path_shape
 from pathopt._io import InputError, read_text
-from pathopt.optimize import BASELINES, DEFAULTS, MAXIMUM, MINIMUM
+from pathopt.optimize import BASELINES, DEFAULTS, MAXIMUM, MINIMUM, parse_time_budget, segment_time_budget
 from pathopt.robot_file import _describe, _format_loc, _node_line, load_yaml_mapping, validate_located
 from pathopt.robot_file import robot as load_robot_arg
 from pathopt.targets import Targets, check_limits, parse_targets
@@ -58,6 +59,10 @@ Label = Annotated[StrictStr, Field(pattern=_LABEL_PATTERN)]
 
 def _option_type(name: str, default: Any) -> Any:
     # the bounds of pathopt optimize (MINIMUM, MAXIMUM), so that a bad value fails when the file is read
+    if name == "time_budget":  # movej, none, "110%" or a number of seconds
+        return Optional[Union[StrictStr, StrictInt, float]]
+    if name in ("vel_scale", "acc_scale"):
+        return Optional[Annotated[float, Field(gt=0, le=1, allow_inf_nan=False)]]
     if isinstance(default, bool):
         return Optional[StrictBool]
     if isinstance(default, int):
@@ -94,6 +99,16 @@ class _MethodBase(BaseModel):
             except Error as e:
                 raise ValueError(str(e)) from None
         return shape
+
+    @field_validator("time_budget", check_fields=False)
+    @classmethod
+    def _known_budget(cls, budget: Any) -> Any:
+        if budget is not None:
+            try:
+                parse_time_budget(budget)
+            except InputError as e:
+                raise ValueError(e.reason) from None
+        return budget
 
     def options(self) -> Dict[str, Any]:
         """The options given for this method (keys of DEFAULTS), ``method`` included."""
@@ -384,6 +399,21 @@ def load_experiment(path: Union[str, os.PathLike]) -> Experiment:
                                  f"three (leave quintic out of 'baselines')", path=s.targets.path,
                                  line=s.targets.lines[-1], field="targets")
             sets.append(s)
+
+    # A time budget needs axis speeds and at least MoveJ's time on every set: refused before anything runs.
+    for k, m in enumerate(spec.methods):
+        budget = m.options().get("time_budget")
+        if budget is None or parse_time_budget(budget)[0] == "none":
+            continue
+        if robot.max_velocity.size == 0:
+            raise InputError(f"robot '{robot.name}' has no max_velocity (axis speeds): a time budget needs them",
+                             **where("methods", k, "time_budget"))
+        limits = axis_limits(robot, m.options().get("vel_scale", 1.0), m.options().get("acc_scale", 1.0))
+        for s in sets:
+            try:
+                segment_time_budget(budget, movej_times(s.targets.q, limits))
+            except InputError as e:
+                raise InputError(f"set {s.id!r}: {e.reason}", **where("methods", k, "time_budget")) from None
 
     robot_id = _robot_identity(robot_spec)
     suffix = len(spec.seeds) > 1

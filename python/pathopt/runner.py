@@ -42,7 +42,8 @@ from pathopt.experiment import Experiment, Task, load_experiment
 __all__ = ["RunReport", "SUMMARY_COLUMNS", "run_experiment", "task_is_complete", "write_summary_csv"]
 
 #: Columns of the minimal ``OUT/summary.csv`` (written when ``pathopt.report`` is not there).
-SUMMARY_COLUMNS = ("set", "method", "seed", "length_m", "J", "evaluations", "seconds", "max_limit_violation_deg",
+SUMMARY_COLUMNS = ("set", "method", "seed", "length_m", "cycle_time_s", "time_budget", "length_vs_movej",
+                   "cycle_time_vs_movej", "movej_time_s", "J", "evaluations", "seconds", "max_limit_violation_deg",
                    "cubic", "quintic", "linear")
 
 #: Seconds between two progress messages of one worker.
@@ -183,7 +184,8 @@ class _Display:
 
 
 def _done_line(key: str, s: Dict[str, Any]) -> str:
-    return (f"done {key}: L {s['length_m']:.6f} m, J {s['J']:.8f}, {s['evaluations']} evaluations, "
+    time = "" if s.get("cycle_time_s") is None else f"cycle time {s['cycle_time_s']:.4f} s, "
+    return (f"done {key}: L {s['length_m']:.6f} m, {time}J {s['J']:.8f}, {s['evaluations']} evaluations, "
             f"{s['seconds']:.2f} s, largest limit violation {s['max_limit_violation_deg']:.4f} deg")
 
 

@@ -85,6 +85,21 @@ def test_option_below_its_bound(tmp_path, tiny):
     assert "greater than or equal to 1" in e.reason
 
 
+def test_time_budget_in_an_experiment(tmp_path, tiny):
+    ok = tmp_path / "ok.yaml"
+    ok.write_text(TINY.replace("maxeval: 40,", "maxeval: 40, time_budget: 30, vel_scale: 0.5,"))
+    task = load_experiment(ok).tasks[1]
+    assert dict(task.options)["time_budget"] == 30 and dict(task.options)["vel_scale"] == 0.5
+    e = _error(tmp_path, TINY.replace("maxeval: 40,", "maxeval: 40, time_budget: soon,"))
+    assert (e.line, e.field) == (5, "methods[1].time_budget") and "expected movej, none" in e.reason
+    e = _error(tmp_path, TINY.replace("maxeval: 40,", "maxeval: 40, vel_scale: 1.5,"))
+    assert (e.line, e.field) == (5, "methods[1].vel_scale")
+    # Below MoveJ's time on one of the sets: refused when the file is read, naming the set.
+    e = _error(tmp_path, TINY.replace("maxeval: 40,", "maxeval: 40, time_budget: 1,"))
+    assert (e.line, e.field) == (5, "methods[1].time_budget")
+    assert "set 'a': 1 s is below MoveJ's" in e.reason
+
+
 def test_unknown_method_and_algorithm(tmp_path, tiny):
     e = _error(tmp_path, TINY.replace('"nlopt:LD_LBFGS"', '"nlopt:LD_LBFGZ"'))
     assert (e.line, e.field) == (5, "methods[1].method")
@@ -223,7 +238,9 @@ def test_shipped_examples_load(reference):
                                                           .targets.degrees, abs=0)
     cmp = load_experiment(root / "compare_optimisers.yaml")
     assert [dict(t.options)["method"] for t in cmp.tasks] == ["anneal", "nlopt:LD_LBFGS", "nlopt:LD_SLSQP",
-                                                             "nlopt:LN_BOBYQA"]
+                                                             "nlopt:LN_BOBYQA", "nlopt:LD_LBFGS"]
+    assert [dict(t.options).get("time_budget") for t in cmp.tasks] == [None] * 4 + ["none"]
+    assert dict(paper.tasks[0].options)["time_budget"] == "none"  # the paper's objective
 
 
 # --------------------------------------------------------------------------------------------
@@ -389,3 +406,5 @@ def test_summary_csv_has_one_row_per_complete_task(tmp_path, tiny):
     s = json.loads((out / "results" / "b" / "lbfgs" / "summary.json").read_text())
     assert float(rows[3]["length_m"]) == s["length_m"] and float(rows[3]["cubic"]) == s["cubic"]
     assert int(rows[3]["evaluations"]) == s["evaluations"]
+    assert float(rows[3]["cycle_time_s"]) == s["cycle_time_s"] and rows[3]["time_budget"] == "movej"
+    assert float(rows[3]["cycle_time_vs_movej"]) <= 1.005
