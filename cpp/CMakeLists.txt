@@ -25,6 +25,8 @@ endif()
 # The FK kernel is vectorised by the compiler and dispatched at run time (target_clones);
 # contraction stays off so that every dispatch path gives bit-identical results.
 set_source_files_properties(src/fk_kernel.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-fno-math-errno;-fopenmp-simd")
+# The time term's sample loops are omp simd reductions (vectorised, in a fixed order: same bits every run).
+set_source_files_properties(src/problem.cpp PROPERTIES COMPILE_OPTIONS "-fopenmp-simd")
 set_target_properties(pathopt PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 
 if(NOT PATHOPT_BUILD_PYTHON)

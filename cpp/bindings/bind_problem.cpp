@@ -32,6 +32,8 @@ void bind_problem(py::module_& m) {
         .def_readwrite("segment_times", &ProblemOptions::segment_times,
                        "duration of each segment's timing law [s]; empty: no time term")
         .def_readwrite("w_time", &ProblemOptions::w_time, "weight of the speed/acceleration excess C [m]")
+        .def_readwrite("time_density", &ProblemOptions::time_density,
+                       "samples per station interval of the time term (its own grid)")
         .def_readwrite("time_margin", &ProblemOptions::time_margin, "C acts from (1 - time_margin) of the limits")
         .def_readwrite("vel_scale", &ProblemOptions::vel_scale, "axis speeds scaled by this, in (0, 1]")
         .def_readwrite("acc_scale", &ProblemOptions::acc_scale, "axis accelerations scaled by this, in (0, 1]");

@@ -75,7 +75,7 @@ Problem::Problem(const Robot& robot, const Eigen::Ref<const RowMatrixXd>& target
 }
 
 void Problem::init_time_term() {
-    const int S = num_segments(), z = options_.nodes, D = options_.density;
+    const int S = num_segments(), z = options_.nodes, Dt = options_.time_density;
     const Eigen::VectorXd& T = options_.segment_times;
     if (T.size() != S)
         throw Error("segment_times: " + std::to_string(T.size()) + " durations for " + std::to_string(S) + " segments",
@@ -85,18 +85,22 @@ void Problem::init_time_term() {
             throw Error("segment_times: segment " + std::to_string(s + 1) + " must take a finite time > 0 s, got " +
                         std::to_string(T[s]), "segment_times");
     if (!(options_.time_margin < 1.0)) throw Error("time_margin must be < 1", "time_margin");
+    if (Dt < 1 || Dt > 100000)
+        throw Error("time_density must be in 1..100000, got " + std::to_string(Dt), "time_density");
     limits_ = axis_limits(robot_, options_.vel_scale, options_.acc_scale);
     inv_v_ = limits_.velocity.cwiseInverse();
     inv_a_ = limits_.acceleration.cwiseInverse();
-    e00_.resize(D + 1); e10_.resize(D + 1); e01_.resize(D + 1); e11_.resize(D + 1);
-    for (int i = 0; i <= D; ++i) {
-        const double t = static_cast<double>(i) / D, t2 = t * t;
+    // Hermite basis of p' and p'' at t = i / Dt.
+    for (Eigen::VectorXd* b : {&e00_, &e10_, &e01_, &e11_, &f00_, &f10_, &f01_, &f11_}) b->resize(Dt + 1);
+    for (int i = 0; i <= Dt; ++i) {
+        const double t = static_cast<double>(i) / Dt, t2 = t * t;
         e00_[i] = 6 * t2 - 6 * t; e10_[i] = 3 * t2 - 4 * t + 1;
         e01_[i] = 6 * t - 6 * t2; e11_[i] = 3 * t2 - 2 * t;
+        f00_[i] = 12 * t - 6; f10_[i] = 6 * t - 4; f01_[i] = 6 - 12 * t; f11_[i] = 6 * t - 2;
     }
     // The law's factors per sample. The path parameter sigma runs over (nodes + 1) station intervals per
     // segment; at time fraction tau, dsigma/dt = Sigma phi'(tau) / T and d2sigma/dt2 = Sigma phi''(tau) / T^2.
-    const long per = static_cast<long>(z + 1) * D + 1;
+    const long per = static_cast<long>(z + 1) * Dt + 1;
     const double Sigma = z + 1.0;
     law_a_.resize(S * per); law_b_.resize(S * per); law_c_.resize(S * per);
     for (int s = 0; s < S; ++s) {
@@ -322,53 +326,67 @@ Evaluation Problem::evaluate_piece(int piece, const double* x, double* grad, det
     // Time term: the sampled speed and acceleration of each segment run by its timing law.
     if (has_time_term()) {
         const int segs = per_segment ? 1 : nseg;
-        const long per = static_cast<long>(z + 1) * D + 1;
+        const int Dt = options_.time_density;
+        const long per = static_cast<long>(z + 1) * Dt + 1;
         const double lim = 1.0 - options_.time_margin;
-        const double g2 = want_grad && options_.w_time > 0 ? 2.0 * options_.w_time / D : 0.0;
+        const double g2 = want_grad && options_.w_time > 0 ? 2.0 * options_.w_time / Dt : 0.0;
         ev.segment_durations = Eigen::VectorXd::Zero(segs);
         for (int ls = 0; ls < segs; ++ls) {
             const int seg = per_segment ? piece : ls;
             const double* la = law_a_.data() + seg * per;
             const double* lb = law_b_.data() + seg * per;
             const double* lc = law_c_.data() + seg * per;
+            const double *e00 = e00_.data(), *e10 = e10_.data(), *e01 = e01_.data(), *e11 = e11_.data();
+            const double *d00 = f00_.data(), *d10 = f10_.data(), *d01 = f01_.data(), *d11 = f11_.data();
             double rv_max = 0.0, ra_max = 0.0, pen = 0.0;
-            long i = 0;
+            long i0 = 0;  // first sample of the interval in this segment
             for (int kl = 0; kl <= z; ++kl) {
                 const int k = ls * (z + 1) + kl;  // station starting this interval
-                const double* s0 = S.row(k).data(); const double* s1 = S.row(k + 1).data();
-                const double* v0 = V.row(k).data(); const double* v1 = V.row(k + 1).data();
-                double* gs0 = want_grad ? gS.row(k).data() : nullptr;
-                double* gs1 = want_grad ? gS.row(k + 1).data() : nullptr;
-                double* gv0 = want_grad ? gV.row(k).data() : nullptr;
-                double* gv1 = want_grad ? gV.row(k + 1).data() : nullptr;
-                const int tend = kl == z ? D : D - 1;  // the last interval also owns the target at its end
-                for (int ti = 0; ti <= tend; ++ti, ++i) {
-                    const double A = la[i], B = lb[i], C = lc[i];
-                    for (int j = 0; j < n; ++j) {
-                        const double pd = e00_[ti] * s0[j] + e10_[ti] * v0[j] + e01_[ti] * s1[j] + e11_[ti] * v1[j];
-                        const double pdd = d00_[ti] * s0[j] + d10_[ti] * v0[j] + d01_[ti] * s1[j] + d11_[ti] * v1[j];
-                        const double qd = A * pd, qdd = B * pdd + C * pd;
-                        const double rv = std::abs(qd) * inv_v_[j], ra = std::abs(qdd) * inv_a_[j];
-                        rv_max = std::max(rv_max, rv);
-                        ra_max = std::max(ra_max, ra);
-                        const double ev_ = rv - lim, ea = ra - lim;
-                        if (ev_ <= 0.0 && ea <= 0.0) continue;
-                        double gpd = 0.0, gpdd = 0.0;
-                        if (ev_ > 0.0) { pen += ev_ * ev_; gpd += g2 * ev_ * (qd > 0 ? 1.0 : -1.0) * inv_v_[j] * A; }
-                        if (ea > 0.0) {
-                            pen += ea * ea;
-                            const double t = g2 * ea * (qdd > 0 ? 1.0 : -1.0) * inv_a_[j];
-                            gpdd += t * B;
-                            gpd += t * C;
+                const int count = kl == z ? Dt + 1 : Dt;  // the last interval also owns the target at its end
+                const double* A = la + i0; const double* B = lb + i0; const double* C = lc + i0;
+                // Joint by joint, the samples of the interval in one branch-free loop the compiler vectorises.
+                for (int j = 0; j < n; ++j) {
+                    const double s0 = S(k, j), v0 = V(k, j), s1 = S(k + 1, j), v1 = V(k + 1, j);
+                    const double iv = inv_v_[j], ia = inv_a_[j];
+                    double rvm = 0.0, ram = 0.0, p = 0.0, G0 = 0.0, G1 = 0.0, G2 = 0.0, G3 = 0.0;
+                    if (g2 == 0.0) {
+#pragma omp simd reduction(max : rvm, ram) reduction(+ : p)
+                        for (int ti = 0; ti < count; ++ti) {
+                            const double pd = e00[ti] * s0 + e10[ti] * v0 + e01[ti] * s1 + e11[ti] * v1;
+                            const double pdd = d00[ti] * s0 + d10[ti] * v0 + d01[ti] * s1 + d11[ti] * v1;
+                            const double rv = std::abs(A[ti] * pd) * iv, ra = std::abs(B[ti] * pdd + C[ti] * pd) * ia;
+                            rvm = rvm > rv ? rvm : rv;
+                            ram = ram > ra ? ram : ra;
+                            const double ev_ = rv > lim ? rv - lim : 0.0, ea = ra > lim ? ra - lim : 0.0;
+                            p += ev_ * ev_ + ea * ea;
                         }
-                        if (g2 != 0.0) {
-                            gs0[j] += e00_[ti] * gpd + d00_[ti] * gpdd; gv0[j] += e10_[ti] * gpd + d10_[ti] * gpdd;
-                            gs1[j] += e01_[ti] * gpd + d01_[ti] * gpdd; gv1[j] += e11_[ti] * gpd + d11_[ti] * gpdd;
+                    } else {
+#pragma omp simd reduction(max : rvm, ram) reduction(+ : p, G0, G1, G2, G3)
+                        for (int ti = 0; ti < count; ++ti) {
+                            const double pd = e00[ti] * s0 + e10[ti] * v0 + e01[ti] * s1 + e11[ti] * v1;
+                            const double pdd = d00[ti] * s0 + d10[ti] * v0 + d01[ti] * s1 + d11[ti] * v1;
+                            const double qd = A[ti] * pd, qdd = B[ti] * pdd + C[ti] * pd;
+                            const double rv = std::abs(qd) * iv, ra = std::abs(qdd) * ia;
+                            rvm = rvm > rv ? rvm : rv;
+                            ram = ram > ra ? ram : ra;
+                            const double ev_ = rv > lim ? rv - lim : 0.0, ea = ra > lim ? ra - lim : 0.0;
+                            p += ev_ * ev_ + ea * ea;
+                            // d(excess^2)/dp' and /dp'', through q' = A p' and q'' = B p'' + C p'
+                            const double tv = qd > 0.0 ? g2 * ev_ * iv : -g2 * ev_ * iv;
+                            const double ta = qdd > 0.0 ? g2 * ea * ia : -g2 * ea * ia;
+                            const double gpd = tv * A[ti] + ta * C[ti], gpdd = ta * B[ti];
+                            G0 += e00[ti] * gpd + d00[ti] * gpdd; G1 += e10[ti] * gpd + d10[ti] * gpdd;
+                            G2 += e01[ti] * gpd + d01[ti] * gpdd; G3 += e11[ti] * gpd + d11[ti] * gpdd;
                         }
+                        gS(k, j) += G0; gV(k, j) += G1; gS(k + 1, j) += G2; gV(k + 1, j) += G3;
                     }
+                    rv_max = std::max(rv_max, rvm);
+                    ra_max = std::max(ra_max, ram);
+                    pen += p;
                 }
+                i0 += count;
             }
-            ev.time_penalty += pen / D;
+            ev.time_penalty += pen / Dt;
             ev.segment_durations[ls] = options_.segment_times[seg] * std::max(rv_max, std::sqrt(ra_max));
         }
         ev.duration = ev.segment_durations.sum();

@@ -349,6 +349,11 @@ def _cmd_bench_objective(args: argparse.Namespace) -> int:
           f"   ratio {r['kdl_eval_ms'] / r['eval_ms']:6.1f}")
     print(f"  J and dJ/dx        pathopt {r['grad_ms']:9.2f} ms   KDL FK + Jacobians  {r['kdl_grad_ms']:9.2f} ms"
           f"   ratio {r['kdl_grad_ms'] / r['grad_ms']:6.1f}")
+    if "time_eval_ms" in r:
+        print(f"  J with time term   pathopt {r['time_eval_ms']:9.2f} ms   without it          {r['eval_ms']:9.2f} ms"
+              f"   ratio {r['time_eval_ratio']:6.2f}  (every sample over the limits)")
+        print(f"  and dJ/dx          pathopt {r['time_grad_ms']:9.2f} ms   without it          {r['grad_ms']:9.2f} ms"
+              f"   ratio {r['time_grad_ratio']:6.2f}")
     print(f"  annealing, {r['anneal_evaluations'] - 1} iterations: pathopt {r['anneal_s']:.3f} s   "
           f"through KDL about {r['kdl_anneal_s_estimate']:.2f} s   (the paper: 36.7 min)")
     return 0
@@ -497,6 +502,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     from pathopt.runner import add_parser as add_run_parser  # pathopt run EXPERIMENT.yaml
     add_run_parser(sub)
+    from pathopt.pareto import add_parser as add_pareto_parser
+    add_pareto_parser(sub)
     parser.set_defaults(func=None, subparser=parser)
     return parser
 

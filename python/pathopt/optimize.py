@@ -26,7 +26,7 @@ def _deg(rad: float) -> float:
 #: The options of ``pathopt optimize`` that are fields of the C++ ProblemOptions / OptimizerOptions,
 #: by their Python name: the field is the name without ``_deg``, which marks an angle in degrees.
 _PROBLEM_KEYS = ("nodes", "density", "creg", "w_travel", "w_smooth", "w_limits", "limit_margin_deg", "w_time",
-                 "time_margin", "vel_scale", "acc_scale")
+                 "time_margin", "time_density", "vel_scale", "acc_scale")
 _OPTIMIZER_KEYS = ("iterations", "delta0_deg", "delta_min_deg", "temperature", "seed", "maxeval", "maxtime",
                    "ftol_rel", "xtol_rel", "restarts", "restart_sigma_deg", "decompose", "coarse_density",
                    "coarse_share", "global_starts", "bend_modes", "bend_evals", "screen_evals", "vector_storage")
@@ -60,7 +60,7 @@ del _P, _O
 
 #: Smallest allowed value of each numeric option (floats must also be finite).
 MINIMUM: Dict[str, float] = dict(
-    nodes=1, density=1, creg=0, w_travel=0, w_smooth=0, w_limits=0, limit_margin_deg=0, w_time=0, time_margin=0,
+    nodes=1, density=1, creg=0, w_travel=0, w_smooth=0, w_limits=0, limit_margin_deg=0, w_time=0, time_margin=0, time_density=1,
     iterations=0, delta0_deg=0, delta_min_deg=0, temperature=0, maxeval=0, maxtime=0,
     ftol_rel=0, xtol_rel=0, restarts=0, restart_sigma_deg=0, coarse_density=0, coarse_share=0,
     global_starts=0, bend_modes=1, bend_evals=1, screen_evals=1, vector_storage=0,
@@ -391,7 +391,8 @@ def write_results(run: OptimizationRun, out_dir: Union[str, os.PathLike],
 
 def bench_optimize(robot: _core.Robot, targets_rad, repeats: int = 3) -> Dict[str, Any]:
     """The issue's speed figures on one target set: J and dJ/dx with the paper's Table 5 settings
-    against the same work through KDL, and the paper's whole annealing run (100 iterations) against
+    against the same work through KDL, the same with the time term (every sample over the limits, its
+    worst case) against without, and the paper's whole annealing run (100 iterations) against
     100 evaluations done through KDL (FK of the same samples, in the same process)."""
     q = np.ascontiguousarray(np.asarray(targets_rad, dtype=float))
     po = _core.ProblemOptions()
@@ -403,10 +404,20 @@ def bench_optimize(robot: _core.Robot, targets_rad, repeats: int = 3) -> Dict[st
     for _ in range(repeats):
         r = _core.optimize(problem, oo)
         best = r.seconds if best is None else min(best, r.seconds)
+    timed = {}
+    if robot.max_velocity.size:
+        # The same problem with the time term, every sample over the limits (segments in half MoveJ's time):
+        # the term's most expensive case, every sample's gradient accumulated.
+        pt = _core.ProblemOptions()
+        pt.segment_times = 0.5 * _core.movej_times(q, _core.axis_limits(robot))
+        pt.w_time = _core.recommended_problem_options().w_time
+        tb = _core.bench_objective(_core.Problem(robot, q, pt), repeats)
+        timed = {"time_eval_ms": tb.eval_ms, "time_grad_ms": tb.grad_ms,
+                 "time_eval_ratio": tb.eval_ms / ob.eval_ms, "time_grad_ratio": tb.grad_ms / ob.grad_ms}
     return {
         "samples": ob.samples, "J": ob.J,
         "eval_ms": ob.eval_ms, "kdl_eval_ms": ob.kdl_eval_ms,
-        "grad_ms": ob.grad_ms, "kdl_grad_ms": ob.kdl_grad_ms,
+        "grad_ms": ob.grad_ms, "kdl_grad_ms": ob.kdl_grad_ms, **timed,
         "anneal_s": best, "anneal_evaluations": r.evaluations,
         "kdl_anneal_s_estimate": ob.kdl_eval_ms * r.evaluations / 1e3,
     }

@@ -28,8 +28,8 @@ std::string to_string(PathShape shape);
 //!
 //! The time term C: each segment s is run in segment_times[s] seconds along its path parameter by a
 //! trapezoidal timing law (TrapezoidLaw, at rest at both targets, the ramp time of MoveJ's profile for
-//! that segment); C integrates, over the path parameter, the squared excess of every joint's sampled
-//! |q'(t)| / v and |q''(t)| / a over 1 - time_margin. With C = 0 the path runs in segment_times under the
+//! that segment); C integrates, over the path parameter (time_density samples per station interval), the
+//! squared excess of every joint's sampled |q'(t)| / v and |q''(t)| / a over 1 - time_margin. With C = 0 the path runs in segment_times under the
 //! limits (at the samples), so a time-optimal parameterisation is at least as fast. The nodes shape the
 //! path and its parameterisation together, so the fixed law restricts nothing but the spline's freedom.
 //! Both shapes use it per segment (the global shape is then timed as if it stopped at every target, a
@@ -46,6 +46,9 @@ struct ProblemOptions {
     //! Duration of each segment's timing law [s], all > 0; empty: no time term.
     Eigen::VectorXd segment_times;
     double w_time = 0.0;       //!< weight of C, the integrated squared speed/acceleration excess [m]
+    //! Samples per station interval of the time term, its own grid: speeds and accelerations along a cubic
+    //! are smooth, so it needs far fewer than the length does [samples per station interval].
+    int time_density = 32;
     double time_margin = 0.0;  //!< C acts from (1 - time_margin) of the limits [-]
     double vel_scale = 1.0;    //!< the robot's axis speeds are scaled by this, in (0, 1] [-]
     double acc_scale = 1.0;    //!< the robot's axis accelerations are scaled by this, in (0, 1] [-]
@@ -137,9 +140,9 @@ private:
     Eigen::VectorXd h00_, h10_, h01_, h11_, d00_, d10_, d01_, d11_;
     // Thomas factorisation of the natural-cubic velocity system for one piece.
     Eigen::VectorXd thomas_c_, thomas_inv_;
-    // Time term: first-derivative Hermite basis at t = i / density; the limits; per segment and sample
-    // (segment-major, (nodes + 1) * density + 1 each) the law's factors: q' = a p', q'' = b p'' + c p'.
-    Eigen::VectorXd e00_, e10_, e01_, e11_;
+    // Time term: Hermite basis of p' (e) and p'' (f) at t = i / time_density; the limits; per segment and
+    // sample (segment-major, (nodes + 1) * time_density + 1 each) the law's factors: q' = a p', q'' = b p'' + c p'.
+    Eigen::VectorXd e00_, e10_, e01_, e11_, f00_, f10_, f01_, f11_;
     AxisLimits limits_;
     Eigen::VectorXd inv_v_, inv_a_;
     Eigen::VectorXd law_a_, law_b_, law_c_;
