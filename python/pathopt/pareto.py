@@ -1,0 +1,342 @@
+"""``pathopt pareto``: the front of TCP length against cycle time, from MoveJ's time to the
+pure-length optimum.
+
+The pure-length optimum (time budget ``none``) runs first and gives its cycle time T_free. The N
+points of the front then have budgets evenly spaced in time from MoveJ's time T_movej (point 0,
+budget ``movej``: every segment within its own MoveJ time + :data:`pathopt.optimize.MOVEJ_TOLERANCE`)
+to T_free (point N-1: the pure-length run itself); the points between get ``PCT%`` budgets (every
+segment within PCT % of its MoveJ time), PCT = 100 T / T_movej.
+
+The output folder::
+
+    DIR/pareto.csv                   one row per point (columns :data:`PARETO_COLUMNS`)
+    DIR/pareto.png, DIR/pareto.svg   length [m] against cycle time [s]
+    DIR/points/<k>-<budget>/         each point's result folder (pathopt.optimize.write_results),
+                                     summary.json with "pareto_point": k and "budget"
+
+The references (MoveJ: the linear joint path stopping at every target; the cubic spline flying
+through the targets) are columns of every row of pareto.csv (``movej_*``, ``cubic_*``), so the file
+holds exactly one row per point. DIR is built under a temporary name beside it and renamed when
+complete: it is complete or absent (Ctrl-C leaves none). Metres and seconds throughout.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import os
+import shutil
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Dict, List, Optional, Sequence, Union
+
+import numpy as np
+
+from pathopt import _core
+from pathopt._io import InputError
+
+__all__ = ["PARETO_COLUMNS", "DOMINANCE_TOLERANCE", "ParetoPoint", "front_budgets", "pareto_front",
+           "dominated_by", "front_rows", "write_front", "add_parser"]
+
+#: Columns of pareto.csv. ``point``: k = 0 (budget movej) .. N-1 (the pure-length run);
+#: ``time_budget``: as passed to :func:`pathopt.optimize.optimize_path` (movej, PCT%, none);
+#: ``time_budget_s`` / ``budget_vs_movej``: the cycle the budget allows [s] and its ratio to MoveJ's
+#: (empty for none); ``cycle_time_s``: the time-optimal cycle of the point's path (toppra) [s];
+#: ``length_m``: its TCP length [m]; the ratios are to MoveJ (linear joint path, stopping at every
+#: target); ``dominated``: 1 when another point of the front is better (see :func:`dominated_by`),
+#: ``dominated_by``: those points, space-separated; ``folder``: the point's result folder, relative
+#: to DIR; ``movej_*`` / ``cubic_*``: the references, the same in every row.
+PARETO_COLUMNS = ("point", "time_budget", "time_budget_s", "budget_vs_movej", "cycle_time_s", "length_m",
+                  "length_vs_movej", "cycle_time_vs_movej", "dominated", "dominated_by", "within_limits",
+                  "status", "evaluations", "seconds", "folder", "movej_time_s", "movej_length_m",
+                  "cubic_time_s", "cubic_length_m")
+
+#: A point is dominated when another is shorter by more than this fraction of its length [-].
+DOMINANCE_TOLERANCE = 1e-4
+
+
+@dataclass
+class ParetoPoint:
+    """One point of the front: its index, its time budget, its result folder name and its run
+    (:class:`pathopt.optimize.OptimizationRun`)."""
+    point: int
+    budget: str
+    folder: str
+    run: Any
+
+    def summary(self) -> Dict[str, Any]:
+        return self.run.summary({"pareto_point": self.point, "budget": self.budget})
+
+
+def front_budgets(free_time_s: float, movej_time_s: float, points: int) -> List[str]:
+    """The time budgets of the ``points`` points (>= 2): ``movej``, then ``PCT%`` evenly spaced in time
+    up to the pure-length run's cycle ``free_time_s`` [s], and ``none`` (that run itself). When the
+    pure-length path is no slower than a movej budget, every point but the last is ``movej``."""
+    if points < 2:
+        raise InputError(f"must be at least 2 (MoveJ's time and the pure-length optimum), got {points}",
+                         field="points")
+    from pathopt.optimize import MOVEJ_TOLERANCE
+
+    free_pct = 100.0 * free_time_s / movej_time_s if movej_time_s > 0 else 100.0
+    budgets = ["movej"]
+    for k in range(1, points - 1):
+        pct = 100.0 + (free_pct - 100.0) * k / (points - 1)
+        budgets.append(f"{pct:.2f}%" if pct > 100.0 * (1.0 + MOVEJ_TOLERANCE) else "movej")
+    return budgets + ["none"]
+
+
+def _folder(k: int, budget: str) -> str:
+    return f"{k}-{budget[:-1]}pct" if budget.endswith("%") else f"{k}-{budget}"
+
+
+def _check_interrupted(run) -> None:
+    if run.result.status == _core.Status.Interrupted:
+        raise KeyboardInterrupt
+
+
+def pareto_front(robot: _core.Robot, targets_rad, points: int, *,
+                 on_point: Optional[Callable[[ParetoPoint], Any]] = None,
+                 progress: Optional[Callable[[int, float, float], Any]] = None, **options: Any) -> List[ParetoPoint]:
+    """The front of ``points`` (>= 2) points on ``robot`` through ``targets_rad`` (N x dof, radians):
+    the pure-length run first, then budgets from :func:`front_budgets`. ``options`` go to every
+    :func:`pathopt.optimize.optimize_path` (not ``time_budget``). ``on_point(point)`` is called as
+    each point is done (the pure-length point first); ``progress`` is the optimisers' callback.
+    Ctrl-C (a run that comes back interrupted) raises KeyboardInterrupt. The robot needs axis speeds
+    (max_velocity)."""
+    from pathopt.optimize import optimize_path
+
+    if "time_budget" in options:
+        raise InputError("is set per point by the front", field="time_budget")
+    if not robot.max_velocity.size:
+        raise InputError(f"robot '{robot.name}' has no max_velocity (axis speeds): a front of length against "
+                         "cycle time needs them", field="robot")
+    front_budgets(1.0, 1.0, points)  # refuses points < 2 before any work
+    free = optimize_path(robot, targets_rad, progress=progress, time_budget="none", **options)
+    _check_interrupted(free)
+    s = free.summary()
+    budgets = front_budgets(s["cycle_time_s"], s["movej_time_s"], points)
+    last = ParetoPoint(points - 1, "none", _folder(points - 1, "none"), free)
+    if on_point is not None:
+        on_point(last)
+    out = []
+    for k, budget in enumerate(budgets[:-1]):
+        run = optimize_path(robot, targets_rad, progress=progress, time_budget=budget, **options)
+        _check_interrupted(run)
+        out.append(ParetoPoint(k, budget, _folder(k, budget), run))
+        if on_point is not None:
+            on_point(out[-1])
+    return out + [last]
+
+
+def dominated_by(cycle_time_s: Sequence[float], length_m: Sequence[float],
+                 tolerance: float = DOMINANCE_TOLERANCE) -> List[List[int]]:
+    """For each point k of a front in budget order (tightest first), the points j that beat it: shorter
+    by more than ``tolerance`` x its length, and either a tighter budget (j < k: j's path also meets
+    k's budget, so k's search stopped in a local minimum) or no slower (cycle time j <= k)."""
+    n = len(length_m)
+    out = []
+    for k in range(n):
+        out.append([j for j in range(n) if j != k and length_m[j] < length_m[k] * (1.0 - tolerance)
+                    and (j < k or cycle_time_s[j] <= cycle_time_s[k])])
+    return out
+
+
+def front_rows(front: Sequence[ParetoPoint]) -> List[Dict[str, Any]]:
+    """The rows of pareto.csv (a dict per point, keys :data:`PARETO_COLUMNS`)."""
+    summaries = [p.summary() for p in front]
+    beaten = dominated_by([s["cycle_time_s"] for s in summaries], [s["length_m"] for s in summaries])
+    rows = []
+    for p, s, by in zip(front, summaries, beaten):
+        budget_s = s.get("time_budget_s")
+        rows.append({
+            "point": p.point, "time_budget": p.budget, "time_budget_s": budget_s,
+            "budget_vs_movej": None if budget_s is None else budget_s / s["movej_time_s"],
+            "cycle_time_s": s["cycle_time_s"], "length_m": s["length_m"],
+            "length_vs_movej": s["length_vs_movej"], "cycle_time_vs_movej": s["cycle_time_vs_movej"],
+            "dominated": int(bool(by)), "dominated_by": " ".join(str(j) for j in by),
+            "within_limits": int(s["within_limits"]), "status": s["status"], "evaluations": s["evaluations"],
+            "seconds": s["seconds"], "folder": f"points/{p.folder}",
+            "movej_time_s": s["movej_time_s"], "movej_length_m": s["baselines"]["linear"]["total_m"],
+            "cubic_time_s": s["baselines"]["cubic"]["cycle_time_s"],
+            "cubic_length_m": s["baselines"]["cubic"]["total_m"],
+        })
+    return rows
+
+
+def _cell(v: Any) -> str:
+    if v is None:
+        return ""
+    return repr(float(v)) if isinstance(v, (float, np.floating)) else str(v)
+
+
+def _csv_text(rows: Sequence[Dict[str, Any]]) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(PARETO_COLUMNS)
+    w.writerows([[_cell(r[c]) for c in PARETO_COLUMNS] for r in rows])
+    return buf.getvalue()
+
+
+def _figure(rows: Sequence[Dict[str, Any]], title: str):
+    from matplotlib.figure import Figure  # the Agg canvas, no pyplot, no display
+
+    fig = Figure(figsize=(7.5, 5.0), dpi=110, layout="constrained")
+    ax = fig.add_subplot()
+    t = [r["cycle_time_s"] for r in rows]
+    L = [r["length_m"] for r in rows]
+    ax.plot(t, L, "-o", color="#2ca02c", label="front (pathopt)", zorder=3)
+    for r in rows:
+        label = "none (pure length)" if r["time_budget"] == "none" else r["time_budget"]
+        ax.annotate(label, (r["cycle_time_s"], r["length_m"]), textcoords="offset points", xytext=(5, 5),
+                    fontsize=8)
+    bad = [r for r in rows if r["dominated"]]
+    if bad:
+        ax.plot([r["cycle_time_s"] for r in bad], [r["length_m"] for r in bad], "x", color="#d62728",
+                markersize=11, mew=2, label="dominated (a local minimum)", zorder=4)
+    r0 = rows[0]
+    ax.axvline(r0["movej_time_s"], color="#7f7f7f", linestyle="--", linewidth=1, label="MoveJ's time")
+    ax.plot([r0["movej_time_s"]], [r0["movej_length_m"]], "s", color="#7f7f7f", markersize=8,
+            label="MoveJ (linear joints, stop at each target)")
+    ax.plot([r0["cubic_time_s"]], [r0["cubic_length_m"]], "D", color="#1f77b4", markersize=7,
+            label="cubic spline (flies through the targets)")
+    ax.set_xlabel("cycle time [s] (time-optimal under the axis limits)")
+    ax.set_ylabel("TCP path length [m]")
+    ax.set_title(title)
+    ax.margins(x=0.1, y=0.08)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, loc="best")
+    return fig
+
+
+def write_front(front: Sequence[ParetoPoint], out: Union[str, os.PathLike], title: str) -> Path:
+    """Write the front into ``out`` (an existing pareto folder is replaced): the point folders, pareto.csv,
+    pareto.png and pareto.svg, built under ``.NAME.tmp-PID`` beside it and renamed when complete."""
+    from pathopt.optimize import write_results
+    from pathopt.runner import _replace_dir
+
+    final = Path(out)
+    final.parent.mkdir(parents=True, exist_ok=True)
+    tmp = final.with_name(f".{final.name}.tmp-{os.getpid()}")
+    shutil.rmtree(tmp, ignore_errors=True)
+    try:
+        tmp.mkdir()
+        for p in front:
+            write_results(p.run, tmp / "points" / p.folder, extra={"pareto_point": p.point, "budget": p.budget})
+        rows = front_rows(front)
+        (tmp / "pareto.csv").write_text(_csv_text(rows), encoding="utf-8")
+        fig = _figure(rows, title)
+        fig.savefig(tmp / "pareto.png", metadata={"Software": "pathopt"})
+        fig.savefig(tmp / "pareto.svg", metadata={"Date": None})
+        _replace_dir(tmp, final)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return final
+
+
+# --------------------------------------------------------------------------------------------
+# The command line
+
+def _check_pareto_out(out: str) -> None:
+    """--out: a new folder, or one a previous ``pathopt pareto`` wrote (it is replaced); never another
+    non-empty folder (e.g. ``.``), whose files the replacement would delete."""
+    from pathopt.cli import _check_out_dir
+
+    _check_out_dir(out)
+    path = Path(out)
+    if path.is_dir() and any(path.iterdir()) and not (path / "pareto.csv").is_file():
+        raise InputError("is a folder that is not empty and holds no pareto.csv: the front replaces its "
+                         "output folder as a whole, give a new one", path=out, field="--out")
+
+
+def _pct(x: Optional[float]) -> str:
+    return "" if x is None else f"{100.0 * x:.2f} %"
+
+
+def _cmd_pareto(args) -> int:
+    """The ``pathopt pareto`` subcommand (see :func:`add_parser`)."""
+    from pathopt.cli import _flag, _robot
+    from pathopt.optimize import check_options
+    from pathopt.program import read_program
+    from pathopt.targets import check_limits
+
+    if args.points < 2:
+        raise InputError(f"must be at least 2 (MoveJ's time and the pure-length optimum), got {args.points}",
+                         field="--points")
+    arm = _robot(args.robot)
+    if not arm.max_velocity.size:
+        raise InputError(f"robot '{arm.name}' has no max_velocity (axis speeds): a front of length against "
+                         "cycle time needs them", field="--robot")
+    targets = read_program(args.targets, robot=arm)
+    check_limits(arm, targets, path=args.targets)
+    opts = dict(shape=args.shape, nodes=args.nodes, density=args.density, seed=args.seed,
+                maxeval=args.maxeval, maxtime=args.maxtime, vel_scale=args.vel_scale, acc_scale=args.acc_scale)
+    check_options(opts, {k: _flag(k) for k in opts})
+    _check_pareto_out(args.out)
+    if not (args.maxeval or args.maxtime):
+        opts["maxtime"] = 5.0  # per point, as pathopt optimize
+    show = sys.stderr.isatty() and not args.quiet
+
+    def on_point(p: ParetoPoint) -> None:
+        if show:
+            s = p.run.summary()
+            print(f"\r  point {p.point} ({p.budget}): cycle {s['cycle_time_s']:.4f} s, length "
+                  f"{s['length_m']:.4f} m" + " " * 20, file=sys.stderr, flush=True)
+
+    set_name = Path(args.targets).stem
+    if show:
+        print(f"  {args.points} points, the pure-length optimum first", file=sys.stderr, flush=True)
+    title = f"Length against cycle time: {arm.name}, {set_name} ({len(targets)} targets)"
+    try:
+        front = pareto_front(arm, np.asarray(targets), args.points, on_point=on_point, **opts)
+        out = write_front(front, args.out, title)
+    except KeyboardInterrupt:
+        print(f"pathopt: interrupted: {args.out} not written", file=sys.stderr)
+        return 130
+    rows = front_rows(front)
+    r0 = rows[0]
+    print(f"{targets.path}: {len(targets)} targets, robot {arm.name}, {args.shape}, {args.points} points; "
+          f"MoveJ {r0['movej_time_s']:.4f} s, {r0['movej_length_m']:.4f} m; cubic spline "
+          f"{r0['cubic_time_s']:.4f} s, {r0['cubic_length_m']:.4f} m")
+    print(f"{'point':>5}  {'budget':>8}  {'budget [s]':>10}  {'cycle [s]':>9}  {'length [m]':>10}  "
+          f"{'time/MoveJ':>10}  {'length/MoveJ':>12}  dominated")
+    for r in rows:
+        budget_s = "" if r["time_budget_s"] is None else f"{r['time_budget_s']:.4f}"
+        print(f"{r['point']:>5}  {r['time_budget']:>8}  {budget_s:>10}  {r['cycle_time_s']:9.4f}  "
+              f"{r['length_m']:10.4f}  {_pct(r['cycle_time_vs_movej']):>10}  {_pct(r['length_vs_movej']):>12}  "
+              + (f"by {r['dominated_by']}" if r["dominated"] else "-"))
+    if any(r["dominated"] for r in rows):
+        print("  some points are longer than a point with a tighter budget or no longer cycle: local minima "
+              "(a longer --maxtime may fix them)")
+    print(f"files: {out}/pareto.csv, {out}/pareto.png, {out}/pareto.svg, {out}/points/<k>-<budget>/")
+    return 0
+
+
+def add_parser(sub) -> None:
+    """Register ``pathopt pareto`` on the subparsers ``sub`` of the pathopt command line."""
+    p = sub.add_parser("pareto", help="the front of TCP length against cycle time, MoveJ's time to pure length",
+                       description="Run the pure-length optimum (time budget none), then POINTS points with "
+                                   "budgets evenly spaced in time from MoveJ's time (movej) to the pure-length "
+                                   "optimum's cycle (the last point is that run). Writes OUT/pareto.csv (one row "
+                                   "per point; MoveJ and the cubic spline as reference columns), OUT/pareto.png "
+                                   "and .svg (length [m] against cycle time [s]) and OUT/points/<k>-<budget>/ "
+                                   "(each point's result folder). OUT is complete or absent; an existing "
+                                   "pareto folder is replaced. The robot needs axis speeds (max_velocity).")
+    p.add_argument("targets", metavar="TARGETS",
+                   help="targets: CSV (header q1..qn, degrees), JSON or RAPID module (.mod/.modx/.prg)")
+    p.add_argument("--robot", default="irb140", help="preset or YAML robot file with max_velocity (default irb140)")
+    p.add_argument("--points", type=int, default=5, help="points of the front, >= 2, both ends included (default 5)")
+    p.add_argument("--out", required=True, help="output folder")
+    budget = p.add_mutually_exclusive_group()
+    budget.add_argument("--maxtime", type=float, default=0.0, help="NLopt time budget per point [s] (default 5)")
+    budget.add_argument("--maxeval", type=int, default=0, help="NLopt evaluation budget per point")
+    p.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
+    p.add_argument("--vel-scale", type=float, default=1.0, help="scale of the axis speeds, in (0, 1] (default 1)")
+    p.add_argument("--acc-scale", type=float, default=1.0,
+                   help="scale of the axis accelerations, in (0, 1] (default 1)")
+    p.add_argument("--shape", default="per_segment", choices=["per_segment", "global"],
+                   help="per_segment (stop at every target, default) or global")
+    p.add_argument("--nodes", type=int, default=20, help="internal nodes per segment (default 20)")
+    p.add_argument("--density", type=int, default=320, help="samples per station interval (default 320)")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.set_defaults(func=_cmd_pareto)
