@@ -502,6 +502,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     from pathopt.runner import add_parser as add_run_parser  # pathopt run EXPERIMENT.yaml
     add_run_parser(sub)
+    from pathopt.pareto import add_parser as add_pareto_parser
+    add_pareto_parser(sub)
     parser.set_defaults(func=None, subparser=parser)
     return parser
 
