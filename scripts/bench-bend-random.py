@@ -21,8 +21,11 @@ def main() -> None:
     ap.add_argument("--maxtime", type=float, default=2.0, help="budget per run [s] (default 2)")
     ap.add_argument("--maxeval", type=int, default=0, help="evaluation budget per run instead (default 0: off)")
     ap.add_argument("--seed", type=int, default=42, help="seed of the target sets (default 42)")
+    ap.add_argument("--time-budget", default="none",
+                    help="time budget of both runs (default none: the pure length the README's figures measure)")
     args = ap.parse_args()
     budget = dict(maxeval=args.maxeval) if args.maxeval > 0 else dict(maxtime=args.maxtime)
+    budget["time_budget"] = args.time_budget
     rng = np.random.default_rng(args.seed)
     for preset in ("irb140", "irb140-paper"):
         arm = pathopt.robot(preset)

@@ -175,3 +175,16 @@ def test_a_robot_without_speeds_needs_none(run_cli, reference, tmp_path):
     assert not (tmp_path / "o" / "trajectory.csv").exists()
     assert "not timed" in proc.stdout
 
+
+
+@pytest.mark.parametrize("preset, seed", [("irb140", 3), ("irb140", 11), ("irb140-paper", 5)])
+def test_random_sets_are_never_slower_than_movej_and_always_shorter(preset, seed):
+    # Seeded random sets of five targets inside the limits (10-90 % of each range), a small budget.
+    arm = pathopt.robot(preset)
+    lo, hi = np.asarray(arm.lower), np.asarray(arm.upper)
+    q = lo + (hi - lo) * (0.1 + 0.8 * np.random.default_rng(seed).random((5, arm.dof)))
+    s = optimize_path(arm, q, maxeval=4000).summary()
+    assert s["cycle_time_s"] <= 1.005 * s["movej_time_s"]
+    assert np.all(np.asarray(s["segment_cycle_times_s"]) <= 1.005 * _core.movej_times(q, _core.axis_limits(arm)) + 1e-9)
+    assert s["length_m"] < 0.99 * s["linear"]
+    assert s["within_limits"]
