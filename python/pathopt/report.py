@@ -18,6 +18,12 @@ Table numbers refer to the paper (Cristoiu et al., Technologies 2025, 13(11), 49
 lengths (Tables 6, 7, 10), per set (Table 11), over all sets (Table 12), the iteration history
 (Table 8) and the iterations shorter than the cubic spline (Table 9); :func:`convergence_table`
 is Table 4. Differences are ``path - baseline`` (negative: shorter), per cent of the baseline.
+
+Every path carries its cycle time beside its length: ``cycle_time_s`` of summary.json (the
+time-optimal timing under the axis limits stated in the table notes) and its ratio to MoveJ's
+``movej_time_s``; per segment from ``segment_cycle_times_s``; joint speed and acceleration over
+time from trajectory.csv. A summary without these keys (a robot without axis speeds, a result
+written before pathopt timed paths) shows empty cells.
 """
 from __future__ import annotations
 
@@ -134,6 +140,19 @@ def _read_csv(path: Path) -> Tuple[List[str], np.ndarray, List[List[str]]]:
     return header, arr, raw
 
 
+def _num(v: Any) -> Optional[float]:
+    """``v`` as a finite float, else None (a key missing from an old summary, a robot without speeds)."""
+    try:
+        x = float(v)
+    except (TypeError, ValueError):
+        return None
+    return x if math.isfinite(x) else None
+
+
+def _ratio(a: Optional[float], b: Optional[float]) -> Optional[float]:
+    return a / b if a is not None and b else None
+
+
 def _read_numeric(path: Path) -> Tuple[List[str], np.ndarray]:
     """Fast path for the all-numeric CSVs (samples.csv can have 60,000 rows)."""
     import warnings
@@ -157,6 +176,7 @@ class TaskResult:
     _samples: Optional[np.ndarray] = field(default=None, repr=False)
     _history: Optional[Tuple[List[str], np.ndarray]] = field(default=None, repr=False)
     _stations: Optional[Tuple[List[str], np.ndarray, List[List[str]]]] = field(default=None, repr=False)
+    _trajectory: Optional[Tuple[List[str], np.ndarray]] = field(default=None, repr=False)
 
     @property
     def history(self) -> Tuple[List[str], np.ndarray]:
@@ -191,8 +211,24 @@ class TaskResult:
         return arr[rows, 3:]
 
     @property
+    def trajectory(self) -> Optional[Tuple[List[str], np.ndarray]]:
+        """trajectory.csv: header (t, q1..qn, qd1..qdn, qdd1..qddn) and array [s, deg, deg/s,
+        deg/s^2]; None if absent (an untimed run)."""
+        if self._trajectory is None:
+            p = self.folder / "trajectory.csv"
+            if not p.exists():
+                return None
+            self._trajectory = _read_numeric(p)
+        return self._trajectory
+
+    @property
     def length(self) -> float:
         return float(self.summary["length_m"])
+
+    @property
+    def cycle_time(self) -> Optional[float]:
+        """The optimised path's time-optimal cycle time [s]; None when not timed."""
+        return _num(self.summary.get("cycle_time_s"))
 
     @property
     def seconds(self) -> float:
@@ -237,6 +273,24 @@ class SetResult:
 
     def quintic(self) -> float:
         return float(self.first.get("quintic", self.baselines.get("quintic", {}).get("total_m", float("nan"))))
+
+    @property
+    def timed(self) -> Optional[Dict[str, Any]]:
+        """The first summary that carries MoveJ's time (the set's timing reference), else None."""
+        for t in self.tasks:
+            if _num(t.summary.get("movej_time_s")) is not None:
+                return t.summary
+        return None
+
+    def movej_time(self) -> Optional[float]:
+        """MoveJ's cycle time [s] (closed form, stopping at every target); None when not timed."""
+        return None if self.timed is None else _num(self.timed["movej_time_s"])
+
+    def baseline_cycle_time(self, kind: str) -> Optional[float]:
+        """A baseline's cycle time [s] (linear = MoveJ stopping at every target; cubic, quintic fly
+        through them); None when not timed."""
+        src = self.timed or self.first
+        return _num(src.get("baselines", {}).get(kind, {}).get("cycle_time_s"))
 
 
 def _load_robot(summary: Dict[str, Any], base: Path) -> _core.Robot:
@@ -326,6 +380,46 @@ def segment_table(s: SetResult) -> Table:
                       f"({s.first.get('nodes')} nodes per segment).")
 
 
+def segment_times_table(s: SetResult) -> Table:
+    """Per-segment cycle time [s]: MoveJ's (closed form, stopping at every target), and every timed
+    method's (``segment_cycle_times_s``, stopping at every target) with its budget per segment
+    (``segment_time_budget_s``) when it ran under one; segments as columns, and the total."""
+    n = s.num_segments
+    header = ["path"] + [f"{k + 1}->{k + 2}" for k in range(n)] + ["total"]
+    rows: List[List[Any]] = []
+    movej = s.movej_time()
+    if movej is not None:
+        seg = _movej_segments(s)
+        rows.append(["MoveJ", *(seg.tolist() if seg is not None else [None] * n), movej])
+    for t in s.tasks:
+        for key, label in (("segment_cycle_times_s", t.label), ("segment_time_budget_s", f"{t.label} budget")):
+            v = t.summary.get(key)
+            if isinstance(v, list) and len(v) == n:
+                rows.append([label, *[float(x) for x in v], float(sum(v))])
+    return Table(f"segment_times_{_slug(s.name)}", f"Per-segment cycle time [s], {s.name}", header, rows,
+                 note="Time-optimal under the axis limits (see the table of the set), at rest at every target. "
+                      "MoveJ: the straight joint line, the slowest joint's trapezoid; budget: the longest time the "
+                      "optimiser allowed the segment.")
+
+
+def _movej_segments(s: SetResult) -> Optional[np.ndarray]:
+    """MoveJ's time per segment [s] under the limits of the timed summary (the robot's, scaled by
+    its vel_scale and acc_scale); None when the robot or targets are missing or the sum disagrees
+    with the summary's ``movej_time_s`` (a robot file changed since)."""
+    q, ts = s.targets_rad, s.timed
+    if s.robot is None or q is None or ts is None or not s.robot.max_velocity.size:
+        return None
+    try:
+        limits = _core.axis_limits(s.robot, float(ts.get("vel_scale", 1.0)), float(ts.get("acc_scale", 1.0)))
+        seg = np.asarray(_core.movej_times(q, limits)).ravel()
+    except (_core.Error, ValueError, TypeError):
+        return None
+    total = _num(ts.get("movej_time_s"))
+    if total is None or len(seg) != s.num_segments or abs(seg.sum() - total) > 1e-9 * max(1.0, total):
+        return None
+    return seg
+
+
 def _diff(length: float, ref: float) -> Tuple[float, float]:
     d = length - ref
     return d, (100.0 * d / ref if ref else float("nan"))
@@ -333,33 +427,80 @@ def _diff(length: float, ref: float) -> Tuple[float, float]:
 
 def _set_rows(s: SetResult) -> List[List[Any]]:
     cubic, quintic = s.cubic(), s.quintic()
+    movej_len = _num(s.baselines.get("linear", {}).get("total_m"))
+    movej_t = s.movej_time()
     rows = []
-    entries: List[Tuple[str, float, Optional[float], Optional[float], Optional[int]]] = []
+    entries: List[Tuple[str, float, Optional[float], Optional[float], Optional[float], Optional[int]]] = []
     for kind in BASELINES:
         b = s.baselines.get(kind)
         if b:
-            entries.append((kind, float(b["total_m"]), None, float(b.get("max_limit_violation_deg", float("nan"))),
-                            None))
+            entries.append((kind, float(b["total_m"]), s.baseline_cycle_time(kind), None,
+                            float(b.get("max_limit_violation_deg", float("nan"))), None))
     for t in s.tasks:
-        entries.append((t.label, t.length, t.seconds, float(t.summary.get("max_limit_violation_deg", float("nan"))),
-                        t.summary.get("evaluations")))
-    for path, length, seconds, viol, evals in entries:
+        entries.append((t.label, t.length, t.cycle_time, t.seconds,
+                        float(t.summary.get("max_limit_violation_deg", float("nan"))), t.summary.get("evaluations")))
+    for path, length, cycle, seconds, viol, evals in entries:
         dc, pc = _diff(length, cubic)
         dq, pq = _diff(length, quintic)
-        rows.append([s.name, path, length, seconds, evals, dc, pc, dq, pq, viol])
+        rows.append([s.name, path, length, cycle, _ratio(cycle, movej_t), _ratio(length, movej_len), seconds, evals,
+                     dc, pc, dq, pq, viol])
     return rows
 
 
-SET_HEADER = ["set", "path", "length_m", "seconds", "evaluations", "vs_cubic_m", "vs_cubic_pct",
-              "vs_quintic_m", "vs_quintic_pct", "max_limit_violation_deg"]
+SET_HEADER = ["set", "path", "length_m", "cycle_time_s", "cycle_time_vs_movej", "length_vs_movej", "seconds",
+              "evaluations", "vs_cubic_m", "vs_cubic_pct", "vs_quintic_m", "vs_quintic_pct",
+              "max_limit_violation_deg"]
+
+
+def _fmt_list(v: Any) -> str:
+    return "[" + ", ".join(f"{float(x):g}" for x in v) + "]" if isinstance(v, list) else "?"
+
+
+def timing_note(sets: Sequence[SetResult]) -> str:
+    """How the cycle times of ``sets`` were timed: the methods' and the baselines' timing, and the
+    axis limits of each set (speeds, accelerations, and whether those are assumed)."""
+    how: List[str] = []
+    limits: Dict[str, List[str]] = {}
+    untimed: List[str] = []
+    for s in sets:
+        ts = s.timed
+        if ts is None:
+            untimed.append(s.name)
+            continue
+        for t in s.tasks:
+            sentence = t.summary.get("timing")
+            if t.cycle_time is not None and sentence and f"methods: {sentence}" not in how:
+                how.append(f"methods: {sentence}")
+        for kind in BASELINES:
+            b = s.baselines.get(kind, {})
+            if "timing" in b and f"{kind}: {b['timing']}" not in how:
+                how.append(f"{kind}: {b['timing']}")
+        text = (f"max speed {_fmt_list(ts.get('max_velocity_deg_s'))} deg/s, max acceleration "
+                f"{_fmt_list(ts.get('max_acceleration_deg_s2'))} deg/s^2")
+        if ts.get("acceleration_assumed"):
+            text += (f" (accelerations ASSUMED: {_core.ASSUMED_ACCELERATION_PER_SPEED:g} x speed per second, the "
+                     "robot gives none)")
+        limits.setdefault(text, []).append(s.name)
+    if not limits:
+        return ("No cycle times: these results carry no timing (a robot without axis speeds, or written before "
+                "pathopt timed paths).")
+    note = ("cycle_time_s: " + "; ".join(how) + ". cycle_time_vs_movej: cycle time / MoveJ's time (the straight "
+            "joint line, stopping at every target, closed form); length_vs_movej: length / MoveJ's (linear) length. "
+            "Limits: " + "; ".join(f"{', '.join(names)}: {text}" for text, names in limits.items()) + ".")
+    if untimed:
+        note += f" Not timed (empty cells): {', '.join(untimed)}."
+    return note
 
 
 def set_table(sets: Sequence[SetResult]) -> Table:
-    """Table 11: per set, every baseline and method: length [m], computation time [s],
-    evaluations, difference to the cubic and the quintic spline [m, %], largest limit violation."""
+    """Table 11: per set, every baseline and method: length [m], cycle time [s] and its ratio to
+    MoveJ's, length / MoveJ's length, computation time [s], evaluations, difference to the cubic
+    and the quintic spline [m, %], largest limit violation. Cycle times of untimed results are
+    empty cells."""
     rows = [r for s in sets for r in _set_rows(s)]
-    return Table("sets", "Length, time and difference to the baselines per set (Table 11)", SET_HEADER, rows,
-                 note="vs_*: path minus baseline; negative = shorter. Time: the optimiser's wall-clock seconds.")
+    return Table("sets", "Length, cycle time and difference to the baselines per set (Table 11)", SET_HEADER, rows,
+                 note="vs_*: path minus baseline; negative = shorter. seconds: the optimiser's wall-clock time. "
+                      + timing_note(sets))
 
 
 def _geomean(values: Sequence[float]) -> float:
@@ -369,35 +510,43 @@ def _geomean(values: Sequence[float]) -> float:
     return float(np.exp(np.mean(np.log(v))))
 
 
-TOTALS_HEADER = ["path", "sets", "total_m", "mean_m", "geomean_m", "total_seconds", "total_vs_cubic_pct",
-                 "mean_vs_cubic_pct", "geomean_ratio_to_cubic"]
+TOTALS_HEADER = ["path", "sets", "total_m", "total_cycle_time_s", "total_cycle_time_vs_movej", "mean_m",
+                 "geomean_m", "total_seconds", "total_vs_cubic_pct", "mean_vs_cubic_pct", "geomean_ratio_to_cubic"]
 
 
 def totals_table(sets: Sequence[SetResult]) -> Table:
     """Table 12: per path over all sets that have it: total, mean and geometric mean of the
-    lengths [m], total time [s], the total's difference to the cubic total [%], the mean of the
-    per-set differences [%] and the geometric mean of length / cubic."""
-    per: Dict[str, List[Tuple[float, float, float]]] = {}
+    lengths [m], total cycle time [s] and its ratio to MoveJ's total (empty unless every one of
+    those sets is timed), total computation time [s], the total's difference to the cubic total
+    [%], the mean of the per-set differences [%] and the geometric mean of length / cubic."""
+    col = {h: i for i, h in enumerate(SET_HEADER)}
+    per: Dict[str, List[Tuple[float, float, float, float, float]]] = {}
     order: List[str] = []
     for s in sets:
+        movej = s.movej_time()
         for r in _set_rows(s):
-            path, length, seconds = r[1], r[2], r[3]
+            path = r[col["path"]]
             if path not in per:
                 per[path] = []
                 order.append(path)
-            per[path].append((length, float("nan") if seconds is None else seconds, s.cubic()))
+            per[path].append((r[col["length_m"]], math.nan if r[col["seconds"]] is None else r[col["seconds"]],
+                              s.cubic(), math.nan if r[col["cycle_time_s"]] is None else r[col["cycle_time_s"]],
+                              math.nan if movej is None else movej))
     rows = []
     for path in order:
-        L = np.array([v[0] for v in per[path]])
-        T = np.array([v[1] for v in per[path]])
-        C = np.array([v[2] for v in per[path]])
+        L, T, C, CT, M = (np.array([v[k] for v in per[path]], dtype=float) for k in range(5))
         total_t = None if np.all(np.isnan(T)) else float(np.nansum(T))
+        timed = bool(np.all(np.isfinite(CT)) and np.all(np.isfinite(M)))
+        total_ct = float(CT.sum()) if timed else None
         with np.errstate(invalid="ignore", divide="ignore"):  # a set of identical targets: cubic 0, NaN
-            rows.append([path, len(L), float(L.sum()), float(L.mean()), _geomean(L), total_t,
+            rows.append([path, len(L), float(L.sum()), total_ct, _ratio(total_ct, float(M.sum()) if timed else None),
+                         float(L.mean()), _geomean(L), total_t,
                          100.0 * (L.sum() - C.sum()) / C.sum(), float(np.mean(100.0 * (L - C) / C)),
                          _geomean(L / C)])
     return Table("totals", "Over all sets (Table 12)", TOTALS_HEADER, rows,
-                 note="A path's figures are over the sets that have it.")
+                 note="A path's figures are over the sets that have it; its cycle time only when every one of them "
+                      "is timed. total_cycle_time_vs_movej: total cycle time / the total of MoveJ's times. "
+                      + timing_note(sets))
 
 
 def history_table(t: TaskResult) -> Table:
@@ -647,7 +796,7 @@ def figure_convergence(s: SetResult, stem: Path, max_points: int = 2500) -> List
     ax.set_xlabel("evaluation (1-based; annealing: iteration + 1)"
                   + (f"\n{off_chart} evaluations above the chart: line-search probes beyond the joint limits, penalised"
                      if off_chart else ""))
-    ax.set_ylabel("J = L + Creg R [m]")
+    ax.set_ylabel("J = L + Creg R + penalties [m]")
     ax.set_title(f"Convergence, {s.name}")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
@@ -727,6 +876,104 @@ def figure_joints(s: SetResult, stem: Path, max_points: int = 2000) -> List[Path
     return _save(fig, stem)
 
 
+def _limits_deg(summary: Dict[str, Any], key: str, n: int) -> Optional[np.ndarray]:
+    v = summary.get(key)
+    if not isinstance(v, list) or len(v) != n:
+        return None
+    return np.asarray(v, dtype=float)
+
+
+def figure_motion(s: SetResult, stem: Path, max_points: int = 3000) -> List[Path]:
+    """Joint speed [deg/s] (left column) and acceleration [deg/s^2] (right column) against time
+    [s], one row per joint, every method with a trajectory.csv (its time-optimal timing); the
+    limits of its summary (±max_velocity, ±max_acceleration) as red lines and MoveJ's cycle time
+    as a grey line. None of the methods timed: no figure."""
+    trajs = [(i, t, t.trajectory) for i, t in enumerate(s.tasks)]
+    trajs = [(i, t, tr) for i, t, tr in trajs if tr is not None and len(tr[1]) > 1]
+    if not trajs:
+        return []
+    n = max(sum(1 for h in tr[0] if re.fullmatch(r"qd\d+", h)) for _, _, tr in trajs)
+    if n == 0:
+        return []
+    fig = _new_figure(11.0, 1.75 * n + 1.0)
+    axes = fig.subplots(n, 2, squeeze=False, sharex=True)
+    movej = s.movej_time()
+    drawn: List[Tuple[str, Tuple[float, ...]]] = []
+    for i, t, (header, arr) in trajs:
+        col = {h: k for k, h in enumerate(header)}
+        idx = _thin(len(arr), max_points)
+        time = arr[idx, col["t"]]
+        for c, (prefix, key, unit) in enumerate((("qd", "max_velocity_deg_s", "deg/s"),
+                                                  ("qdd", "max_acceleration_deg_s2", "deg/s^2"))):
+            lim = _limits_deg(t.summary, key, n)
+            new = lim is not None and (key, tuple(lim)) not in drawn
+            if new:
+                drawn.append((key, tuple(lim)))
+            for j in range(n):
+                ax = axes[j][c]
+                name = f"{prefix}{j + 1}"
+                if name in col:
+                    ax.plot(time, arr[idx, col[name]], color=_method_color(i), lw=1.1,
+                            label=f"{t.label} ({arr[-1, col['t']]:.2f} s)")
+                if new:
+                    first = len(drawn) <= 2
+                    for sign in (-1, 1):
+                        ax.axhline(sign * lim[j], color="red" if first else _method_color(i),
+                                   lw=1.0, ls="-" if first else ":",
+                                   label=("limits" if first else f"limits of {t.label}") if sign > 0 else None)
+                ax.set_ylabel(f"{name} [{unit}]", fontsize=8)
+    for j in range(n):
+        for c in range(2):
+            ax = axes[j][c]
+            if movej is not None:
+                ax.axvline(movej, color="0.4", lw=0.9, ls="--", label=f"MoveJ's time ({movej:.2f} s)")
+            ax.grid(True, alpha=0.3)
+            ax.tick_params(labelsize=7)
+    for c, what in enumerate(("joint speed", "joint acceleration")):
+        axes[0][c].set_title(what, fontsize=10)
+        axes[-1][c].set_xlabel("time [s] (time-optimal under the limits, at rest at every target)", fontsize=8)
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=min(4, len(labels)), fontsize=8)
+    note = " (accelerations assumed)" if any(t.summary.get("acceleration_assumed") for _, t, _ in trajs) else ""
+    fig.suptitle(f"Joint speed and acceleration over time, {s.name}; red: the axis limits{note}")
+    return _save(fig, stem)
+
+
+def figure_lengthtime(s: SetResult, stem: Path) -> List[Path]:
+    """TCP path length [m] against cycle time [s]: one labelled point per baseline (MoveJ =
+    linear, cubic, quintic) and per method, MoveJ's time as a vertical line and the straight-line
+    bound as a horizontal one. Nothing timed: no figure."""
+    pts: List[Tuple[str, float, float, str, str]] = []
+    for kind in BASELINES:
+        b = s.baselines.get(kind)
+        ct = s.baseline_cycle_time(kind)
+        if b and ct is not None:
+            pts.append(("MoveJ (linear)" if kind == "linear" else kind, ct, float(b["total_m"]), _COLORS[kind], "s"))
+    for i, t in enumerate(s.tasks):
+        if t.cycle_time is not None:
+            pts.append((t.label, t.cycle_time, t.length, _method_color(i), "o"))
+    if not pts:
+        return []
+    fig = _new_figure(7.5, 5.0)
+    ax = fig.add_subplot()
+    movej = s.movej_time()
+    for label, x, y, color, marker in pts:
+        ax.plot([x], [y], marker, color=color, ms=8, label=f"{label}: {y:.3f} m, {x:.2f} s")
+        ax.annotate(label, (x, y), textcoords="offset points", xytext=(6, 4), fontsize=8)
+    if movej is not None:
+        ax.axvline(movej, color="0.3", ls="--", lw=1, label=f"MoveJ's time {movej:.2f} s")
+    bound = _num(s.first.get("straight_line_bound_m"))
+    if bound:
+        ax.axhline(bound, color="k", ls=":", lw=1, label=f"{BOUND} {bound:.3f} m")
+    ax.margins(x=0.1, y=0.08)  # room for the labels at the edges
+    ax.set_xlabel("cycle time [s] (time-optimal under the axis limits)")
+    ax.set_ylabel("TCP path length [m]")
+    ax.set_title(f"Length against cycle time, {s.name}")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7)
+    return _save(fig, stem)
+
+
 # --------------------------------------------------------------------------------------------
 # The report
 
@@ -735,7 +982,9 @@ def _section_for_set(s: SetResult, tables: List[Table], figs: Dict[str, List[Pat
     robot = s.first.get("robot", "?")
     nt = len(s.targets_rad) if s.targets_rad is not None else "?"
     parts.append(f"Robot `{robot}`, {nt} targets, {len(s.tasks)} method(s): "
-                 + ", ".join(f"`{t.label}` ({t.summary.get('method', '?')})" for t in s.tasks) + ".")
+                 + ", ".join(f"`{t.label}` ({t.summary.get('method', '?')}"
+                             + (f", time budget {t.summary['time_budget']}" if "time_budget" in t.summary else "")
+                             + ")" for t in s.tasks) + ".")
     if s.robot_error:
         parts.append(f"\n(The robot could not be loaded, so no figures and no per-segment bound: {s.robot_error})")
     parts.append("")
@@ -779,7 +1028,10 @@ def write_report(out_dir: Union[str, os.PathLike], *, title: str = "pathopt resu
     for s in sets:
         tables = [segment_table(s), set_table([s]), joints_table(s)]
         tables[1].name = f"set_{_slug(s.name)}"
-        tables[1].title = f"Length, time and difference to the baselines, {s.name} (Table 11)"
+        tables[1].title = f"Length, cycle time and difference to the baselines, {s.name} (Table 11)"
+        seg_times = segment_times_table(s)
+        if seg_times.rows:
+            tables.insert(1, seg_times)
         for t in s.tasks:
             tables.append(history_table(t))
             tables.append(beats_cubic_table(t, s.cubic()))
@@ -791,7 +1043,9 @@ def write_report(out_dir: Union[str, os.PathLike], *, title: str = "pathopt resu
             for kind, prefix, fn in (("TCP paths", "paths3d", figure_paths_3d),
                                      ("convergence", "convergence", figure_convergence),
                                      ("length per segment", "segments", figure_segments),
-                                     ("joint angles", "joints", figure_joints)):
+                                     ("joint angles", "joints", figure_joints),
+                                     ("joint speed and acceleration over time", "motion", figure_motion),
+                                     ("length against cycle time", "lengthtime", figure_lengthtime)):
                 figs[kind] = fn(s, fdir / f"{prefix}_{slug}")
         md.append(_section_for_set(s, tables, figs, out))
     if sets:

@@ -8,7 +8,10 @@ on the real ``irb140``, with the embedded set-1 targets (:func:`pathopt.default_
 - Tables 6, 7: the baselines per segment at density 640;
 - Tables 8-10: the paper's annealing with its Table 5 settings (``anneal``, seed 1: z = 20,
   density 320 per station interval, Creg = 1e-6, 100 iterations, delta 5 -> 0.1 deg) and
-  pathopt's own optimiser (``nlopt:LD_LBFGS``, 5 s), both kept inside the joint limits;
+  pathopt's own optimiser (``nlopt:LD_LBFGS``, 5 s), both kept inside the joint limits and both on
+  the paper's objective, pure length (``time_budget="none"``);
+- the same L-BFGS within MoveJ's time (``lbfgs-movej``: every segment no slower than MoveJ's plus the
+  stated tolerance), its length and cycle time beside the pure-length run's;
 - Tables 11, 12 for set 1 and the figures (:mod:`pathopt.report`).
 
 Results go to ``OUT/results/<robot>-set1/<label>/`` (:func:`pathopt.optimize.write_results`),
@@ -29,18 +32,22 @@ import numpy as np
 
 from pathopt import _core
 from pathopt._data import paper_tables
-from pathopt.optimize import OptimizationRun, optimize_path, write_results
+from pathopt.optimize import MOVEJ_TOLERANCE, OptimizationRun, optimize_path, write_results
 from pathopt.report import Table, convergence_table, markdown_table, write_report
 from pathopt.targets import check_limits, default_targets
 
 __all__ = ["reproduce", "run_cli", "ROBOTS", "METHODS"]
 
 ROBOTS = ("irb140-paper", "irb140")
-#: label -> optimize_path options. Everything else is the paper's Table 5 (optimize.DEFAULTS).
+#: label -> optimize_path options. Everything else is the paper's Table 5 (optimize.DEFAULTS). The
+#: paper's objective is pure length: its runs say ``time_budget="none"`` (the default is ``movej``).
 METHODS: Dict[str, Dict[str, Any]] = {
-    "anneal": dict(method="anneal", seed=1),
-    "lbfgs": dict(method="nlopt:LD_LBFGS", maxtime=5.0),
+    "anneal": dict(method="anneal", seed=1, time_budget="none"),
+    "lbfgs": dict(method="nlopt:LD_LBFGS", maxtime=5.0, time_budget="none"),
+    "lbfgs-movej": dict(method="nlopt:LD_LBFGS", maxtime=5.0, time_budget="movej"),
 }
+#: The runs on the paper's objective, the ones its Tables 8-11 are set beside.
+PAPER_METHODS = ("anneal", "lbfgs")
 SET = "set1"
 
 
@@ -126,7 +133,8 @@ def _paper_tables_md(arm: _core.Robot, q: np.ndarray, runs: Dict[str, Optimizati
     c, qn = lb.baselines["cubic"]["total_m"], lb.baselines["quintic"]["total_m"]
     rows = [["paper", _paper(p11["cubic"]), _paper(p11["quintic"]), _paper(p11["optimized"]),
              f"{(p11['optimized'] - p11['cubic']) / p11['cubic'] * 100:.2f}", f"{p11['optimized_minutes'] * 60:g}"]]
-    for label, run in runs.items():
+    for label in PAPER_METHODS:
+        run = runs[label]
         L = run.result.best.length
         rows.append([f"pathopt {label}", c, qn, L, 100.0 * (L - c) / c, run.result.seconds])
     tabs.append(Table("paper_table11_set1", "Table 11, set 1: the paper beside pathopt",
@@ -138,6 +146,28 @@ def _paper_tables_md(arm: _core.Robot, q: np.ndarray, runs: Dict[str, Optimizati
             md.append(t.note + "\n")
         md.append(markdown_table(t, digits=8 if t.name in ("paper_table4", "paper_table8_row0") else 6))
     return tabs, "\n".join(md)
+
+
+def _len_time(s: Dict[str, Any], movej_len: float, movej_s: Optional[float]) -> str:
+    """``"8.80 m (83 % of MoveJ's length) in 17.5 s (179 % of MoveJ's 9.78 s)"`` from a summary."""
+    text = f"{s['length_m']:.3f} m ({100.0 * s['length_m'] / movej_len:.1f} % of MoveJ's length)"
+    t = s.get("cycle_time_s")
+    if t is None or not movej_s:
+        return text + ", not timed"
+    return text + f" in {t:.2f} s ({100.0 * t / movej_s:.1f} % of MoveJ's {movej_s:.2f} s)"
+
+
+def _time_findings(name: str, runs: Dict[str, OptimizationRun]) -> str:
+    """One robot's line of the length-and-cycle-time finding: MoveJ, the cubic spline, pure length
+    and within MoveJ's time."""
+    s, m = runs["lbfgs"].summary(), runs["lbfgs-movej"].summary()
+    movej_len, movej_s = s["linear"], m.get("movej_time_s")
+    cubic_t = s["baselines"]["cubic"].get("cycle_time_s")
+    cubic = f"{s['cubic']:.3f} m" + (f" in {cubic_t:.2f} s" if cubic_t is not None else "")
+    head = f"On `{name}`: MoveJ {movej_len:.3f} m" + (f" in {movej_s:.2f} s" if movej_s else "")
+    return (f"{head} (the cubic spline, flying through the targets: {cubic}); "
+            f"pure length (`lbfgs`): {_len_time(s, movej_len, movej_s)}; "
+            f"within MoveJ's time (`lbfgs-movej`): {_len_time(m, movej_len, movej_s)}.")
 
 
 def reproduce(out_dir: Union[str, os.PathLike] = "reproduction", *, maxtime: float = 5.0,
@@ -174,7 +204,8 @@ def reproduce(out_dir: Union[str, os.PathLike] = "reproduction", *, maxtime: flo
             anneal=runs["anneal"].result.best.length, anneal0=runs["anneal"].result.initial.length,
             anneal_better=sum(1 for h in runs["anneal"].result.history[1:] if h.J < runs["anneal"].result.history[0].J),
             lbfgs=s["length_m"], lbfgs_viol=s["max_limit_violation_deg"], lbfgs_s=s["seconds"],
-            anneal_s=runs["anneal"].result.seconds, conv=conv)
+            anneal_s=runs["anneal"].result.seconds, conv=conv, time=_time_findings(name, runs),
+            timing=runs["lbfgs-movej"].summary().get("timing", ""))
         md = [f"## The study on `{name}`\n", f"### {conv.title}\n", conv.note + "\n", markdown_table(conv, digits=8)]
         if name == "irb140-paper":
             ptabs, pmd = _paper_tables_md(arm, q, runs, conv, paper)
@@ -222,6 +253,13 @@ per station interval with z = 20 nodes per segment (the paper's Table 5). See
   {fr['bound']:.4f} m ({100.0 * (fr['lbfgs'] / fr['bound'] - 1):.1f} % above it) and a cubic spline of {fr['cubic']:.4f} m.
   The paper's annealing took {_paper(paper['table11_sets'][0]['optimized_minutes'])} min; pathopt's
   {fp['anneal_s']:.2f} s.
+- **The shortest path is not the fastest: length and cycle time side by side.** The paper optimises length
+  alone. pathopt times every path it reports, {fp['timing'] or 'under the axis limits'}.
+  MoveJ, the straight joint line, is the fastest path that stops at every target. `lbfgs` is the paper's
+  objective (pure length); `lbfgs-movej` is the same optimiser with every segment no slower than MoveJ's
+  (+{100.0 * MOVEJ_TOLERANCE:g} %).
+  - {fp['time']}
+  - {fr['time']}
 """
     say("tables, figures and report.md")
     report = write_report(out, title="Reproduction of Cristoiu et al. (Technologies 2025, 13(11), 490), set 1",

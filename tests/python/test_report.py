@@ -4,6 +4,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import re
 import shutil
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -13,7 +14,7 @@ import pytest
 
 import pathopt
 from pathopt.optimize import optimize_path, write_results
-from pathopt.report import BOUND, convergence_table, load_results, write_report
+from pathopt.report import BOUND, convergence_table, load_results, set_table, totals_table, write_report
 
 SETS = {"setA": slice(0, 4), "setB": slice(4, 8)}
 METHODS = {"anneal": dict(method="anneal", iterations=5, seed=1),
@@ -117,6 +118,72 @@ def test_set_table_differences_to_the_baselines(results):
     assert h1 == header and r1 == [r for r in rows if r[0] == "setA"]
 
 
+def test_set_table_cycle_times_from_the_summaries(results):
+    out, _ = results
+    S = summaries(out)
+    header, rows = read_table(out / "tables" / "sets.csv")
+    col = {h: i for i, h in enumerate(header)}
+    assert header[col["length_m"] + 1:col["length_m"] + 4] == ["cycle_time_s", "cycle_time_vs_movej",
+                                                                "length_vs_movej"]
+    for r in rows:
+        s, path = r[col["set"]], r[col["path"]]
+        first = S[s, "anneal"]
+        movej = first["movej_time_s"]
+        assert movej > 0
+        if path in METHODS:
+            T, L = S[s, path]["cycle_time_s"], S[s, path]["length_m"]
+        else:
+            T, L = first["baselines"][path]["cycle_time_s"], first["baselines"][path]["total_m"]
+        assert T > 0
+        assert num(r[col["cycle_time_s"]]) == pytest.approx(T, rel=1e-14)
+        assert num(r[col["cycle_time_vs_movej"]]) == pytest.approx(T / movej, rel=1e-12)
+        assert num(r[col["length_vs_movej"]]) == pytest.approx(L / first["linear"], rel=1e-12)
+        if path in METHODS:
+            assert num(r[col["cycle_time_vs_movej"]]) == pytest.approx(S[s, path]["cycle_time_vs_movej"], rel=1e-12)
+    by = {(r[0], r[1]): r for r in rows}
+    for s in SETS:  # MoveJ (linear) is its own reference: its toppra time is the closed form to 1e-4
+        assert num(by[s, "linear"][col["cycle_time_vs_movej"]]) == pytest.approx(1.0, abs=1e-4)
+        assert num(by[s, "linear"][col["length_vs_movej"]]) == 1.0
+
+
+def test_the_table_notes_say_how_and_under_which_limits(results):
+    out, report = results
+    S = summaries(out)
+    sets = load_results(out)
+    for tab in (set_table(sets), totals_table(sets)):
+        for s in SETS:
+            first = S[s, "anneal"]
+            assert first["acceleration_assumed"] is True
+            v = "[" + ", ".join(f"{x:g}" for x in first["max_velocity_deg_s"]) + "] deg/s"
+            a = "[" + ", ".join(f"{x:g}" for x in first["max_acceleration_deg_s2"]) + "] deg/s^2"
+            assert v in tab.note and a in tab.note
+        assert "ASSUMED: 5 x speed per second" in tab.note
+        assert first["timing"] in tab.note
+        assert "linear: stopping at every target" in tab.note and "cubic: flying through the targets" in tab.note
+    assert set_table(sets).note in report.read_text()
+
+
+def test_segment_times_table(results):
+    out, _ = results
+    S = summaries(out)
+    for s in SETS:
+        header, rows = read_table(out / "tables" / f"segment_times_{s}.csv")
+        assert header == ["path", "1->2", "2->3", "3->4", "total"]
+        by = {r[0]: r for r in rows}
+        assert list(by) == ["MoveJ", *[f"{m}{b}" for m in METHODS for b in ("", " budget")]]
+        movej = [num(c) for c in by["MoveJ"][1:4]]
+        assert sum(movej) == pytest.approx(num(by["MoveJ"][-1]), rel=1e-12)
+        assert num(by["MoveJ"][-1]) == pytest.approx(S[s, "anneal"]["movej_time_s"], rel=1e-14)
+        for m in METHODS:
+            assert [num(c) for c in by[m][1:4]] == pytest.approx(S[s, m]["segment_cycle_times_s"], rel=1e-14)
+            assert num(by[m][-1]) == pytest.approx(S[s, m]["cycle_time_s"], rel=1e-9)
+            assert [num(c) for c in by[f"{m} budget"][1:4]] == pytest.approx(S[s, m]["segment_time_budget_s"],
+                                                                              rel=1e-14)
+            # MoveJ is the fastest path that stops at both ends of a segment; its budget is MoveJ + 0.5 %
+            assert all(num(t) >= mj * (1 - 1e-3) for t, mj in zip(by[m][1:4], movej))
+            assert [num(c) for c in by[f"{m} budget"][1:4]] == pytest.approx([1.005 * x for x in movej], rel=1e-9)
+
+
 def test_totals_table_sum_mean_geometric_mean(results):
     out, _ = results
     S = summaries(out)
@@ -136,6 +203,13 @@ def test_totals_table_sum_mean_geometric_mean(results):
         assert num(r[col["total_vs_cubic_pct"]]) == pytest.approx(100 * (L.sum() - cub.sum()) / cub.sum(), rel=1e-9)
         assert num(r[col["geomean_ratio_to_cubic"]]) == pytest.approx(math.sqrt((L[0] / cub[0]) * (L[1] / cub[1])),
                                                                       rel=1e-12)
+        T = sum(S[s, m]["cycle_time_s"] for s in SETS)
+        movej = sum(S[s, m]["movej_time_s"] for s in SETS)
+        assert num(r[col["total_cycle_time_s"]]) == pytest.approx(T, rel=1e-12)
+        assert num(r[col["total_cycle_time_vs_movej"]]) == pytest.approx(T / movej, rel=1e-12)
+    for kind in ("linear", "cubic", "quintic"):
+        T = sum(S[s, "anneal"]["baselines"][kind]["cycle_time_s"] for s in SETS)
+        assert num(by[kind][col["total_cycle_time_s"]]) == pytest.approx(T, rel=1e-12)
     assert num(by["cubic"][col["total_vs_cubic_pct"]]) == pytest.approx(0.0, abs=1e-12)
 
 
@@ -184,14 +258,16 @@ def test_joint_travel_from_the_samples(results):
 
 
 def test_figures_are_png_and_svg(results):
-    out, _ = results
+    out, report = results
+    text = report.read_text()
     for s in SETS:
-        for kind in ("paths3d", "convergence", "segments", "joints"):
+        for kind in ("paths3d", "convergence", "segments", "joints", "motion", "lengthtime"):
             png = out / "figures" / f"{kind}_{s}.png"
             svg = out / "figures" / f"{kind}_{s}.svg"
             assert png.read_bytes()[:8] == PNG_MAGIC, png
             root = ET.parse(svg).getroot()
             assert root.tag.endswith("svg"), svg
+            assert f"](figures/{kind}_{s}.png) ([SVG](figures/{kind}_{s}.svg))" in text, kind
 
 
 def test_folder_names_when_summary_has_no_set_or_label(results, tmp_path):
@@ -207,6 +283,57 @@ def test_folder_names_when_summary_has_no_set_or_label(results, tmp_path):
     write_report(tmp_path, figures=False)
     assert (tmp_path / "tables" / "segments_folder-set.csv").is_file()
     assert "folder-label" in (tmp_path / "report.md").read_text()
+
+
+TIME_KEYS = ("cycle_time_s", "segment_cycle_times_s", "movej_time_s", "cycle_time_vs_movej", "length_vs_movej",
+             "max_velocity_deg_s", "max_acceleration_deg_s2", "acceleration_assumed", "timing", "timing_methods",
+             "segment_time_budget_s", "time_budget_s", "time_term_bound_s", "time_penalty", "time_budget")
+
+
+def assert_untimed_report(folder: Path):
+    """Every cycle-time cell empty, the lengths still there, no time figures, the note says so."""
+    header, rows = read_table(folder / "tables" / "sets.csv")
+    col = {h: i for i, h in enumerate(header)}
+    assert rows
+    for r in rows:
+        assert r[col["cycle_time_s"]] == "" and r[col["cycle_time_vs_movej"]] == ""
+        assert num(r[col["length_m"]]) > 0 and num(r[col["length_vs_movej"]]) > 0
+    header, rows = read_table(folder / "tables" / "totals.csv")
+    col = {h: i for i, h in enumerate(header)}
+    assert all(r[col["total_cycle_time_s"]] == "" and r[col["total_cycle_time_vs_movej"]] == "" for r in rows)
+    assert not list((folder / "tables").glob("segment_times_*.csv"))
+    assert not list((folder / "figures").glob("motion_*")) and not list((folder / "figures").glob("lengthtime_*"))
+    assert list((folder / "figures").glob("joints_*.png"))
+    assert "No cycle times" in (folder / "report.md").read_text()
+
+
+def test_old_summaries_without_time_keys_still_report(results, tmp_path):
+    out, _ = results
+    shutil.copytree(out / "results", tmp_path / "results")
+    for path in (tmp_path / "results").glob("*/*/summary.json"):
+        s = json.loads(path.read_text())
+        for k in TIME_KEYS:
+            s.pop(k, None)
+        for b in s["baselines"].values():
+            b.pop("cycle_time_s", None)
+            b.pop("timing", None)
+        path.write_text(json.dumps(s))
+        (path.parent / "trajectory.csv").unlink()
+    write_report(tmp_path)
+    assert_untimed_report(tmp_path)
+
+
+def test_a_robot_without_speeds_reports_empty_cycle_times(tmp_path):
+    robot = tmp_path / "nospeeds.yaml"
+    text = (Path(pathopt.__file__).parent / "data" / "irb140.yaml").read_text()
+    robot.write_text(re.sub(r",\s*max_velocity:\s*\d+", "", text))
+    arm = pathopt.robot(str(robot))
+    assert arm.max_velocity.size == 0
+    run = optimize_path(arm, np.asarray(pathopt.default_targets())[:4], nodes=3, density=8, maxeval=30,
+                        coarse_density=0, method="nlopt:LD_LBFGS")
+    write_results(run, tmp_path / "results" / "s" / "lbfgs", extra={"robot_spec": str(robot)})
+    write_report(tmp_path)
+    assert_untimed_report(tmp_path)
 
 
 def test_empty_results_folder(tmp_path):
@@ -237,11 +364,34 @@ def test_reproduce_command(run_cli, tmp_path):
         assert figure in text, figure
     assert "| delta [deg] | 5 |" in text
     for robot in ("irb140-paper", "irb140"):
-        for label in ("anneal", "lbfgs"):
-            s = json.loads((out / "results" / f"{robot}-set1" / label / "summary.json").read_text())
+        S = {}
+        for label in ("anneal", "lbfgs", "lbfgs-movej"):
+            s = S[label] = json.loads((out / "results" / f"{robot}-set1" / label / "summary.json").read_text())
             assert s["robot"] == robot and s["set"] == f"{robot}-set1" and s["label"] == label
             assert s["within_limits"]
+        # the paper's objective (pure length) explicitly; the new run within MoveJ's time
+        assert S["anneal"]["time_budget"] == S["lbfgs"]["time_budget"] == "none"
+        assert "time_budget_s" not in S["lbfgs"]
+        assert S["lbfgs-movej"]["time_budget"] == "movej"
+        pure, within = S["lbfgs"], S["lbfgs-movej"]
+        movej, movej_len = within["movej_time_s"], within["linear"]
+        assert within["cycle_time_s"] <= 1.005 * movej
+        assert pure["cycle_time_s"] > 1.2 * movej  # the shortest path is much slower
+        assert pure["length_m"] < within["length_m"] < movej_len
+        # the findings state both runs, length and cycle time against MoveJ's
+        line = next(x for x in text.splitlines() if x.startswith(f"  - On `{robot}`:"))
+        assert f"MoveJ {movej_len:.3f} m in {movej:.2f} s" in line
+        for label, s in (("lbfgs", pure), ("lbfgs-movej", within)):
+            assert (f"(`{label}`): {s['length_m']:.3f} m ({100 * s['length_m'] / movej_len:.1f} % of MoveJ's length) "
+                    f"in {s['cycle_time_s']:.2f} s ({100 * s['cycle_time_s'] / movej:.1f} % of MoveJ's "
+                    f"{movej:.2f} s)") in line, label
         assert (out / "figures" / f"paths3d_{robot}-set1.png").read_bytes()[:8] == PNG_MAGIC
+        assert (out / "figures" / f"lengthtime_{robot}-set1.png").read_bytes()[:8] == PNG_MAGIC
+    # Table 11 beside the paper: the paper's objective only (anneal and pure-length L-BFGS)
+    _, t11 = read_table(out / "tables" / "paper_table11_set1.csv")
+    assert [r[0] for r in t11] == ["paper", "pathopt anneal", "pathopt lbfgs"]
+    lb = json.loads((out / "results" / "irb140-paper-set1" / "lbfgs" / "summary.json").read_text())
+    assert num(t11[2][3]) == pytest.approx(lb["length_m"], rel=1e-14)
     anneal = json.loads((out / "results" / "irb140-paper-set1" / "anneal" / "summary.json").read_text())
     assert anneal["length_m"] == pytest.approx(10.55109201, abs=1e-7)  # = linear joint interpolation
     assert "What the reproduction found" in text
