@@ -1,7 +1,9 @@
 #include "pathopt/problem.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <utility>
+#include <vector>
 
 #include "pathopt/error.hpp"
 
@@ -98,21 +100,68 @@ void Problem::init_time_term() {
         e01_[i] = 6 * t - 6 * t2; e11_[i] = 3 * t2 - 2 * t;
         f00_[i] = 12 * t - 6; f10_[i] = 6 * t - 4; f01_[i] = 6 - 12 * t; f11_[i] = 6 * t - 2;
     }
-    // The law's factors per sample. The path parameter sigma runs over (nodes + 1) station intervals per
-    // segment; at time fraction tau, dsigma/dt = Sigma phi'(tau) / T and d2sigma/dt2 = Sigma phi''(tau) / T^2.
+    // The law's factors per sample (segment-major, `per` each): q' = A p', q'' = B p'' + C p' with A = dsigma/dt,
+    // B = A^2, C = d2sigma/dt2, sigma the path parameter in station intervals (nodes + 1 per segment).
     const long per = static_cast<long>(z + 1) * Dt + 1;
     const double Sigma = z + 1.0;
     law_a_.resize(S * per); law_b_.resize(S * per); law_c_.resize(S * per);
-    for (int s = 0; s < S; ++s) {
+    law_time_.resize(S);
+    auto set = [&](int s, long i, double a, double c) {
+        law_a_[s * per + i] = a; law_b_[s * per + i] = a * a; law_c_[s * per + i] = c;
+    };
+    auto ramp_of = [&](int s) {
         const MoveJProfile mj = movej_profile((targets_.row(s + 1) - targets_.row(s)).transpose(), limits_);
-        const double ramp = mj.bottleneck >= 0 ? std::min(mj.ramp, 0.5 * T[s]) : 0.5 * T[s];
-        const TrapezoidLaw law(std::min(0.5, ramp / T[s]));
+        return mj.bottleneck >= 0 ? std::min(mj.ramp, 0.5 * T[s]) : 0.5 * T[s];
+    };
+    if (options_.shape == PathShape::PerSegment) {
+        // Each segment at rest at both targets: a trapezoid with MoveJ's ramp time.
+        for (int s = 0; s < S; ++s) {
+            const TrapezoidLaw law(std::min(0.5, ramp_of(s) / T[s]));
+            for (long i = 0; i < per; ++i) {
+                const double tau = law.inverse(static_cast<double>(i) / (per - 1));
+                set(s, i, Sigma * law.rate(tau) / T[s], Sigma * law.curvature(tau) / (T[s] * T[s]));
+            }
+            law_time_[s] = T[s];
+        }
+        return;
+    }
+    // Global: one law flying through the targets, at rest at the first and the last. Its speed dsigma/dt is
+    // piecewise linear in t: 0 at the start, each segment's mean speed Sigma / T_s at the middle of its time,
+    // 0 at the end (with MoveJ's ramps of the first and last segments when they are shorter), scaled so
+    // that it ends at the last target.
+    std::vector<double> kt{0.0}, kw{0.0};
+    double t0 = 0.0;
+    for (int s = 0; s < S; ++s) {
+        if (s == 0 && ramp_of(0) < 0.5 * T[0]) { kt.push_back(ramp_of(0)); kw.push_back(Sigma / T[0]); }
+        kt.push_back(t0 + 0.5 * T[s]); kw.push_back(Sigma / T[s]);
+        if (s == S - 1 && ramp_of(s) < 0.5 * T[s]) { kt.push_back(t0 + T[s] - ramp_of(s)); kw.push_back(Sigma / T[s]); }
+        t0 += T[s];
+    }
+    kt.push_back(t0); kw.push_back(0.0);
+    const std::size_t K = kt.size();
+    std::vector<double> ks(K, 0.0);  // sigma at the knots
+    for (std::size_t m = 1; m < K; ++m) ks[m] = ks[m - 1] + 0.5 * (kw[m - 1] + kw[m]) * (kt[m] - kt[m - 1]);
+    const double scale = S * Sigma / ks[K - 1];
+    for (std::size_t m = 0; m < K; ++m) { kw[m] *= scale; ks[m] *= scale; }
+    // t at sigma: the knot interval by bisection, then the quadratic sigma(t) inverted.
+    auto time_at = [&](double sigma, std::size_t* interval) {
+        std::size_t m = std::upper_bound(ks.begin(), ks.end(), sigma) - ks.begin();
+        m = std::min(std::max<std::size_t>(m, 1), K - 1) - 1;  // sigma in [ks[m], ks[m+1]]
+        *interval = m;
+        const double h = kt[m + 1] - kt[m], slope = (kw[m + 1] - kw[m]) / h, ds = sigma - ks[m];
+        if (ds <= 0.0) return kt[m];
+        if (std::abs(slope) < 1e-300) return kt[m] + (kw[m] > 0 ? ds / kw[m] : 0.0);
+        const double disc = std::max(0.0, kw[m] * kw[m] + 2.0 * slope * ds);
+        return kt[m] + 2.0 * ds / (kw[m] + std::sqrt(disc));  // the root of w0 dt + slope dt^2 / 2 = ds
+    };
+    for (int s = 0; s < S; ++s) {
+        std::size_t m = 0;
+        law_time_[s] = time_at((s + 1) * Sigma, &m) - time_at(s * Sigma, &m);
         for (long i = 0; i < per; ++i) {
-            const double tau = law.inverse(static_cast<double>(i) / (per - 1));
-            const double r = Sigma * law.rate(tau) / T[s];
-            law_a_[s * per + i] = r;
-            law_b_[s * per + i] = r * r;
-            law_c_[s * per + i] = Sigma * law.curvature(tau) / (T[s] * T[s]);
+            const double sigma = s * Sigma + Sigma * static_cast<double>(i) / (per - 1);
+            const double t = time_at(sigma, &m);
+            const double slope = (kw[m + 1] - kw[m]) / (kt[m + 1] - kt[m]);
+            set(s, i, kw[m] + slope * (t - kt[m]), slope);
         }
     }
 }
@@ -387,7 +436,13 @@ Evaluation Problem::evaluate_piece(int piece, const double* x, double* grad, det
                 i0 += count;
             }
             ev.time_penalty += pen / Dt;
-            ev.segment_durations[ls] = options_.segment_times[seg] * std::max(rv_max, std::sqrt(ra_max));
+            ev.segment_durations[ls] = std::max(rv_max, std::sqrt(ra_max));  // the law's time factor, for now
+        }
+        // Per segment its own law, scaled on its own; the global law is one, scaled as a whole.
+        const double whole = per_segment ? 0.0 : ev.segment_durations.maxCoeff();
+        for (int ls = 0; ls < segs; ++ls) {
+            const int seg = per_segment ? piece : ls;
+            ev.segment_durations[ls] = law_time_[seg] * (per_segment ? ev.segment_durations[ls] : whole);
         }
         ev.duration = ev.segment_durations.sum();
     }

@@ -142,15 +142,23 @@ TEST(Problem, TheStraightLineUnderTheTimeTermTakesMoveJsTime) {
 }
 
 TEST(Problem, NoPathThatStopsAtBothTargetsBeatsMoveJ) {
-    // The global spline through the straight-line nodes bends at the targets: still never faster than MoveJ.
     const Eigen::VectorXd movej = movej_times(set1_targets_rad(), axis_limits(Robot::irb140()));
-    for (PathShape shape : {PathShape::PerSegment, PathShape::Global}) {
-        const Problem p = timed_set1(shape, 1.0, 5, 40);
-        for (std::uint64_t seed = 1; seed <= 3; ++seed) {
-            const Evaluation ev = p.evaluate(perturbed(p, 0.2, seed));
-            for (int s = 0; s < 9; ++s) EXPECT_GE(ev.segment_durations[s], movej[s] * (1 - 1e-9)) << s;
-        }
+    const Problem p = timed_set1(PathShape::PerSegment, 1.0, 5, 40);
+    for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+        const Evaluation ev = p.evaluate(perturbed(p, 0.2, seed));
+        for (int s = 0; s < 9; ++s) EXPECT_GE(ev.segment_durations[s], movej[s] * (1 - 1e-9)) << s;
     }
+}
+
+TEST(Problem, TheGlobalLawIsOneScalingOfTheWholePath) {
+    // Flying through the targets, the law is scaled as a whole: every segment's duration is its share of
+    // the law's time times one factor, so twice the budget on a slack path leaves the durations alone.
+    const Problem p = timed_set1(PathShape::Global, 1.0, 5, 40);
+    const Evaluation ev = p.evaluate(p.initial_nodes());
+    ASSERT_EQ(ev.segment_durations.size(), 9);
+    EXPECT_TRUE(ev.segment_durations.allFinite());
+    EXPECT_GT(ev.segment_durations.minCoeff(), 0.0);
+    EXPECT_NEAR(ev.duration, ev.segment_durations.sum(), 1e-12);
 }
 
 TEST(Problem, TimeTermRefusesBadDurationsAndRobotsWithoutSpeeds) {

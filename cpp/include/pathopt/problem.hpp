@@ -26,14 +26,13 @@ std::string to_string(PathShape shape);
 
 //! The objective J = L + creg * R + w_travel * T + w_smooth * S + w_limits * P + w_time * C, a sum of terms.
 //!
-//! The time term C: each segment s is run in segment_times[s] seconds along its path parameter by a
-//! trapezoidal timing law (TrapezoidLaw, at rest at both targets, the ramp time of MoveJ's profile for
-//! that segment); C integrates, over the path parameter (time_density samples per station interval), the
+//! The time term C: the path is run along its path parameter by a fixed timing law — per segment, in
+//! segment_times[s] seconds by a trapezoid (TrapezoidLaw, at rest at both targets, the ramp time of MoveJ's
+//! profile for that segment); for the global shape, in their sum by one law flying through the targets
+//! (speed piecewise linear in time through each segment's mean speed, at rest at the ends) —; C integrates, over the path parameter (time_density samples per station interval), the
 //! squared excess of every joint's sampled |q'(t)| / v and |q''(t)| / a over 1 - time_margin. With C = 0 the path runs in segment_times under the
 //! limits (at the samples), so a time-optimal parameterisation is at least as fast. The nodes shape the
 //! path and its parameterisation together, so the fixed law restricts nothing but the spline's freedom.
-//! Both shapes use it per segment (the global shape is then timed as if it stopped at every target, a
-//! bound on its fly-by time).
 struct ProblemOptions {
     PathShape shape = PathShape::PerSegment;  //!< path shape [-]
     int nodes = 20;                           //!< internal nodes per segment z [-]
@@ -71,8 +70,9 @@ struct Evaluation {
     Eigen::VectorXd segments;  //!< TCP length per segment [m]
     //! Time term only (segment_times set):
     double time_penalty = 0.0;   //!< C [-]
-    //! Per segment, the shortest duration of its timing law that keeps the samples within the limits:
-    //! segment_times[s] * max(largest |q'|/v, sqrt(largest |q''|/a)) [s]; empty without the time term.
+    //! Per segment, the time it takes under the shortest scaling of the law that keeps the samples within the
+    //! limits: its law time * max(largest |q'|/v, sqrt(largest |q''|/a)), the maximum over the segment (per
+    //! segment) or the whole path (global) [s]; empty without the time term.
     Eigen::VectorXd segment_durations;
     double duration = 0.0;       //!< sum of segment_durations [s]
 };
@@ -146,6 +146,7 @@ private:
     AxisLimits limits_;
     Eigen::VectorXd inv_v_, inv_a_;
     Eigen::VectorXd law_a_, law_b_, law_c_;
+    Eigen::VectorXd law_time_;  // time the law spends in each segment [s]
 };
 
 namespace detail {
