@@ -308,7 +308,9 @@ def _cmd_bench_optimizers(args: argparse.Namespace) -> int:
     options = {}
     if args.global_starts is not None:
         options["global_starts"] = args.global_starts
-        check_options(options, {k: _flag(k) for k in options})
+    if args.time_budget is not None:
+        options["time_budget"] = args.time_budget
+    check_options(options, {k: _flag(k) for k in options})
     rows = compare_optimizers(arm, np.asarray(targets), methods, args.budget,
                               progress=(lambda m: print(f"  running {m} ...", file=sys.stderr)) if show else None,
                               **options)
@@ -319,11 +321,14 @@ def _cmd_bench_optimizers(args: argparse.Namespace) -> int:
     print(f"Set of {len(targets)} targets on {arm.name}: z = 20, density 320 per station interval, budget "
           f"{args.budget:g} s per NLopt method (anneal: the paper's 100 iterations); cubic {r0['cubic']:.4f} m, "
           f"linear {r0['linear']:.4f} m, straight-line bound {r0['bound']:.4f} m"
-          + (f"; --global-starts {args.global_starts}" if args.global_starts is not None else ""))
-    print(f"| method | length [m] | limit violation [deg] | evaluations | seconds |")
-    print(f"|---|---|---|---|---|")
+          + (f"; --global-starts {args.global_starts}" if args.global_starts is not None else "")
+          + f"; time budget {r0['time_budget']}"
+          + ("" if r0["movej_time_s"] is None else f"; MoveJ {r0['movej_time_s']:.4f} s"))
+    print(f"| method | length [m] | cycle time [s] | limit violation [deg] | evaluations | seconds |")
+    print(f"|---|---|---|---|---|---|")
     for r in rows:
-        print(f"| `{r['method']}` | {r['length_m']:.4f} | {r['max_limit_violation_deg']:.3f} | "
+        cycle = "n/a" if r["cycle_time_s"] is None else f"{r['cycle_time_s']:.3f}"
+        print(f"| `{r['method']}` | {r['length_m']:.4f} | {cycle} | {r['max_limit_violation_deg']:.3f} | "
               f"{r['evaluations']} | {r['seconds']:.2f} |")
     return 0
 
@@ -419,6 +424,8 @@ def build_parser() -> argparse.ArgumentParser:
     oz.add_argument("--methods", default=None, help="comma-separated method names (default: all)")
     oz.add_argument("--global-starts", type=int, default=None,
                     help="bend-search starts per segment for the NLopt methods (default: pathopt optimize's)")
+    oz.add_argument("--time-budget", default=None, metavar="movej|none|SECONDS|PCT%",
+                    help="time budget of every method (default: pathopt optimize's, movej)")
     oz.add_argument("--json", action="store_true", help="print one JSON object")
     oz.set_defaults(func=_cmd_bench_optimizers)
     b.set_defaults(func=None, subparser=b)

@@ -438,5 +438,7 @@ def compare_optimizers(robot: _core.Robot, targets_rad, methods, budget_s: float
         rows.append({"method": method, "length_m": s["length_m"], "J": s["J"],
                      "max_limit_violation_deg": s["max_limit_violation_deg"],
                      "evaluations": s["evaluations"], "seconds": s["seconds"], "status": s["status"],
-                     "cubic": s["cubic"], "linear": s["linear"], "bound": s["straight_line_bound_m"]})
+                     "cubic": s["cubic"], "linear": s["linear"], "bound": s["straight_line_bound_m"],
+                     "cycle_time_s": s["cycle_time_s"], "movej_time_s": s.get("movej_time_s"),
+                     "time_budget": s["time_budget"]})
     return rows

@@ -200,11 +200,16 @@ def test_bench_commands_print_their_ratios():
     assert d["samples"] == 9 * (21 * 320 + 1)
     assert d["J"] == pytest.approx(10.55109201 + 2.682e-5, abs=1e-8)
     assert d["eval_ms"] > 0 and d["kdl_eval_ms"] > 0 and d["grad_ms"] > 0
+    assert d["time_eval_ratio"] == pytest.approx(d["time_eval_ms"] / d["eval_ms"])
     r = _cli("bench", "optimizers", "--methods", "anneal,nlopt:LD_LBFGS", "--budget", "0.5", "--json")
     assert r.returncode == 0, r.stderr
     rows = json.loads(r.stdout)["rows"]
     assert [row["method"] for row in rows] == ["anneal", "nlopt:LD_LBFGS"]
     assert rows[1]["length_m"] < rows[0]["length_m"]
+    assert rows[1]["time_budget"] == "movej" and rows[1]["cycle_time_s"] <= 1.005 * rows[1]["movej_time_s"]
+    r = _cli("bench", "optimizers", "--methods", "nlopt:LD_LBFGS", "--budget", "0.5", "--time-budget", "none")
+    assert r.returncode == 0, r.stderr
+    assert "time budget none" in r.stdout and "| method | length [m] | cycle time [s] |" in r.stdout
     r = _cli("bench", "optimizers", "--methods", "nlopt:LD_LBFGS", "--budget", "0.5", "--global-starts", "0")
     assert r.returncode == 0, r.stderr
     assert "--global-starts 0" in r.stdout and "| `nlopt:LD_LBFGS` |" in r.stdout
