@@ -4,6 +4,9 @@ Inside, everything is radians and metres (the C++ core, ``pathopt._core``). The 
 helpers of this package that read files or take user figures say when they take degrees.
 """
 from pathopt._core import (
+    ASSUMED_ACCELERATION_PER_SPEED,
+    MOVEJ_TIME_TOLERANCE,
+    AxisLimits,
     BenchResult,
     DhConvention,
     DhJoint,
@@ -12,10 +15,12 @@ from pathopt._core import (
     JointSpline,
     PathLength,
     Robot,
+    axis_limits,
     bench_fk,
     interpolation_names,
     joint_travel,
     max_limit_violation,
+    movej_times,
     parse_dh_convention,
     parse_interpolation,
     path_length,
@@ -30,6 +35,7 @@ from pathopt.targets import Targets, check_limits, default_targets, parse_target
 from pathopt.tool_path import ToolPathLength, interpolate, interpolation_name, tool_path_length
 
 __all__ = [
+    "ASSUMED_ACCELERATION_PER_SPEED", "MOVEJ_TIME_TOLERANCE", "AxisLimits", "axis_limits", "movej_times",
     "BenchResult", "DhConvention", "DhJoint", "Error", "Interpolation", "JointSpline", "PathLength",
     "Robot", "bench_fk", "interpolation_names", "joint_travel", "max_limit_violation",
     "parse_dh_convention", "parse_interpolation", "path_length", "polyline_length",
