@@ -41,7 +41,9 @@ FORMATS = {"rapid": "{module}.mod", "csv": "path_samples.csv", "json": "path.jso
 #: Metrics copied from summary.json into the JSON export (those present).
 _METRICS = ("robot", "method", "status", "message", "nodes", "density", "length_m", "J", "R", "creg_R",
             "segments", "linear", "cubic", "quintic", "straight_line_bound_m", "max_limit_violation_deg",
-            "within_limits", "evaluations", "seconds", "initial")
+            "within_limits", "evaluations", "seconds", "initial", "time_budget", "cycle_time_s",
+            "segment_cycle_times_s", "movej_time_s", "length_vs_movej", "cycle_time_vs_movej",
+            "max_velocity_deg_s", "max_acceleration_deg_s2", "acceleration_assumed", "timing")
 
 _RESERVED = {w.lower() for w in (
     "ALIAS AND BACKWARD CASE CONNECT CONST DEFAULT DIV DO ELSE ELSEIF ENDFOR ENDFUNC ENDIF ENDMODULE "
@@ -211,6 +213,11 @@ def rapid_module(result: Result, *, speed: str = "v1000", zone: str = "z10", too
     if isinstance(s.get("length_m"), (int, float)):
         extra = (f", cubic spline {s['cubic']:.6f} m" if isinstance(s.get("cubic"), (int, float)) else "")
         comments.append(f"TCP path length {s['length_m']:.6f} m{extra}")
+    if isinstance(s.get("cycle_time_s"), (int, float)) and isinstance(s.get("movej_time_s"), (int, float)):
+        comments.append(f"cycle time {s['cycle_time_s']:.3f} s (MoveJ {s['movej_time_s']:.3f} s): time-optimal")
+        comments.append("at the axis limits" + (", accelerations assumed 5 x speed/s" if s.get("acceleration_assumed")
+                                                else "") + ";")
+        comments.append("the controller's own motion planner will differ")
     comments.append("Joint angles in degrees; external axes unused (9E+09)")
     lines += ["  ! " + c for c in comments]
     lines.append("")

@@ -82,6 +82,19 @@ def test_rapid_module_is_loadable_shape(result_dir, tmp_path):
     assert text.count("[9E+09,9E+09,9E+09,9E+09,9E+09,9E+09]") == len(k)
     p = parse_rapid(text, "out.mod")
     assert p.module == "WeldShort" and p.proc == "path1" and p.target_names == tuple(decls)
+    # the header states the path's cycle time beside its length, and the assumed accelerations
+    summary = json.loads((result_dir / "summary.json").read_text())
+    assert f"  ! cycle time {summary['cycle_time_s']:.3f} s (MoveJ {summary['movej_time_s']:.3f} s)" in text
+    assert "accelerations assumed 5 x speed/s" in text
+
+
+def test_json_export_carries_the_cycle_time(result_dir, tmp_path):
+    out = export(result_dir, "json", tmp_path / "out.json")
+    metrics = json.loads(out.read_text())["metrics"]
+    summary = json.loads((result_dir / "summary.json").read_text())
+    assert metrics["cycle_time_s"] == summary["cycle_time_s"] > 0
+    assert metrics["max_acceleration_deg_s2"] == summary["max_acceleration_deg_s2"]
+    assert metrics["acceleration_assumed"] is True
 
 
 def test_default_names_and_file(result_dir, run_cli):
