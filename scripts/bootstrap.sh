@@ -33,6 +33,7 @@ apt_packages=(
   libnlopt-dev       # NLopt 2.7.1 C API (shared library)
   libnlopt-cxx-dev   # NLopt C++ API, CMake target NLopt::nlopt_cxx
   libgtest-dev       # GoogleTest 1.12.1 (never downloaded at configure time)
+  chromium           # headless browser of the test that renders `pathopt view`'s page (tests only)
 )
 missing=()
 for pkg in "${apt_packages[@]}"; do

@@ -33,6 +33,7 @@ from pathopt.program import read_program
 from pathopt.robot_file import JointSpec, RobotFile, Units, load_robot, parse_robot_yaml, robot
 from pathopt.targets import Targets, check_limits, default_targets, parse_targets, read_targets
 from pathopt.tool_path import ToolPathLength, interpolate, interpolation_name, tool_path_length
+from pathopt.view import view  # the module stays importable as `from pathopt.view import ...`
 
 __all__ = [
     "ASSUMED_ACCELERATION_PER_SPEED", "MOVEJ_TIME_TOLERANCE", "AxisLimits", "axis_limits", "movej_times",
@@ -43,5 +44,5 @@ __all__ = [
     # Python layer: files (degrees at the boundary), documented helpers
     "InputError", "JointSpec", "RobotFile", "Targets", "ToolPathLength", "Units", "atomic_write",
     "check_limits", "default_targets", "interpolate", "interpolation_name", "load_robot",
-    "paper_tables", "parse_robot_yaml", "parse_targets", "read_program", "read_targets", "robot", "tool_path_length",
+    "paper_tables", "parse_robot_yaml", "parse_targets", "read_program", "read_targets", "robot", "tool_path_length", "view",
 ]

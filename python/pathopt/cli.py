@@ -511,6 +511,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_run_parser(sub)
     from pathopt.pareto import add_parser as add_pareto_parser
     add_pareto_parser(sub)
+    from pathopt.view import add_command as add_view_command  # pathopt view RESULT_DIR
+    add_view_command(sub)
     parser.set_defaults(func=None, subparser=parser)
     return parser
 
