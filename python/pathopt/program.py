@@ -3,6 +3,9 @@
 - ``.csv`` (and any ending not listed here): the targets CSV (:func:`pathopt.read_targets`; degrees).
 - ``.json``: the JSON targets file below (degrees or radians, as it says).
 - ``.mod``, ``.modx``, ``.prg``, ``.sys``: an ABB RAPID module (:mod:`pathopt.rapid`; degrees).
+- ``.src`` (with its ``.dat``): KUKA KRL (:mod:`pathopt.programs.krl`; degrees).
+- ``.ls``: FANUC TP (:mod:`pathopt.programs.fanuc`; degrees).
+- ``.script``, ``.urscript``: URScript (:mod:`pathopt.programs.urscript`; radians).
 
 JSON targets::
 
@@ -32,13 +35,13 @@ import numpy as np
 
 from pathopt._core import Robot
 from pathopt._io import InputError, read_text
-from pathopt.rapid import RAPID_SUFFIXES, read_rapid
+from pathopt.programs import SUFFIXES as _MAKER_SUFFIXES, maker_of
 from pathopt.targets import Targets, read_targets
 
 __all__ = ["PROGRAM_SUFFIXES", "parse_json_targets", "read_json_targets", "read_program"]
 
 #: File name endings :func:`read_program` reads.
-PROGRAM_SUFFIXES = (".csv", ".json") + RAPID_SUFFIXES
+PROGRAM_SUFFIXES = (".csv", ".json") + tuple(e for ends in _MAKER_SUFFIXES.values() for e in ends)
 
 _JOINT_NAME = re.compile(r"q(\d+)\Z")
 _WS = re.compile(r"[ \t\n\r]*")
@@ -190,7 +193,9 @@ def read_json_targets(path: Union[str, os.PathLike], robot: Optional[Robot] = No
 def read_program(path: Union[str, os.PathLike], robot: Optional[Robot] = None, **options) -> Targets:
     """Read the targets of a robot program, by the file's ending: ``.csv`` or any other ending not
     listed here (targets CSV, degrees), ``.json`` (JSON targets, ``"unit"`` says), ``.mod``/``.modx``/``.prg``/``.sys`` (ABB RAPID
-    module, degrees; ``options``: ``proc=``, ``external_axes=`` of :func:`pathopt.rapid.read_rapid`).
+    module, degrees; ``options``: ``proc=``, ``external_axes=`` of :func:`pathopt.rapid.read_rapid`),
+    ``.src`` (KUKA KRL with its ``.dat``), ``.ls`` (FANUC TP; ``options``: ``j23=``), ``.script``
+    (URScript, radians): see :mod:`pathopt.programs`.
 
     Returns :class:`pathopt.Targets` with the joint angles in RADIANS in ``.q`` and each target's
     file line in ``.lines``. With ``robot`` the joint count must match. Raises
@@ -198,10 +203,12 @@ def read_program(path: Union[str, os.PathLike], robot: Optional[Robot] = None, *
     """
     name = os.fspath(path)
     suffix = os.path.splitext(name)[1].lower()
-    if suffix in RAPID_SUFFIXES:
-        return read_rapid(name, robot, **options)
+    if maker_of(name) is not None:
+        from pathopt.programs import read
+        return read(name, robot, **options).targets
     if options:
-        raise InputError(f"options {', '.join(sorted(options))} apply to RAPID modules only", path=name)
+        raise InputError(f"options {', '.join(sorted(options))} apply to robot programs only (RAPID modules only: proc, external_axes; FANUC .ls only: j23)",
+                         path=name)
     if suffix == ".json":
         return read_json_targets(name, robot)
     return read_targets(name, robot)  # .csv, and any other ending, as before read_program existed

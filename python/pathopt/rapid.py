@@ -140,6 +140,7 @@ class _Move:
     name: Optional[str]       # declared name, or None for an inline target
     index: Optional[int]      # array index (1-based) or None
     value: Optional[_Value]   # the inline target
+    args: Tuple[str, ...] = ()  # the arguments after the target as written: speed, zone, tool (switches kept)
 
 
 @dataclass(frozen=True)
@@ -157,6 +158,7 @@ class RapidProgram:
     move_lines: Tuple[int, ...]
     module: Optional[str]
     proc: Optional[str]
+    move_args: Tuple[Tuple[str, ...], ...] = ()  # per target: speed, zone, tool as written ("v1000\\T:=2", "z10", "tool0")
 
 
 class _Parser:
@@ -348,7 +350,25 @@ class _Parser:
         if after.text not in ("\\", ",", ";"):
             raise self.error(f"expected a jointtarget name or [[j1,...,j6],[e1,...,e6]] as the first argument, "
                              f"got an expression ('{after.text}' after '{tok.text}')", after, field)
-        self.skip_to_semicolon()
+        # The arguments after the target, split at the top-level commas: [target switches], speed, zone, tool.
+        groups: List[List[str]] = [[]]
+        depth = 0
+        while True:
+            t = self.peek()
+            if t.kind == "end":
+                raise self.error("missing ';' at the end of the statement", t)
+            self.next()
+            if t.text == ";" and depth <= 0:
+                break
+            if t.text in "[({":
+                depth += 1
+            elif t.text in "])}":
+                depth -= 1
+            if t.text == "," and depth <= 0:
+                groups.append([])
+            else:
+                groups[-1].append(t.text)
+        move.args = tuple("".join(g) for g in groups[1:])
         return move
 
 
@@ -446,8 +466,10 @@ def parse_rapid(text: str, path: str = "<rapid>", robot: Optional[Robot] = None,
     values: List[_Value] = []
     names: List[Optional[str]] = []
     move_lines: List[int] = []
+    move_args: List[Tuple[str, ...]] = []
     if chosen is not None:
         for move in chosen[2]:
+            move_args.append(move.args)
             if move.value is not None:
                 values.append(move.value)
                 names.append(None)
@@ -486,6 +508,7 @@ def parse_rapid(text: str, path: str = "<rapid>", robot: Optional[Robot] = None,
                 values.append(v)
                 names.append(f"{decl.name}{{{k + 1}}}" if decl.is_array else decl.name)
                 move_lines.append(v.line)
+                move_args.append(())
     if not values:
         if decls or procs or module:
             raise InputError("no targets: the module has no MoveAbsJ and no jointtarget declaration with a value",
@@ -505,7 +528,7 @@ def parse_rapid(text: str, path: str = "<rapid>", robot: Optional[Robot] = None,
     q.setflags(write=False)
     targets = Targets(q=q, names=_JOINT_NAMES, lines=tuple(v.line for v in values), path=str(path))
     return RapidProgram(targets, tuple(names), tuple(move_lines), module,
-                        chosen[0] if chosen is not None else None)
+                        chosen[0] if chosen is not None else None, tuple(move_args))
 
 
 def read_rapid(path: Union[str, os.PathLike], robot: Optional[Robot] = None, *, proc: Optional[str] = None,

@@ -284,7 +284,7 @@ def test_read_program_dispatch_and_csv_unchanged(tmp_path):
         assert t.lines == (2, 3)
     with pytest.raises(pathopt.InputError, match="absent.mod: cannot read program"):
         pathopt.read_program(tmp_path / "absent.mod")
-    with pytest.raises(pathopt.InputError, match="RAPID modules only"):
+    with pytest.raises(pathopt.InputError, match="apply to robot programs only"):
         pathopt.read_program(write(tmp_path, csv_text, "u.csv"), proc="main")
 
 
