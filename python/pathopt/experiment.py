@@ -135,6 +135,8 @@ class ExperimentFile(BaseModel):
     methods: Annotated[List[MethodSpec], Field(min_length=1)]  # type: ignore[valid-type]
     seeds: Annotated[List[StrictInt], Field(min_length=1)] = [1]
     output: Optional[Annotated[StrictStr, Field(min_length=1)]] = None
+    #: A Dask scheduler's address (tcp://HOST:PORT) to run the tasks on; `pathopt run --scheduler` wins.
+    scheduler: Optional[Annotated[StrictStr, Field(min_length=1)]] = None
 
     @field_validator("targets", mode="before")
     @classmethod

@@ -345,18 +345,11 @@ def _csv(header, rows) -> str:
     return buf.getvalue()
 
 
-def write_results(run: OptimizationRun, out_dir: Union[str, os.PathLike],
-                  extra: Optional[Dict[str, Any]] = None) -> Path:
-    """Write summary.json, stations.csv, samples.csv, history.csv and (for a timed run) trajectory.csv
-    (t, q, qd, qdd of the time-optimal timing) into ``out_dir`` (degrees in the CSVs). Each file is written to a temporary name and renamed when complete. ``extra`` is merged
-    into summary.json (see :meth:`OptimizationRun.summary`)."""
-    out = Path(out_dir)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise _core.Error(f"{out}: cannot create the output folder: {e.strerror or e}") from None
-    if not os.access(out, os.W_OK):
-        raise _core.Error(f"{out}: the output folder is not writable")
+def result_files(run: OptimizationRun, extra: Optional[Dict[str, Any]] = None) -> Dict[str, str]:
+    """The text of every file of a result folder, by name: stations.csv, samples.csv, history.csv,
+    (for a timed run) trajectory.csv — degrees in the CSVs — and summary.json, last (see
+    :meth:`OptimizationRun.summary`; ``extra`` is merged into it). Formatted in memory, written by
+    the caller: :func:`write_results`, or a client that received them from a remote worker."""
     p = run.problem
     x = run.result.x
     n = p.robot.dof
@@ -373,20 +366,42 @@ def write_results(run: OptimizationRun, out_dir: Union[str, os.PathLike],
     sm_rows = [[s, repr(float(uu)), *[repr(float(v)) for v in row]] for s, uu, row in zip(seg, u, Qd)]
     hist = [[h.iteration, repr(float(np.degrees(h.delta))), repr(h.J), repr(h.length), repr(h.regularization),
              int(h.accepted), int(h.shorter)] for h in run.result.history]
-    # Everything is formatted before anything is written: an error leaves no file behind.
     files = {}
     if run.timing is not None:
         from pathopt.timing import write_trajectory_csv
-        files["trajectory.csv"] = write_trajectory_csv(run.timing, out / "trajectory.csv", names)
+        files["trajectory.csv"] = write_trajectory_csv(run.timing, "trajectory.csv", names)
     files.update({
         "stations.csv": _csv(["segment", "station", "kind", *names], st_rows),
         "samples.csv": _csv(["segment", "u", *names], sm_rows),
         "history.csv": _csv(["iteration", "delta_deg", "J", "length_m", "R", "accepted", "shorter_than_cubic"], hist),
         "summary.json": json.dumps(run.summary(extra), indent=2) + "\n",
     })
+    return files
+
+
+def write_files(files: Dict[str, str], out_dir: Union[str, os.PathLike]) -> Path:
+    """Write ``files`` (name -> text, as :func:`result_files` gives them) into ``out_dir``, each to a
+    temporary name renamed when complete, in their order (summary.json last)."""
+    out = Path(out_dir)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise _core.Error(f"{out}: cannot create the output folder: {e.strerror or e}") from None
+    if not os.access(out, os.W_OK):
+        raise _core.Error(f"{out}: the output folder is not writable")
     for name, text in files.items():
         atomic_write(out / name, text)
     return out
+
+
+def write_results(run: OptimizationRun, out_dir: Union[str, os.PathLike],
+                  extra: Optional[Dict[str, Any]] = None) -> Path:
+    """Write summary.json, stations.csv, samples.csv, history.csv and (for a timed run) trajectory.csv
+    (t, q, qd, qdd of the time-optimal timing) into ``out_dir`` (degrees in the CSVs). Everything is
+    formatted before anything is written (an error leaves no file behind); each file is written to a
+    temporary name and renamed when complete. ``extra`` is merged into summary.json (see
+    :meth:`OptimizationRun.summary`)."""
+    return write_files(result_files(run, extra), out_dir)
 
 
 def bench_optimize(robot: _core.Robot, targets_rad, repeats: int = 3) -> Dict[str, Any]:

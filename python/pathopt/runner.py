@@ -18,7 +18,9 @@ Exit codes: 0 all tasks done, 1 some task failed (the others are kept), 130 inte
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import csv
+import fcntl
 import importlib.util
 import io
 import json
@@ -34,7 +36,7 @@ from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from multiprocessing.managers import SyncManager
 from pathlib import Path
-from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
 
 from pathopt._io import InputError, atomic_write
 from pathopt.experiment import Experiment, Task, load_experiment
@@ -68,14 +70,14 @@ def _replace_dir(tmp: Path, final: Path) -> None:
         shutil.rmtree(old, ignore_errors=True)
 
 
-def run_task(task: Task, results_dir: str, events: Any = None, stop: Any = None) -> Dict[str, Any]:
-    """Run one task and write its result folder under ``results_dir``; returns
-    ``{"status": "done", "summary": {...}}`` or ``{"status": "interrupted"}`` (``stop`` was set:
-    nothing is written). ``events`` (a queue or None) receives
-    ``("progress", key, evaluations, best J, its length [m])``."""
+def compute_task(task: Task, events: Any = None, stop: Any = None) -> Dict[str, Any]:
+    """Run one task; returns ``{"status": "done", "summary": {...}, "files": {name: text}}`` (the
+    result folder's files, formatted, not written) or ``{"status": "interrupted"}`` (``stop`` was
+    set). ``events`` (a queue or None) receives ``("progress", key, evaluations, best J, its length
+    [m])``. The task function of both the local pool and a Dask cluster."""
     import numpy as np
 
-    from pathopt.optimize import optimize_path, write_results
+    from pathopt.optimize import optimize_path, result_files
     from pathopt.robot_file import robot as load_robot
 
     arm = load_robot(task.robot_spec)
@@ -97,17 +99,35 @@ def run_task(task: Task, results_dir: str, events: Any = None, stop: Any = None)
                         baselines=task.baselines, **dict(task.options))
     if stopped[0] or (stop is not None and stop.is_set()):
         return {"status": "interrupted"}
+    return {"status": "done", "summary": run.summary(task.extra()), "files": result_files(run, task.extra())}
+
+
+def write_task_folder(task: Task, results_dir: Union[str, os.PathLike], files: Dict[str, str]) -> Path:
+    """Write a task's files as ``results_dir/<task.folder>``: built under a temporary name beside it and
+    renamed when complete, so the folder is complete or absent."""
+    from pathopt.optimize import write_files
+
     final = Path(results_dir) / task.folder
     final.parent.mkdir(parents=True, exist_ok=True)
     tmp = final.with_name(f".{final.name}.tmp-{os.getpid()}")
     shutil.rmtree(tmp, ignore_errors=True)
     try:
-        write_results(run, tmp, extra=task.extra())
+        write_files(files, tmp)
         _replace_dir(tmp, final)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
-    return {"status": "done", "summary": run.summary(task.extra())}
+    return final
+
+
+def run_task(task: Task, results_dir: str, events: Any = None, stop: Any = None) -> Dict[str, Any]:
+    """Run one task and write its result folder under ``results_dir`` (:func:`compute_task`, then
+    :func:`write_task_folder`); returns ``{"status": "done", "summary": {...}}`` or
+    ``{"status": "interrupted"}`` (nothing is written)."""
+    r = compute_task(task, events, stop)
+    if r["status"] == "done":
+        write_task_folder(task, results_dir, r.pop("files"))
+    return r
 
 
 def _worker(fn: Callable[..., Dict[str, Any]], task: Task, results_dir: str, events: Any,
@@ -270,13 +290,54 @@ def _run_pool(tasks: Sequence[Task], workers: int, ctx, fn, results_dir: str, ev
     return in_flight, not_started
 
 
+@contextlib.contextmanager
+def output_lock(out: Path):
+    """Hold ``out/.pathopt-run.lock`` (an exclusive ``flock``) for the duration: a second run into the
+    same folder is refused with :class:`pathopt.InputError` instead of sharing it. The kernel drops the
+    lock when the process ends, however it ends."""
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise InputError(f"cannot create the output folder: {e.strerror or e}", path=str(out)) from None
+    path = out / ".pathopt-run.lock"
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 64, 0).decode(errors="replace").strip() or "?"
+            raise InputError(f"another pathopt run (pid {holder}) is writing into this folder; wait for it "
+                             "or choose another --out", path=str(out)) from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        yield
+    finally:
+        os.close(fd)
+
+
 def run_experiment(exp: Experiment, out: Path, workers: Optional[int] = None, resume: bool = False,
-                   task_fn: Callable[..., Dict[str, Any]] = run_task, show_bar: Optional[bool] = None) -> RunReport:
+                   task_fn: Callable[..., Dict[str, Any]] = run_task, show_bar: Optional[bool] = None,
+                   scheduler: Optional[str] = None) -> RunReport:
     """Run every task of ``exp`` into ``out/results`` on ``workers`` processes (default
-    ``os.cpu_count()``); with ``resume`` the complete task folders are kept and their tasks
-    skipped. ``task_fn(task, results_dir, events, stop)`` runs one task in a worker (a picklable
-    module-level function; default :func:`run_task`). ``show_bar``: None = when stderr is a
-    terminal."""
+    ``os.cpu_count()``), or with ``scheduler`` (a Dask scheduler's address) on that cluster
+    (:mod:`pathopt.cluster`); with ``resume`` the complete task folders are kept and their tasks
+    skipped. ``task_fn(task, results_dir, events, stop)`` runs one task in a local worker (a
+    picklable module-level function; default :func:`run_task`). ``show_bar``: None = when stderr is a
+    terminal. The output folder is locked for the run (:func:`output_lock`)."""
+    client = None
+    if scheduler:
+        from pathopt.cluster import connect
+        client = connect(scheduler)  # before the lock and any folder: an unreachable cluster writes nothing
+    try:
+        with output_lock(out):
+            return _run_experiment(exp, out, workers, resume, task_fn, show_bar, client)
+    finally:
+        if client is not None:
+            client.close()
+
+
+def _run_experiment(exp: Experiment, out: Path, workers: Optional[int], resume: bool,
+                    task_fn: Callable[..., Dict[str, Any]], show_bar: Optional[bool], client) -> RunReport:
     results = out / "results"
     report = RunReport()
     todo: List[Task] = []
@@ -296,6 +357,15 @@ def run_experiment(exp: Experiment, out: Path, workers: Optional[int] = None, re
     for set_dir in {(results / t.folder).parent for t in todo}:  # leftovers of a killed run
         for stale in list(set_dir.glob(".*.tmp-*")) + list(set_dir.glob(".*.old-*")):
             shutil.rmtree(stale, ignore_errors=True)
+    if client is not None:
+        from pathopt.cluster import run_on_cluster
+        try:
+            run_on_cluster(exp, out, todo, client, report, display)
+        except KeyboardInterrupt:
+            report.interrupted = True
+        finally:
+            display.close()
+        return report
     ctx = multiprocessing.get_context("spawn")
     manager = SyncManager(ctx=ctx)
     manager.start(_ignore_sigint)
@@ -360,10 +430,25 @@ def _cmd_run(args) -> int:
         out = exp.output
     else:
         raise InputError("no output folder: set 'output' in the experiment file or give --out", path=exp.path)
+    from pathopt.cluster import connect, scheduler_address
+    scheduler = scheduler_address(args.scheduler, exp)
+    # The cluster and the output folder's lock before anything is printed or written: a refusal is one line.
+    client = connect(scheduler) if scheduler else None
+    try:
+        with output_lock(out):
+            return _run_locked(args, exp, out, scheduler, client)
+    finally:
+        if client is not None:
+            client.close()
+
+
+def _run_locked(args, exp: Experiment, out: Path, scheduler: Optional[str], client) -> int:
     print(f"{exp.path}: robot {exp.robot.name}, {len(exp.sets)} set(s) x {len(exp.spec.methods)} method(s) x "
           f"{len(exp.spec.seeds)} seed(s) = {_count(len(exp.tasks), 'task')} -> {out}/results/", flush=True)
+    if scheduler:
+        print(f"  on the Dask cluster at {scheduler}", flush=True)
     t0 = time.monotonic()
-    report = run_experiment(exp, out, workers=args.workers, resume=args.resume)
+    report = _run_experiment(exp, out, args.workers, args.resume, run_task, None, client)
     seconds = time.monotonic() - t0
     print(f"{_count(len(exp.tasks), 'task')}: {len(report.done)} run, {len(report.skipped)} skipped (complete), "
           f"{len(report.failed)} failed, {len(exp.tasks) - len(report.done) - len(report.skipped) - len(report.failed)} "
@@ -401,6 +486,9 @@ def add_parser(sub) -> None:
     r.add_argument("--resume", action="store_true",
                    help="skip tasks whose result folder is complete (same settings)")
     r.add_argument("--out", default=None, help="output folder (default: the file's 'output', relative to it)")
+    r.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run the tasks on the Dask cluster whose scheduler is at ADDRESS (tcp://HOST:PORT; "
+                        "default: the experiment's 'scheduler', else $DASK_SCHEDULER_ADDRESS, else local processes)")
     r.add_argument("--no-report", action="store_true",
                    help="write only OUT/summary.csv, not the report (tables, figures, report.md)")
     r.set_defaults(func=_cmd_run)
