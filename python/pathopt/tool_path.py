@@ -83,6 +83,11 @@ class ToolPathLength:
     joint_travel_deg: np.ndarray            #: per joint, sum of |dq| over the samples [deg]
     max_limit_violation_deg: float          #: largest joint-limit excess of the samples [deg]; 0 inside
     num_targets: int = field(default=0)     #: N
+    #: Time-optimal cycle under the robot's axis limits [s] (MoveJ/linear stops at every target, a spline
+    #: flies through them); None for a robot without axis speeds
+    cycle_time_s: Any = None
+    segment_times_s: Any = None             #: linear: per segment [s]; a spline: one piece, the whole path
+    acceleration_assumed: bool = False      #: the accelerations are the assumed 5 x speed per second
 
     def to_dict(self) -> Dict[str, Any]:
         """JSON-ready dict (plain floats and lists; a ratio of inf becomes None)."""
@@ -98,7 +103,10 @@ class ToolPathLength:
             "ratio": float(self.ratio) if math.isfinite(self.ratio) else None,
             "joint_travel_deg": [float(x) for x in self.joint_travel_deg],
             "max_limit_violation_deg": float(self.max_limit_violation_deg),
-            "units": {"length": "m", "angle": "deg"},
+            "cycle_time_s": self.cycle_time_s,
+            "segment_cycle_times_s": self.segment_times_s,
+            "acceleration_assumed": self.acceleration_assumed,
+            "units": {"length": "m", "angle": "deg", "time": "s"},
         }
 
 
@@ -120,6 +128,14 @@ def tool_path_length(robot: Union[Robot, str, os.PathLike], targets_rad,
     bound = straight_line_bound(arm, spline.targets)
     total = float(length.total)
     ratio = total / bound.total if bound.total > 0 else math.inf
+    cycle = segment_times = None
+    if arm.max_velocity.size:
+        from pathopt.timing import time_pieces
+        N = spline.num_targets
+        pieces = ([(spline, float(k), float(k + 1)) for k in range(N - 1)] if spline.kind == Interpolation.Linear
+                  else [(spline, 0.0, float(N - 1))])
+        timing = time_pieces(pieces, arm.max_velocity, arm.max_acceleration)
+        cycle, segment_times = timing.cycle_time_s, [float(t) for t in timing.segment_times_s]
     return ToolPathLength(
         robot=arm.name,
         interp=interpolation_name(spline.kind),
@@ -132,4 +148,7 @@ def tool_path_length(robot: Union[Robot, str, os.PathLike], targets_rad,
         joint_travel_deg=np.degrees(joint_travel(spline, int(density))),
         max_limit_violation_deg=math.degrees(max_limit_violation(arm, spline, int(density))),
         num_targets=spline.num_targets,
+        cycle_time_s=cycle,
+        segment_times_s=segment_times,
+        acceleration_assumed=bool(arm.acceleration_assumed),
     )

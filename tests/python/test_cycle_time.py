@@ -188,3 +188,14 @@ def test_random_sets_are_never_slower_than_movej_and_always_shorter(preset, seed
     assert np.all(np.asarray(s["segment_cycle_times_s"]) <= 1.005 * _core.movej_times(q, _core.axis_limits(arm)) + 1e-9)
     assert s["length_m"] < 0.99 * s["linear"]
     assert s["within_limits"]
+
+
+def test_length_reports_the_cycle_time_of_the_interpolated_path():
+    # pathopt length: MoveJ stops at every target (its closed form), a spline flies through them.
+    q = pathopt.default_targets()
+    linear = pathopt.tool_path_length("irb140", q.q, "linear", density=80)
+    assert linear.cycle_time_s == pytest.approx(9.7757, abs=1e-4)
+    assert len(linear.segment_times_s) == 9 and sum(linear.segment_times_s) == pytest.approx(linear.cycle_time_s)
+    cubic = pathopt.tool_path_length("irb140", q.q, "cubic", density=80).to_dict()
+    assert cubic["cycle_time_s"] == pytest.approx(9.6576, abs=1e-3) and cubic["acceleration_assumed"] is True
+    assert cubic["units"]["time"] == "s"
