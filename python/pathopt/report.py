@@ -48,8 +48,6 @@ __all__ = ["Table", "TaskResult", "SetResult", "load_results", "convergence_tabl
 #: The joint-space baselines every summary.json carries, in the order the tables show them.
 BASELINES = ("linear", "cubic", "quintic")
 BOUND = "straight-line bound"
-#: Rows of a history shown in report.md (the CSV has all of them).
-MD_HISTORY_ROWS = 12
 
 
 # --------------------------------------------------------------------------------------------
@@ -374,10 +372,10 @@ def segment_table(s: SetResult) -> Table:
     for t in s.tasks:
         seg = [float(v) for v in t.summary.get("segments", [])]
         rows.append([t.label, *seg, t.length])
+    per_method = "; ".join(f"`{m}` at {_setting(ts, 'density')} samples per station interval, "
+                           f"{_setting(ts, 'nodes')} nodes per segment" for m, ts in method_groups(s))
     return Table(f"segments_{_slug(s.name)}", f"Per-segment TCP path length [m], {s.name}", header, rows,
-                 note=f"Baselines at {s.first.get('density')} samples per segment; methods at "
-                      f"{s.first.get('density')} samples per station interval "
-                      f"({s.first.get('nodes')} nodes per segment).")
+                 note=f"Baselines at {s.first.get('density')} samples per segment; {per_method}.")
 
 
 def segment_times_table(s: SetResult) -> Table:
@@ -549,6 +547,133 @@ def totals_table(sets: Sequence[SetResult]) -> Table:
                       + timing_note(sets))
 
 
+def _method_of(t: TaskResult) -> str:
+    """The method a task ran: ``method_label`` of its summary (``pathopt run`` writes it; the
+    folder label adds ``-seed<k>``), else its label."""
+    return str(t.summary.get("method_label") or t.label)
+
+
+def method_groups(s: SetResult) -> List[Tuple[str, List[TaskResult]]]:
+    """The tasks of ``s`` per method (its seeds), methods in the order they first appear."""
+    groups: Dict[str, List[TaskResult]] = {}
+    for t in s.tasks:
+        groups.setdefault(_method_of(t), []).append(t)
+    return list(groups.items())
+
+
+def _setting(tasks: Sequence[TaskResult], key: str) -> str:
+    """A setting of a method's tasks: the one value, or every value when the seeds differ."""
+    vals: List[str] = []
+    for t in tasks:
+        v = t.summary.get(key)
+        text = "" if v is None else (f"{v:g}" if isinstance(v, float) else str(v))
+        if text not in vals:
+            vals.append(text)
+    return " / ".join(vals) if vals != [""] else ""
+
+
+#: Settings shown per method in report.md: those of every method, then per optimiser family.
+COMMON_SETTINGS = ("method", "shape", "nodes", "density", "time_budget", "creg")
+ANNEAL_SETTINGS = ("iterations", "delta0_deg", "delta_min_deg", "temperature")
+NLOPT_SETTINGS = ("maxtime", "maxeval", "global_starts", "restarts", "coarse_density")
+
+
+def settings_table(sets: Sequence[SetResult]) -> Table:
+    """Per set and method, the settings its tasks ran with (from their summaries, so a method run
+    with 10 nodes says 10), the seeds, and the optimiser's own settings."""
+    rows = []
+    for s in sets:
+        for m, ts in method_groups(s):
+            family = ANNEAL_SETTINGS if _setting(ts, "method") == "anneal" else NLOPT_SETTINGS
+            own = ", ".join(f"{k} {_setting(ts, k)}" for k in family if _setting(ts, k) != "")
+            seeds = ", ".join(str(t.summary.get("seed", "?")) for t in ts)
+            rows.append([s.name, m, *(_setting(ts, k) for k in COMMON_SETTINGS), seeds, own])
+    return Table("settings", "Settings per method", ["set", "method label", "optimiser", "shape", "nodes per segment",
+                                                     "density per station interval", "time budget", "creg",
+                                                     "seeds", "optimiser settings"], rows,
+                 note="From each task's summary.json; a value differing between the seeds of one method is shown "
+                      "as a / b.")
+
+
+SUMMARY_STATS = (("length_m", "length [m]"), ("length_vs_movej", "length / MoveJ's"),
+                 ("vs_cubic_pct", "vs cubic [%]"), ("cycle_time_s", "cycle time [s]"),
+                 ("cycle_time_vs_movej", "cycle time / MoveJ's"), ("evaluations", "evaluations"),
+                 ("seconds", "seconds"))
+
+
+def _stats(values: Sequence[Optional[float]]) -> Tuple[Optional[float], Optional[float], Optional[float]]:
+    v = [float(x) for x in values if x is not None and math.isfinite(float(x))]
+    if not v:
+        return None, None, None
+    return float(np.mean(v)), min(v), max(v)
+
+
+def summary_table(sets: Sequence[SetResult]) -> Table:
+    """The summary a study opens with: per set, MoveJ and the cubic spline, then per method the
+    mean, min and max over its seeds of length [m], length / MoveJ's, difference to the cubic
+    spline [%], cycle time [s] and its ratio to MoveJ's, evaluations and seconds."""
+    header = ["set", "path", "seeds"] + [f"{k}_{st}" for k, _ in SUMMARY_STATS for st in ("mean", "min", "max")]
+    rows = []
+    for s in sets:
+        movej_len = _num(s.baselines.get("linear", {}).get("total_m"))
+        movej_t, cubic = s.movej_time(), s.cubic()
+        for kind, label in (("linear", "MoveJ (linear)"), ("cubic", "cubic")):
+            b = s.baselines.get(kind)
+            if not b:
+                continue
+            L, ct = float(b["total_m"]), s.baseline_cycle_time(kind)
+            vals = [L, _ratio(L, movej_len), _diff(L, cubic)[1], ct, _ratio(ct, movej_t), None, None]
+            rows.append([s.name, label, None] + [x for v in vals for x in (v, v, v)])
+        for m, ts in method_groups(s):
+            per = []
+            for t in ts:  # each task against the baselines of its own summary (its own density)
+                own = t.summary.get("baselines", {})
+                t_movej = _num(own.get("linear", {}).get("total_m")) or movej_len
+                t_cubic = _num(own.get("cubic", {}).get("total_m")) or cubic
+                t_time = _num(t.summary.get("movej_time_s")) or movej_t
+                per.append([t.length, _ratio(t.length, t_movej), _diff(t.length, t_cubic)[1], t.cycle_time,
+                            _ratio(t.cycle_time, t_time), _num(t.summary.get("evaluations")),
+                            _num(t.summary.get("seconds"))])
+            rows.append([s.name, m, len(ts)] + [x for k in range(len(SUMMARY_STATS)) for x in _stats([p[k] for p in per])])
+    return Table("summary", "Summary: per set and method, mean (min to max) over the seeds", header, rows,
+                 note="length / MoveJ's and cycle time / MoveJ's: below 1 is shorter / faster than MoveJ (the straight "
+                      "joint line, stopping at every target). vs cubic: length minus the cubic spline's, per cent of it "
+                      "(negative: shorter); each task against the baselines of its own summary.json. seconds: the "
+                      "optimiser's wall-clock time. Every task in `tables/sets.csv` and the tasks table of its set.")
+
+
+def summary_markdown(table: Table) -> str:
+    """The summary table in Markdown: one column per quantity, ``mean (min to max)`` when the
+    seeds differ."""
+    head = ["set", "path", "seeds"] + [name for _, name in SUMMARY_STATS]
+    digits = {"length_m": 4, "length_vs_movej": 4, "vs_cubic_pct": 2, "cycle_time_s": 3, "cycle_time_vs_movej": 4,
+              "evaluations": 0, "seconds": 2}
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in table.rows:
+        cells = [str(r[0]), str(r[1]), "" if r[2] is None else str(r[2])]
+        for k, (key, _) in enumerate(SUMMARY_STATS):
+            mean, lo, hi = r[3 + 3 * k: 6 + 3 * k]
+            d = digits[key]
+            if mean is None:
+                cells.append("")
+            elif lo == hi:
+                cells.append(f"{mean:.{d}f}")
+            else:
+                cells.append(f"{mean:.{d}f} ({lo:.{d}f} to {hi:.{d}f})")
+        lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def tasks_table(s: SetResult) -> Table:
+    """Per task of ``s``: method, seed, length [m], cycle time [s], evaluations, seconds, status and
+    where its history is (the history itself is in the CSVs, not in report.md)."""
+    rows = [[t.label, _method_of(t), t.summary.get("seed"), t.length, t.cycle_time, t.summary.get("evaluations"),
+             t.seconds, t.summary.get("status", ""), f"tables/history_{_slug(t.set_name)}_{_slug(t.label)}.csv"]
+            for t in s.tasks]
+    return Table(f"tasks_{_slug(s.name)}", f"Tasks, {s.name}", ["task", "method", "seed", "length_m", "cycle_time_s",
+                                                                "evaluations", "seconds", "status", "history"], rows)
+
+
 def history_table(t: TaskResult) -> Table:
     """Table 8: the optimiser's history, one row per recorded evaluation (annealing: per
     iteration): delta [deg], J, L [m], Creg·R, accepted, shorter than the cubic spline."""
@@ -658,6 +783,23 @@ def _new_figure(w: float, h: float):
     return Figure(figsize=(w, h), dpi=110, layout="constrained")
 
 
+def _legend_outside(fig, fontsize: int = 8):
+    """The legend of a one-axes figure to the right of the axes, clear of the data (constrained
+    layout makes room for it)."""
+    return fig.legend(loc="outside right upper", fontsize=fontsize)
+
+
+def _best_per_method(s: SetResult) -> List[Tuple[int, TaskResult, int]]:
+    """Per method, (colour index, its shortest task with samples, number of seeds): what a figure
+    draws where the seeds of one method would overlap."""
+    out = []
+    for i, (m, ts) in enumerate(method_groups(s)):
+        with_samples = [t for t in ts if t.samples is not None]
+        if with_samples:
+            out.append((i, min(with_samples, key=lambda t: t.length), len(ts)))
+    return out
+
+
 def _save(fig, stem: Path) -> List[Path]:
     out = []
     for fmt in ("png", "svg"):
@@ -706,8 +848,9 @@ def _set_axes_equal(ax, pts: np.ndarray) -> None:
 
 
 def figure_paths_3d(s: SetResult, stem: Path, max_points: int = 1500) -> List[Path]:
-    """3D TCP paths of the cubic and quintic spline and every method, the targets numbered and
-    the robot as a stick figure at each target; equal axis scales."""
+    """3D TCP paths of MoveJ (the straight joint line), the cubic and quintic spline and every
+    method (of several seeds the shortest), the targets numbered and the robot as a stick figure at
+    each target; equal axis scales, the legend beside the axes."""
     import mpl_toolkits.mplot3d  # noqa: F401  (registers the 3d projection)
     q = s.targets_rad
     if s.robot is None or q is None:
@@ -717,23 +860,24 @@ def figure_paths_3d(s: SetResult, stem: Path, max_points: int = 1500) -> List[Pa
     ax = fig.add_subplot(projection="3d")
     allpts = []
     per_seg = max(8, min(200, int(s.first.get("density", 320)) * (int(s.first.get("nodes", 20)) + 1)))
-    for kind in ("cubic", "quintic"):
+    for kind in ("linear", "cubic", "quintic"):
         if kind == "quintic" and len(q) < 3:
             continue
         spline = _core.JointSpline(_core.parse_interpolation(kind), q)
         u = np.linspace(0.0, len(q) - 1.0, per_seg * (len(q) - 1) + 1)
         P = np.asarray(robot.tcp_positions(np.ascontiguousarray(spline.evaluate(u))))
         allpts.append(P)
-        ax.plot(P[:, 0], P[:, 1], P[:, 2], color=_COLORS[kind], lw=1.2, ls="--",
-                label=f"{kind} ({s.baselines.get(kind, {}).get('total_m', float('nan')):.3f} m)")
-    for i, t in enumerate(s.tasks):
+        name = "MoveJ (linear)" if kind == "linear" else kind
+        ax.plot(P[:, 0], P[:, 1], P[:, 2], color=_COLORS[kind], lw=1.2, ls=":" if kind == "linear" else "--",
+                label=f"{name} ({s.baselines.get(kind, {}).get('total_m', float('nan')):.3f} m)")
+    for i, t, seeds in _best_per_method(s):
         smp = t.samples
-        if smp is None:
-            continue
         idx = _thin(len(smp), max_points)
         P = np.asarray(robot.tcp_positions(np.ascontiguousarray(np.radians(smp[idx, 2:]))))
         allpts.append(P)
-        ax.plot(P[:, 0], P[:, 1], P[:, 2], color=_method_color(i), lw=1.8, label=f"{t.label} ({t.length:.3f} m)")
+        best = f", shortest of {seeds} seeds" if seeds > 1 else ""
+        ax.plot(P[:, 0], P[:, 1], P[:, 2], color=_method_color(i), lw=1.8,
+                label=f"{_method_of(t)} ({t.length:.3f} m{best})")
     T = np.asarray(robot.tcp_positions(q))
     for k, qk in enumerate(q):
         O = _joint_origins(robot, qk)
@@ -747,7 +891,7 @@ def figure_paths_3d(s: SetResult, stem: Path, max_points: int = 1500) -> List[Pa
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
     ax.set_title(f"TCP paths, {s.name} ({robot.name}); grey: the arm at each target")
-    ax.legend(loc="upper left", fontsize=8)
+    _legend_outside(fig, fontsize=8)
     return _save(fig, stem)
 
 
@@ -799,7 +943,7 @@ def figure_convergence(s: SetResult, stem: Path, max_points: int = 2500) -> List
     ax.set_ylabel("J = L + Creg R + penalties [m]")
     ax.set_title(f"Convergence, {s.name}")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
+    _legend_outside(fig, fontsize=8)
     return _save(fig, stem)
 
 
@@ -826,7 +970,7 @@ def figure_segments(s: SetResult, stem: Path) -> List[Path]:
     ax.set_ylabel("TCP path length [m]")
     ax.set_title(f"Length per segment, {s.name}")
     ax.grid(True, axis="y", alpha=0.3)
-    ax.legend(fontsize=8)
+    _legend_outside(fig, fontsize=8)
     return _save(fig, stem)
 
 
@@ -870,8 +1014,8 @@ def figure_joints(s: SetResult, stem: Path, max_points: int = 2000) -> List[Path
         ax.set_xlabel("path parameter u (target k at u = k - 1)", fontsize=8)
         ax.set_ylabel("deg", fontsize=8)
         ax.grid(True, alpha=0.3)
-        if j == 0:
-            ax.legend(fontsize=7)
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=min(4, len(labels)), fontsize=7)
     fig.suptitle(f"Joint angles along the path, {s.name}")
     return _save(fig, stem)
 
@@ -970,21 +1114,31 @@ def figure_lengthtime(s: SetResult, stem: Path) -> List[Path]:
     ax.set_ylabel("TCP path length [m]")
     ax.set_title(f"Length against cycle time, {s.name}")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7)
+    _legend_outside(fig, fontsize=7)
     return _save(fig, stem)
 
 
 # --------------------------------------------------------------------------------------------
 # The report
 
+def _methods_sentence(s: SetResult) -> str:
+    groups = method_groups(s)
+    def one(m: str, ts: List[TaskResult]) -> str:
+        bits = [_setting(ts, "method") or "?", f"{_setting(ts, 'nodes')} nodes per segment",
+                f"density {_setting(ts, 'density')}"]
+        if _setting(ts, "time_budget"):
+            bits.append(f"time budget {_setting(ts, 'time_budget')}")
+        seeds = [str(t.summary.get("seed", "?")) for t in ts]
+        bits.append(f"seed{'s' if len(seeds) > 1 else ''} {', '.join(seeds)}")
+        return f"`{m}` ({', '.join(bits)})"
+    return (f"{len(groups)} method(s), {len(s.tasks)} task(s): " + "; ".join(one(m, ts) for m, ts in groups) + ".")
+
+
 def _section_for_set(s: SetResult, tables: List[Table], figs: Dict[str, List[Path]], out: Path) -> str:
     parts = [f"## {s.name}\n"]
     robot = s.first.get("robot", "?")
     nt = len(s.targets_rad) if s.targets_rad is not None else "?"
-    parts.append(f"Robot `{robot}`, {nt} targets, {len(s.tasks)} method(s): "
-                 + ", ".join(f"`{t.label}` ({t.summary.get('method', '?')}"
-                             + (f", time budget {t.summary['time_budget']}" if "time_budget" in t.summary else "")
-                             + ")" for t in s.tasks) + ".")
+    parts.append(f"Robot `{robot}`, {nt} targets, {_methods_sentence(s)}")
     if s.robot_error:
         parts.append(f"\n(The robot could not be loaded, so no figures and no per-segment bound: {s.robot_error})")
     parts.append("")
@@ -992,7 +1146,7 @@ def _section_for_set(s: SetResult, tables: List[Table], figs: Dict[str, List[Pat
         parts.append(f"### {tab.title}\n")
         if tab.note:
             parts.append(tab.note + "\n")
-        parts.append(markdown_table(tab, max_rows=MD_HISTORY_ROWS if tab.name.startswith(("history_", "beats_")) else None))
+        parts.append(markdown_table(tab))
     if figs:
         parts.append("### Figures\n")
         for kind, paths in figs.items():
@@ -1006,11 +1160,17 @@ def _section_for_set(s: SetResult, tables: List[Table], figs: Dict[str, List[Pat
 
 def write_report(out_dir: Union[str, os.PathLike], *, title: str = "pathopt results",
                  sections: Sequence[str] = (), extra_tables: Sequence[Table] = (),
-                 figures: bool = True) -> Path:
+                 figures: bool = True, html: bool = True) -> Path:
     """Read ``out_dir/results/<set>/<task>/``, write ``out_dir/tables/*.csv``,
-    ``out_dir/figures/*.png|svg`` and ``out_dir/report.md``; returns the path of report.md.
+    ``out_dir/figures/*.png|svg``, ``out_dir/report.md`` and (``html``) ``out_dir/report.html``;
+    returns the path of report.md.
 
-    ``sections``: Markdown put after the title (e.g. what a study found); ``extra_tables`` are
+    report.md opens with the summary (per set and method, mean/min/max over the seeds) and the
+    settings per method, then ``sections``, then per set the details: tables (the history of
+    every task only in ``tables/history_*.csv``) and figures. report.html (:func:`pathopt.view.study_html`,
+    self-contained, offline) has the same opening and per set the interactive views.
+
+    ``sections``: Markdown put after the summary (e.g. what a study found); ``extra_tables`` are
     written to ``tables/`` too (the caller embeds them in ``sections`` if it wants them shown).
     """
     out = Path(out_dir)
@@ -1022,21 +1182,29 @@ def write_report(out_dir: Union[str, os.PathLike], *, title: str = "pathopt resu
     for tab in extra_tables:
         atomic_write(tdir / f"{tab.name}.csv", tab.csv_text())
     md = [f"# {title}\n"]
+    if sets:
+        summ, sett = summary_table(sets), settings_table(sets)
+        for tab in (summ, sett):
+            atomic_write(tdir / f"{tab.name}.csv", tab.csv_text())
+        md.append(f"## {summ.title}\n\n{summ.note}\n\n{summary_markdown(summ)}")
+        md.append(f"## {sett.title}\n\n{sett.note}\n\n{markdown_table(sett)}")
     md.extend(sec.rstrip() + "\n" for sec in sections)
+    opening = "\n".join(md[1:])
     if not sets:
         md.append(f"No results found under `{out / 'results'}` (expected `<set>/<task>/summary.json`).\n")
+        opening += "\n" + md[-1]
     for s in sets:
-        tables = [segment_table(s), set_table([s]), joints_table(s)]
+        tables = [segment_table(s), set_table([s]), joints_table(s), tasks_table(s)]
         tables[1].name = f"set_{_slug(s.name)}"
         tables[1].title = f"Length, cycle time and difference to the baselines, {s.name} (Table 11)"
         seg_times = segment_times_table(s)
         if seg_times.rows:
             tables.insert(1, seg_times)
-        for t in s.tasks:
-            tables.append(history_table(t))
-            tables.append(beats_cubic_table(t, s.cubic()))
         for tab in tables:
             atomic_write(tdir / f"{tab.name}.csv", tab.csv_text())
+        for t in s.tasks:  # CSV only: report.md is not the place for thousands of evaluations
+            for tab in (history_table(t), beats_cubic_table(t, s.cubic())):
+                atomic_write(tdir / f"{tab.name}.csv", tab.csv_text())
         figs: Dict[str, List[Path]] = {}
         if figures:
             slug = _slug(s.name)
@@ -1058,4 +1226,11 @@ def write_report(out_dir: Union[str, os.PathLike], *, title: str = "pathopt resu
             if tab.note:
                 md.append(tab.note + "\n")
             md.append(markdown_table(tab))
-    return atomic_write(out / "report.md", "\n".join(md))
+    if sets:
+        opening += "\n## All sets\n\n" + "\n".join(f"### {tab.title}\n\n{tab.note}\n\n{markdown_table(tab)}"
+                                                for tab in (st, tt))
+    report = atomic_write(out / "report.md", "\n".join(md))
+    if html:
+        from pathopt.view import study_html
+        atomic_write(out / "report.html", study_html(title, sets, opening))
+    return report

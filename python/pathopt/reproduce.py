@@ -15,8 +15,9 @@ on the real ``irb140``, with the embedded set-1 targets (:func:`pathopt.default_
 - Tables 11, 12 for set 1 and the figures (:mod:`pathopt.report`).
 
 Results go to ``OUT/results/<robot>-set1/<label>/`` (:func:`pathopt.optimize.write_results`),
-then :func:`pathopt.report.write_report` writes ``OUT/tables``, ``OUT/figures`` and
-``OUT/report.md``, which opens with what the reproduction found.
+then :func:`pathopt.report.write_report` writes ``OUT/tables``, ``OUT/figures``,
+``OUT/report.md`` (the summary, then what the reproduction found) and ``OUT/report.html`` (the
+same opening and the interactive views of both sets, offline).
 """
 from __future__ import annotations
 
@@ -274,4 +275,5 @@ def run_cli(args) -> int:
     """``pathopt reproduce [--out DIR]``."""
     report = reproduce(args.out, log=lambda m: print(f"  {m}", flush=True))
     print(f"report: {report}")
+    print(f"report: {report.with_suffix('.html')}")
     return 0

@@ -446,11 +446,13 @@ def markdown_to_html(md: str) -> str:
     blocks = re.split(r"\n\s*\n", md.strip())
     for block in blocks:
         lines = block.splitlines()
+        if not lines:
+            continue
         if all(l.lstrip().startswith("|") for l in lines) and len(lines) >= 2:
             cells = [[c.strip() for c in l.strip().strip("|").split(" | ")] for l in lines]
-            body = [r for r in cells[2:]]
-            out.append(html_table(cells[0], [[_inline(c) for c in r] for r in body]).replace("&lt;", "<")
-                       .replace("&gt;", ">").replace("&quot;", '"').replace("&amp;", "&"))
+            head = "".join(f"<th>{_inline(c)}</th>" for c in cells[0])
+            body = "".join("<tr>" + "".join(f"<td>{_inline(c)}</td>" for c in r) + "</tr>\n" for r in cells[2:])
+            out.append(f"<table><thead><tr>{head}</tr></thead><tbody>\n{body}</tbody></table>")
             continue
         m = re.match(r"(#{1,6}) (.*)", lines[0])
         if m and len(lines) == 1:

@@ -339,6 +339,7 @@ def test_a_robot_without_speeds_reports_empty_cycle_times(tmp_path):
 def test_empty_results_folder(tmp_path):
     report = write_report(tmp_path)
     assert "No results found" in report.read_text()
+    assert "No results found" in (tmp_path / "report.html").read_text()
 
 
 def test_convergence_table_is_table4(reference):
@@ -395,6 +396,10 @@ def test_reproduce_command(run_cli, tmp_path):
     anneal = json.loads((out / "results" / "irb140-paper-set1" / "anneal" / "summary.json").read_text())
     assert anneal["length_m"] == pytest.approx(10.55109201, abs=1e-7)  # = linear joint interpolation
     assert "What the reproduction found" in text
+    page = (out / "report.html").read_text()
+    assert str(out / "report.html") in proc.stdout
+    assert "What the reproduction found" in page and "<h3>Summary: per set and method" in page
+    assert page.count("Plotly.newPlot(") == 6  # two sets (irb140-paper, irb140) x 3 views
 
 
 def test_convergence_chart_is_not_scaled_by_penalised_probes():
@@ -406,3 +411,144 @@ def test_convergence_chart_is_not_scaled_by_penalised_probes():
     assert off == 2
     low, high, off = convergence_ylim([h[[0, 2, 3, 5]]], [], None)
     assert low < 8.8 < 10.55 < high < 10.7 and off == 0
+
+
+# --------------------------------------------------------------------------------------------
+# A study with seeds (`pathopt run`): the summary first, settings per method, report.html
+
+STUDY = """\
+robot: irb140
+targets: set.csv
+methods:
+  - {name: sa, method: anneal, nodes: 2, density: 8, iterations: 6, temperature: 0.05}
+  - {name: lbfgs, method: "nlopt:LD_LBFGS", nodes: 3, density: 6, maxeval: 30, coarse_density: 0, global_starts: 0}
+seeds: [1, 2, 3]
+output: out
+"""
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    """`pathopt run` of 2 methods x 3 seeds on set 1's first four targets (irb140, timed)."""
+    import subprocess
+    import sys
+    tmp = tmp_path_factory.mktemp("study")
+    q = np.degrees(np.asarray(pathopt.default_targets())[:4])
+    (tmp / "set.csv").write_text("q1,q2,q3,q4,q5,q6\n" + "\n".join(",".join(repr(float(v)) for v in r) for r in q) + "\n")
+    (tmp / "study.yaml").write_text(STUDY)
+    proc = subprocess.run([sys.executable, "-m", "pathopt", "run", "study.yaml", "--workers", "2"], cwd=tmp,
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    return tmp / "out"
+
+
+def _study_summaries(out: Path):
+    return {p.parent.name: json.loads(p.read_text()) for p in (out / "results").glob("*/*/summary.json")}
+
+
+def test_study_report_opens_with_the_summary_over_seeds(study):
+    text = (study / "report.md").read_text()
+    headings = [l for l in text.splitlines() if l.startswith("## ")]
+    assert headings[0] == "## Summary: per set and method, mean (min to max) over the seeds"
+    assert headings[1] == "## Settings per method"
+    header, rows = read_table(study / "tables" / "summary.csv")
+    col = {h: i for i, h in enumerate(header)}
+    assert [r[col["path"]] for r in rows] == ["MoveJ (linear)", "cubic", "lbfgs", "sa"]
+    S = _study_summaries(study)
+    for r in rows[2:]:
+        m = r[col["path"]]
+        runs = [S[f"{m}-seed{k}"] for k in (1, 2, 3)]
+        assert r[col["seeds"]] == "3"
+        # each task against the baselines of its own summary (sa and lbfgs ran at different densities)
+        movej_len = [s["baselines"]["linear"]["total_m"] for s in runs]
+        cubic = [s["baselines"]["cubic"]["total_m"] for s in runs]
+        for key, values in (("length_m", [s["length_m"] for s in runs]),
+                            ("length_vs_movej", [s["length_m"] / b for s, b in zip(runs, movej_len)]),
+                            ("vs_cubic_pct", [100 * (s["length_m"] - c) / c for s, c in zip(runs, cubic)]),
+                            ("cycle_time_s", [s["cycle_time_s"] for s in runs]),
+                            ("cycle_time_vs_movej", [s["cycle_time_s"] / s["movej_time_s"] for s in runs]),
+                            ("evaluations", [s["evaluations"] for s in runs]),
+                            ("seconds", [s["seconds"] for s in runs])):
+            assert num(r[col[f"{key}_mean"]]) == pytest.approx(np.mean(values), rel=1e-12), key
+            assert num(r[col[f"{key}_min"]]) == pytest.approx(min(values), rel=1e-12), key
+            assert num(r[col[f"{key}_max"]]) == pytest.approx(max(values), rel=1e-12), key
+    movej = rows[0]
+    assert num(movej[col["length_vs_movej_mean"]]) == 1.0
+    # Markdown: one row per method, not per seed; seeds differ for annealing: mean (min to max)
+    md_rows = [l for l in text.split("## Settings per method")[0].splitlines() if l.startswith("| ")]
+    assert [l.split(" | ")[1] for l in md_rows[1:]] == ["MoveJ (linear)", "cubic", "lbfgs", "sa"]
+    sa = [s["length_m"] for k, s in S.items() if k.startswith("sa-")]
+    assert len(set(sa)) > 1
+    assert f"{np.mean(sa):.4f} ({min(sa):.4f} to {max(sa):.4f})" in md_rows[4]
+
+
+def test_study_settings_are_each_methods_own(study):
+    text = (study / "report.md").read_text()
+    header, rows = read_table(study / "tables" / "settings.csv")
+    by = {r[1]: dict(zip(header, r)) for r in rows}
+    assert by["sa"]["nodes per segment"] == "2" and by["sa"]["density per station interval"] == "8"
+    assert by["lbfgs"]["nodes per segment"] == "3" and by["lbfgs"]["density per station interval"] == "6"
+    assert by["sa"]["seeds"] == by["lbfgs"]["seeds"] == "1, 2, 3"
+    assert "iterations 6" in by["sa"]["optimiser settings"] and "maxeval 30" in by["lbfgs"]["optimiser settings"]
+    assert "`lbfgs` at 6 samples per station interval, 3 nodes per segment; `sa` at 8 samples per station " \
+           "interval, 2 nodes per segment" in text
+    assert "`sa` (anneal, 2 nodes per segment, density 8, time budget movej, seeds 1, 2, 3)" in text
+    assert "20 nodes" not in text
+
+
+def test_study_report_md_keeps_histories_in_the_csvs(study):
+    text = (study / "report.md").read_text()
+    assert "History of" not in text and "shorter than the cubic spline, " not in text
+    for k in (1, 2, 3):
+        assert (study / "tables" / f"history_set_sa-seed{k}.csv").is_file()
+        assert f"tables/history_set_sa-seed{k}.csv" in text  # the tasks table says where
+    assert len(text.splitlines()) < 200
+
+
+def test_study_report_html(study):
+    from plotly.offline import get_plotlyjs
+    page = (study / "report.html").read_text(encoding="utf-8")
+    rest = page.replace(get_plotlyjs(), "")
+    assert len(rest) < len(page)  # plotly embedded
+    assert not re.search(r"<script[^>]*\bsrc\s*=", rest) and not re.search(r"https?://", rest)
+    assert "<h3>Summary: per set and method, mean (min to max) over the seeds</h3>" in rest
+    assert "<td>lbfgs</td>" in rest and "<th>cycle time / MoveJ&#x27;s</th>" in rest
+    assert rest.count("Plotly.newPlot(") == 3  # one set: 3D paths, joints, segments
+
+
+def test_legends_are_clear_of_the_data(results, monkeypatch):
+    import pathopt.report as report_module
+    out, _ = results
+    figs = []
+    monkeypatch.setattr(report_module, "_save", lambda fig, stem: figs.append(fig) or [])
+    s = load_results(out)[0]
+    for fn in (report_module.figure_paths_3d, report_module.figure_convergence, report_module.figure_segments,
+               report_module.figure_joints, report_module.figure_motion, report_module.figure_lengthtime):
+        fn(s, out / "unused")
+    assert len(figs) == 6
+    for fig in figs:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        canvas = FigureCanvasAgg(fig)
+        canvas.draw()
+        r = canvas.get_renderer()
+        legends = list(fig.legends) + [ax.get_legend() for ax in fig.axes if ax.get_legend() is not None]
+        assert legends, fig
+        for leg in legends:
+            lb = leg.get_window_extent(r)
+            for ax in fig.axes:
+                if ax.get_visible():
+                    assert not lb.overlaps(ax.get_window_extent(r)), (fig.texts, ax.get_title())
+
+
+def test_3d_figure_has_movej_and_one_path_per_method(study, monkeypatch):
+    import pathopt.report as report_module
+    figs = []
+    monkeypatch.setattr(report_module, "_save", lambda fig, stem: figs.append(fig) or [])
+    s = load_results(study)[0]
+    report_module.figure_paths_3d(s, study / "unused")
+    labels = [t.get_text() for t in figs[0].legends[0].get_texts()]
+    S = _study_summaries(study)
+    best_sa = min(v["length_m"] for k, v in S.items() if k.startswith("sa-"))
+    assert labels[0].startswith("MoveJ (linear) (")
+    assert f"sa ({best_sa:.3f} m, shortest of 3 seeds)" in labels
+    assert len([l for l in labels if "seeds" in l]) == 2
