@@ -263,7 +263,10 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
         raise InputError(str(e), field=", ".join(_flag(name) for name in e.option.split(","))) from None
     if show:
         print(file=sys.stderr)
-    write_results(run, args.out)
+    from pathopt.export import remove_exports
+    from pathopt.programs import gain_line, provenance
+    remove_exports(args.out)  # the programs exported from the result this one replaces
+    write_results(run, args.out, extra=provenance(args.targets))
     s = run.summary()
     if run.result.status.name == "Interrupted":
         _warn("interrupted: the best result so far was written")
@@ -273,10 +276,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     quintic = f"{s['quintic']:.6f}" if "quintic" in s else "n/a (two targets)"
     print(f"  baselines (density {s['density']} per segment): linear {s['linear']:.6f}  cubic {s['cubic']:.6f}  "
           f"quintic {quintic}  straight-line bound {s['straight_line_bound_m']:.6f} m")
-    if s['cubic'] > 0:
-        print(f"  {100.0 * (s['cubic'] - s['length_m']) / s['cubic']:.2f} % shorter than the cubic spline")
-    else:
-        print("  the cubic spline has length 0 (every target is the same): nothing to shorten")
+    print(f"  {gain_line(s, args.targets)}")
     if s["cycle_time_s"] is not None:
         budget = "" if s["time_budget"] == "none" else f", budget {s['time_budget_s']:.4f} s ({s['time_budget']})"
         assumed = " (accelerations assumed 5 x speed/s)" if s["acceleration_assumed"] else ""

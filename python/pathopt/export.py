@@ -1,20 +1,37 @@
-"""Robot programs out: a result folder of ``pathopt optimize`` as RAPID, CSV or JSON.
+"""Robot programs out: a result folder of ``pathopt optimize`` as a robot program, CSV or JSON.
 
 A result folder holds ``stations.csv`` (segment, station, kind, q1..qn [deg]), ``samples.csv``
 (segment, u, q1..qn [deg]) and ``summary.json``; :func:`read_result` checks all three.
 
-- RAPID (:func:`rapid_module`): a module with one ``CONST jointtarget pN`` per station (6
-  decimals of a degree, external axes 9E+09) and a PROC moving through them with
-  ``MoveAbsJ pN\\NoEOffs, speed, zone, tool;`` — ``fine`` at the original targets (the stations of
-  kind ``target``), the zone at the nodes. Lines stay under 80 characters. Read back with
-  :func:`pathopt.read_program` it gives the original targets to 5e-7 deg.
+Programs, each in the form its maker's tools write and each read back by
+:func:`pathopt.read_program` as the stations (targets and nodes, in order):
+
+- ``rapid``: an ABB module, one ``LOCAL CONST jointtarget NAME:=[[...],[9E+09,...]];`` per line,
+  comments on their own lines, ``MoveAbsJ NAME\\NoEOffs,speed,zone,tool;`` in ``PROC``;
+- ``krl``: a KUKA ``.src`` with its ``.dat`` (``DECL E6AXIS``, FOLDs with ``PDAT``/``FDAT``, ``PTP``);
+- ``fanuc``: a FANUC ``.ls`` (``J P[n] speed FINE|CNTnn``, ``/POS`` in joint representation);
+- ``urscript``: a ``.script`` (one joint position per station in radians, ``movej``).
+
+When summary.json names the program the path was optimised from (``source``, with its SHA-256)
+and that file is unchanged, the export keeps what the program says at its targets: their names,
+speed, zone or fine, and tool; the nodes between two targets take the speed and tool of the move
+to the second and fly by (RAPID ``--zone``, default z10: the executed path passes each node within
+that radius; FANUC ``CNT100``; KRL ``C_PTP``; URScript ``r=0.005``). Names: the program's, else
+``--prefix`` (default ``po``) and the target's number (``po3``); a node is named after the target it
+leaves (``po3_1``, ``jt10_2``). ``--pace time`` writes the time law's duration of each move
+(RAPID ``\\T:=``, URScript ``t=``, a comment in KRL) from trajectory.csv.
+
+A result no shorter than the program's own motion (the ``linear`` baseline: MoveAbsJ, PTP, J and
+movej interpolate the joints linearly) is not exported without ``force=True`` (``--force``).
+
 - CSV: the sampled joint path (segment, u, q1..qn [deg]; u is the path parameter, target s at u = s).
 - JSON: ``joints``, ``unit`` ("deg") and ``targets`` (so :func:`pathopt.read_program` reads it back
   as the original targets), the stations, the path shape, the spline description (natural
   cubic pieces on uniform knots: which stations each piece passes through and at which u) and the
   metrics of ``summary.json``.
 
-Every problem with the folder is a :class:`pathopt.InputError` naming the file (and line).
+Every problem with the folder is a :class:`pathopt.InputError` naming the file (and line);
+nothing is written on error.
 """
 from __future__ import annotations
 
@@ -32,11 +49,12 @@ import numpy as np
 
 from pathopt._io import InputError, atomic_write
 
-__all__ = ["FORMATS", "Result", "export", "read_result", "rapid_module", "samples_csv", "path_json",
-           "check_rapid_name"]
+__all__ = ["FORMATS", "Result", "export", "read_result", "rapid_module", "program_text", "samples_csv", "path_json",
+           "check_rapid_name", "check_gain", "remove_exports", "source_program"]
 
 #: Formats of :func:`export` and their default file names inside the result folder.
-FORMATS = {"rapid": "{module}.mod", "csv": "path_samples.csv", "json": "path.json"}
+FORMATS = {"rapid": "{name}.mod", "krl": "{name}.src", "fanuc": "{name}.ls", "urscript": "{name}.script",
+           "csv": "path_samples.csv", "json": "path.json"}
 
 #: Metrics copied from summary.json into the JSON export (those present).
 _METRICS = ("robot", "method", "status", "message", "nodes", "density", "length_m", "J", "R", "creg_R",
@@ -51,7 +69,6 @@ _RESERVED = {w.lower() for w in (
     "MODULE NOSTEPIN NOT NOVIEW OR PERS PROC RAISE READONLY RECORD RETRY RETURN STEP SYSMODULE TEST THEN "
     "TO TRAP TRUE TRYNEXT UNDO VAR VIEWONLY WHILE WITH XOR").split()}
 _IDENT = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,31}\Z")
-_STATION_NAME = re.compile(r"p\d+\Z", re.IGNORECASE)
 
 
 @dataclass(frozen=True)
@@ -183,58 +200,172 @@ def check_rapid_name(name: str, what: str) -> str:
     return name
 
 
-def _deg(v: float) -> str:
-    s = f"{v:.6f}"
-    return "0.000000" if s == "-0.000000" else s
+def _check_name(maker: str, name: str, what: str) -> str:
+    if maker == "rapid":
+        return check_rapid_name(name, what)
+    limit = {"krl": 24, "fanuc": 36, "urscript": 64}[maker]
+    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", name) or len(name) > limit:
+        raise InputError(f"'{name}' is not a {maker.upper() if maker != 'urscript' else 'URScript'} name "
+                         f"(a letter, then letters, digits or '_', at most {limit} characters)", field=what)
+    return name
+
+
+def source_program(result: Result):
+    """The program the result was optimised from, as summary.json's ``source`` names it, when that
+    file still has the recorded SHA-256: ``(Program, None)``; else ``(None, why not)``."""
+    from pathopt import programs
+    src = result.summary.get("source")
+    if not isinstance(src, dict) or not isinstance(src.get("path"), str):
+        return None, None
+    path = src["path"]
+    if programs.maker_of(path) is None:
+        return None, None
+    if not os.path.isfile(path):
+        return None, f"the source program {path} is gone: names, speeds and zones are pathopt's"
+    if src.get("sha256") != programs.sha256(path):
+        return None, f"the source program {path} changed since the optimisation: names, speeds and zones are pathopt's"
+    prog = programs.read(path, **(src.get("options") or {}))
+    if len(prog.moves) != result.kinds.count("target"):
+        return None, (f"the source program {path} has {len(prog.moves)} moves, the result "
+                      f"{result.kinds.count('target')} targets: names, speeds and zones are pathopt's")
+    return prog, None
+
+
+def _station_times(result: Result) -> Optional[List[Optional[float]]]:
+    """The time law's duration of the move ending at each station [s] (None at the first), from
+    trajectory.csv: each station is passed where the trajectory comes closest to it, in order."""
+    path = Path(result.path) / "trajectory.csv"
+    if not path.is_file():
+        return None
+    header, body = _read_table(path, ("t",))
+    n = len(result.names)
+    data = np.array([[_number(c, path, ln, "t") for c in r[:1 + n]] for ln, r in body], dtype=float)
+    t, q = data[:, 0], data[:, 1:]
+    times: List[float] = []
+    k = 0
+    for i, st in enumerate(result.stations):
+        if i == 0:
+            times.append(float(t[0]))
+            continue
+        if i == len(result.stations) - 1:
+            times.append(float(t[-1]))
+            continue
+        d = np.linalg.norm(q[k:] - st, axis=1)
+        # The nearest sample at or after the previous station's (a path may pass near itself later).
+        j = k + int(np.argmin(d[:max(1, len(d))]))
+        times.append(float(t[j]))
+        k = j
+    return [None] + [max(0.0, b - a) for a, b in zip(times[:-1], times[1:])]
+
+
+def _stations(result: Result, program, prefix: str, maker: str, pace: bool):
+    from pathopt.programs import Move, Station
+    seconds = _station_times(result) if pace else None
+    if pace and seconds is None:
+        raise InputError("--pace time needs trajectory.csv (a timed result: a robot with axis speeds)",
+                         path=result.path, field="--pace")
+    targets = [i for i, k in enumerate(result.kinds) if k == "target"]
+    used = set()
+    first_q: Dict[str, np.ndarray] = {}
+    out = []
+    t = -1
+    base = prefix
+    node = 0
+    for i, (kind, q) in enumerate(zip(result.kinds, result.stations)):
+        if kind == "target":
+            t += 1
+            node = 0
+            src = program.moves[t] if program is not None else None
+            raw = src.name if src is not None else None
+            if raw is not None:
+                raw = re.sub(r"\W", "", raw)
+                if maker == "krl" and raw[:1].upper() == "X" and len(raw) > 1:
+                    raw = raw[1:]  # KUKA's point P1 is XP1 (E6AXIS), FP1, PPDAT1
+            name = raw if raw and re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", raw) else f"{prefix}{t + 1}"
+            if maker == "rapid" and name.lower() in _RESERVED:
+                name = f"{prefix}{t + 1}"
+            base = name
+            move = src
+            if src is not None and program.maker != maker:
+                # Another maker's speed, zone and tool mean nothing here: keep only stop or fly-by.
+                move = Move(src.name, src.q_deg, src.line, src.move_line, None, None, src.fine, None)
+        else:
+            node += 1
+            name = f"{base}_{node}"
+            nxt = program.moves[t + 1] if program is not None and program.maker == maker else None
+            move = None if nxt is None else Move(None, tuple(q), 0, 0, nxt.speed, None, False, nxt.tool)
+        if kind == "target" and name.lower() in first_q and np.allclose(first_q[name.lower()], q, rtol=0, atol=1e-9):
+            # The program moves to the same point again: the same name (declared once).
+            out.append(Station(name, tuple(float(v) for v in q), kind, result.station_segments[i], move,
+                               seconds[i] if seconds is not None else None))
+            continue
+        unique, k = name, 1
+        while unique.lower() in used:
+            k += 1
+            unique = f"{name}v{k}"
+        used.add(unique.lower())
+        if kind == "target":
+            first_q[unique.lower()] = q
+        out.append(Station(unique, tuple(float(v) for v in q), kind, result.station_segments[i], move,
+                           seconds[i] if seconds is not None else None))
+    return out
+
+
+def _comments(result: Result, program, note: Optional[str], zone_text: str) -> List[str]:
+    s = result.summary
+    n_targets = result.kinds.count("target")
+    n_nodes = len(result.kinds) - n_targets
+    out = [f"Written by pathopt export from {Path(result.path).name or result.path}"]
+    src = s.get("source")
+    if isinstance(src, dict) and src.get("path"):
+        out.append(f"source {Path(src['path']).name} sha256 {str(src.get('sha256', '?'))[:16]}")
+    out.append(f"robot {s.get('robot', '?')}, method {s.get('method', '?')}, shape {s.get('shape', '?')}")
+    out.append(f"{len(result.kinds)} stations: {n_targets} targets, {n_nodes} nodes")
+    out.append(f"nodes fly by: {zone_text}")
+    if isinstance(s.get("length_m"), (int, float)) and isinstance(s.get("linear"), (int, float)):
+        gain = (100.0 * (s["linear"] - s["length_m"]) / s["linear"]) if s["linear"] > 0 else 0.0
+        out.append(f"TCP path {s['length_m']:.6f} m; the program's own")
+        out.append(f"motion (joint-linear) {s['linear']:.6f} m: {gain:.2f} % shorter")
+    if isinstance(s.get("cycle_time_s"), (int, float)) and isinstance(s.get("movej_time_s"), (int, float)):
+        out.append(f"cycle time {s['cycle_time_s']:.3f} s (MoveJ {s['movej_time_s']:.3f} s): time-optimal")
+        out.append("at the axis limits" + (", accelerations assumed 5 x speed/s" if s.get("acceleration_assumed")
+                                           else "") + ";")
+        out.append("the controller's own motion planner will differ")
+    if note:
+        out.append(note)
+    return out
 
 
 def rapid_module(result: Result, *, speed: str = "v1000", zone: str = "z10", tool: str = "tool0",
-                 module: str = "PathoptPath", proc: str = "main") -> str:
-    """The RAPID module text of ``result`` (see the module docstring)."""
+                 module: Optional[str] = None, proc: Optional[str] = None, prefix: Optional[str] = None,
+                 program=None, note: Optional[str] = None, pace: bool = False) -> str:
+    """The RAPID module text of ``result`` in RobotWare's form (see the module docstring).
+    ``program``: the source :class:`pathopt.programs.Program` (names, speeds, zones, tool)."""
+    from pathopt.programs import rapid as prapid
+    base = (program.name if program is not None and program.name else None) or "PathoptPath"
+    module = module or (f"{base}Opt" if program is not None else base)
+    if proc is None:
+        proc = (program.routine if program is not None and program.routine
+                and program.routine.lower() != "main" else None) or (base if module != base else f"r{base}")
     check_rapid_name(module, "--module")
     check_rapid_name(proc, "--proc")
     for value, what in ((speed, "--speed"), (zone, "--zone"), (tool, "--tool")):
         check_rapid_name(value, what)
-    for value, what in ((module, "--module"), (proc, "--proc")):
-        if _STATION_NAME.match(value):
-            raise InputError(f"'{value}' clashes with the station names p1, p2, ...", field=what)
+    if module.lower() == proc.lower():
+        raise InputError(f"'{proc}' is the module's name too", field="--proc")
     if len(result.names) != 6:
         raise InputError(f"a RAPID jointtarget holds six robot axes, the result has {len(result.names)} joints",
                          path=result.path)
-    s = result.summary
-    n_targets = result.kinds.count("target")
-    n_nodes = len(result.kinds) - n_targets
-    lines = [f"MODULE {module}"]
-    comments = [
-        f"Written by pathopt export from {Path(result.path).name or result.path}",
-        f"robot {s.get('robot', '?')}, method {s.get('method', '?')}, shape {s.get('shape', '?')}",
-        f"{len(result.kinds)} stations: {n_targets} targets (fine), {n_nodes} nodes ({zone})",
-    ]
-    if isinstance(s.get("length_m"), (int, float)):
-        extra = (f", cubic spline {s['cubic']:.6f} m" if isinstance(s.get("cubic"), (int, float)) else "")
-        comments.append(f"TCP path length {s['length_m']:.6f} m{extra}")
-    if isinstance(s.get("cycle_time_s"), (int, float)) and isinstance(s.get("movej_time_s"), (int, float)):
-        comments.append(f"cycle time {s['cycle_time_s']:.3f} s (MoveJ {s['movej_time_s']:.3f} s): time-optimal")
-        comments.append("at the axis limits" + (", accelerations assumed 5 x speed/s" if s.get("acceleration_assumed")
-                                                else "") + ";")
-        comments.append("the controller's own motion planner will differ")
-    comments.append("Joint angles in degrees; external axes unused (9E+09)")
-    lines += ["  ! " + c for c in comments]
-    lines.append("")
-    ext = ",".join(["9E+09"] * 6)
-    for i, row in enumerate(result.stations):
-        kind = result.kinds[i]
-        lines.append(f"  CONST jointtarget p{i + 1} := [  ! station {i}, {kind}, segment {result.station_segments[i]}")
-        lines.append("    [" + ",".join(_deg(v) for v in row) + "],")
-        lines.append(f"    [{ext}]];")
-    lines.append("")
-    lines.append(f"  PROC {proc}()")
-    for i, kind in enumerate(result.kinds):
-        z = "fine" if kind == "target" else zone
-        lines.append(f"    MoveAbsJ p{i + 1}\\NoEOffs, {speed}, {z}, {tool};")
-    lines.append("  ENDPROC")
-    lines.append("ENDMODULE")
-    return "\n".join(lines) + "\n"
+    stations = _stations(result, program, check_rapid_name(prefix or "po", "--prefix"), "rapid", pace)
+    for st in stations:
+        if st.name.lower() in (module.lower(), proc.lower()):
+            raise InputError(f"'{st.name}' is a station's name", field="--module" if st.name.lower() == module.lower()
+                             else "--proc")
+        check_rapid_name(st.name, "--prefix")
+    zmm = re.fullmatch(r"z(\d+)", zone)
+    zone_text = f"{zone}, within {zmm.group(1)} mm of each node" if zmm else zone
+    return prapid.write(stations, module=module, proc=proc, speed=speed, zone=zone, tool=tool,
+                        comments=_comments(result, program, note, zone_text))
 
 
 def samples_csv(result: Result) -> str:
@@ -288,33 +419,164 @@ def path_json(result: Result) -> str:
     return json.dumps(doc, indent=2) + "\n"
 
 
+def _program_name(program, name: Optional[str], maker: str) -> str:
+    if name is not None:
+        return _check_name(maker, name, "--name")
+    base = (program.name if program is not None and program.name else None) or "pathopt_path"
+    base = re.sub(r"\W", "_", base)
+    if not re.match(r"[A-Za-z]", base):
+        base = "p" + base
+    out = f"{base}_opt" if program is not None else base
+    if maker == "fanuc":
+        out = out.upper()
+    return out[:{"krl": 24, "fanuc": 36, "urscript": 64}[maker]]
+
+
+def program_text(result: Result, maker: str, *, program=None, note: Optional[str] = None, name: Optional[str] = None,
+                 prefix: Optional[str] = None, pace: bool = False, **options: Any) -> Dict[str, str]:
+    """The files of ``result`` as a ``maker`` program: {ending: text} (KRL: ``.src`` and ``.dat``)."""
+    from pathopt.programs import writer
+    if len(result.names) != 6:
+        raise InputError(f"a {maker} program moves six robot axes, the result has {len(result.names)} joints",
+                         path=result.path)
+    if maker == "rapid":
+        return {".mod": rapid_module(result, program=program, note=note, prefix=prefix, pace=pace, **options)}
+    if options:
+        raise InputError(f"{', '.join('--' + k for k in sorted(options))}: RAPID options, not for --format {maker}")
+    pname = _program_name(program, name, maker)
+    stations = _stations(result, program, _check_name(maker, prefix or "po", "--prefix"), maker, pace)
+    zone_text = {"krl": "C_PTP", "fanuc": "CNT100", "urscript": "r=0.005 (within 5 mm of each node)"}[maker]
+    comments = _comments(result, program, note, zone_text)
+    j23 = 0.0
+    src = result.summary.get("source")
+    if isinstance(src, dict) and isinstance(src.get("options"), dict):
+        j23 = float(src["options"].get("j23", 0.0))
+    if maker == "krl":
+        src_text, dat_text = writer("krl").write(stations, name=pname, comments=comments)
+        return {".dat": dat_text, ".src": src_text}
+    if maker == "fanuc":
+        return {".ls": writer("fanuc").write(stations, name=pname, j23=j23 if program is not None else 0.0,
+                                             comments=comments)}
+    return {".script": writer("urscript").write(stations, name=pname, comments=comments)}
+
+
+def check_gain(result: Result, force: bool = False) -> None:
+    """Refuse (:class:`pathopt.InputError`) a result no shorter than the program's own motion
+    (the ``linear`` baseline of summary.json) unless ``force``."""
+    s = result.summary
+    length, own = s.get("length_m"), s.get("linear")
+    if force or not isinstance(length, (int, float)) or not isinstance(own, (int, float)):
+        return
+    if length >= own:
+        raise InputError(f"the optimised path ({length:.6f} m) is no shorter than the program's own motion "
+                         f"(joint-linear, as MoveAbsJ/PTP/J/movej move: {own:.6f} m): not exported "
+                         f"(--force to export it anyway)", path=result.path)
+
+
 def export(result_dir: Union[str, os.PathLike], format: str = "rapid", out: Optional[Union[str, os.PathLike]] = None,
-           **options: Any) -> Path:
-    """Export the result folder ``result_dir`` as ``format`` ("rapid", "csv" or "json") to ``out``
-    (default: inside the folder, :data:`FORMATS`), written atomically. ``options`` (RAPID only):
-    ``speed``, ``zone``, ``tool``, ``module``, ``proc`` of :func:`rapid_module`. Returns the file."""
+           *, force: bool = False, prefix: Optional[str] = None, name: Optional[str] = None, pace: bool = False,
+           warn=None, **options: Any) -> Path:
+    """Export the result folder ``result_dir`` as ``format`` (:data:`FORMATS`) to ``out`` (default:
+    inside the folder), written atomically (KRL: the ``.dat`` beside the ``.src``). ``options``
+    (RAPID only): ``speed``, ``zone``, ``tool``, ``module``, ``proc`` of :func:`rapid_module`;
+    ``prefix``: the station names' prefix; ``name``: the program's name (KRL, FANUC, URScript);
+    ``pace``: write the time law's durations; ``force``: export a result no shorter than the
+    program's own motion; ``warn``: called with a message when the source program cannot be used.
+    Returns the file (KRL: the ``.src``)."""
     if format not in FORMATS:
         raise InputError(f"unknown format '{format}', expected one of {', '.join(FORMATS)}", field="--format")
     if format != "rapid" and options:
-        raise InputError(f"{', '.join(sorted(options))}: RAPID options, not for --format {format}")
+        raise InputError(f"{', '.join('--' + k for k in sorted(options))}: RAPID options, not for --format {format}")
+    if format in ("csv", "json") and (prefix is not None or name is not None or pace):
+        raise InputError(f"--prefix, --name, --pace: program options, not for --format {format}")
     if format == "rapid":
         # Check the names before touching the folder, so a typo fails first.
         for key in ("module", "proc", "speed", "zone", "tool"):
             if key in options:
                 check_rapid_name(options[key], "--" + key)
+        if name is not None:
+            raise InputError("--name: the RAPID module is --module", field="--name")
     result = read_result(result_dir)
-    if format == "rapid":
-        text = rapid_module(result, **options)
-    elif format == "csv":
-        text = samples_csv(result)
+    check_gain(result, force)
+    files: Dict[str, str]
+    if format in ("csv", "json"):
+        text = samples_csv(result) if format == "csv" else path_json(result)
+        target = Path(out) if out is not None else Path(result_dir) / FORMATS[format]
+        files = {"": text}
     else:
-        text = path_json(result)
-    target = Path(out) if out is not None else Path(result_dir) / FORMATS[format].format(
-        module=options.get("module", "PathoptPath"))
+        program, note = source_program(result)
+        if format == "krl" and out is not None and name is None:
+            name = _check_name("krl", Path(out).stem, "--out")  # KRL: DEF NAME is the file's name
+        if note and warn is not None:
+            warn(note)
+        files = program_text(result, format, program=program, note=note, name=name, prefix=prefix, pace=pace,
+                             **options)
+        main = ".src" if format == "krl" else next(iter(files))
+        if out is not None:
+            target = Path(out)
+            if format == "krl" and target.suffix.lower() != ".src":
+                raise InputError("a KRL program is a .src (with its .dat beside it)", path=str(out), field="--out")
+        else:
+            stem = (options.get("module") if format == "rapid" else None) or _default_stem(files, format)
+            target = Path(result_dir) / (stem + main)
+    paths = {e: (target.with_suffix(e) if format == "krl" else target) for e in files}
     try:
-        return atomic_write(target, text)
+        written = [atomic_write(paths[e], text) for e, text in files.items()]  # KRL: the .dat first
     except OSError as e:
         raise InputError(f"cannot write: {e.strerror or e}", path=str(target)) from None
+    _record_export(Path(result_dir), [Path(p) for p in written])
+    return target
+
+
+def _default_stem(files: Dict[str, str], format: str) -> str:
+    text = next(iter(files.values())) if format != "krl" else files[".src"]
+    pattern = {"rapid": r"MODULE (\w+)", "krl": r"DEF (\w+)\(", "fanuc": r"/PROG\s+(\w+)",
+               "urscript": r"def (\w+)\("}[format]
+    m = re.search(pattern, text)
+    return m.group(1) if m else "pathopt_path"
+
+
+#: The file in a result folder listing the exports written into it (removed with them when a new
+#: result replaces the folder's).
+EXPORTS_FILE = "exports.txt"
+
+
+def _record_export(folder: Path, written: List[Path]) -> None:
+    inside = []
+    for p in written:
+        try:
+            if p.resolve().parent == folder.resolve():
+                inside.append(p.name)
+        except OSError:
+            pass
+    if not inside:
+        return
+    listing = folder / EXPORTS_FILE
+    old = listing.read_text(encoding="utf-8").split("\n") if listing.is_file() else []
+    names = [n for n in old if n] + [n for n in inside if n not in old]
+    atomic_write(listing, "\n".join(names) + "\n")
+
+
+def remove_exports(folder: Union[str, os.PathLike]) -> List[str]:
+    """Remove the exports listed in ``folder``/exports.txt (files of the folder only) and the list:
+    a new result in the folder must not sit beside the programs of the one it replaces. Returns
+    the names removed."""
+    listing = Path(folder) / EXPORTS_FILE
+    if not listing.is_file():
+        return []
+    removed = []
+    for n in listing.read_text(encoding="utf-8").split("\n"):
+        n = n.strip()
+        if not n or "/" in n or "\\" in n or n in ("summary.json", "stations.csv", "samples.csv", "history.csv",
+                                                   "trajectory.csv"):
+            continue
+        try:
+            (Path(folder) / n).unlink()
+            removed.append(n)
+        except FileNotFoundError:
+            pass
+    listing.unlink()
+    return removed
 
 
 # --------------------------------------------------------------------------------------------
@@ -322,26 +584,43 @@ def export(result_dir: Union[str, os.PathLike], format: str = "rapid", out: Opti
 
 def add_command(sub) -> None:
     """Register ``pathopt export`` on the argparse subparsers ``sub``."""
-    e = sub.add_parser("export", help="a result folder as a RAPID module, CSV samples or JSON",
-                       description="Write the optimised path of a result folder (pathopt optimize --out) as "
-                                   "an ABB RAPID module (one jointtarget per station, MoveAbsJ through them, "
-                                   "fine at the targets, the zone at the nodes), the sampled joint path as "
-                                   "CSV, or a JSON description (stations, spline, metrics). Degrees.")
+    e = sub.add_parser("export", help="a result folder as a robot program (RAPID, KRL, FANUC TP, URScript), "
+                                      "CSV samples or JSON",
+                       description="Write the optimised path of a result folder (pathopt optimize --out) as a "
+                                   "robot program in its controller's own form (one joint point per station, "
+                                   "joint moves through them: the program's own names, speed, zone and tool at "
+                                   "its targets when summary.json names the unchanged source program, the "
+                                   "nodes flying by), the sampled joint path as CSV, or a JSON description "
+                                   "(stations, spline, metrics). Degrees (URScript: radians). A result no "
+                                   "shorter than the program's own motion is refused without --force.")
     e.add_argument("result", metavar="RESULT_DIR", help="folder with stations.csv, samples.csv, summary.json")
-    e.add_argument("--format", default="rapid", choices=list(FORMATS), help="rapid (default), csv or json")
+    e.add_argument("--format", default="rapid", choices=list(FORMATS),
+                   help="rapid (default), krl, fanuc, urscript, csv or json")
     e.add_argument("--out", default=None,
-                   help="output file (default: RESULT_DIR/PathoptPath.mod, path_samples.csv or path.json)")
-    e.add_argument("--speed", default=None, help="RAPID speeddata (default v1000)")
-    e.add_argument("--zone", default=None, help="RAPID zonedata at the nodes (default z10; targets are fine)")
-    e.add_argument("--tool", default=None, help="RAPID tooldata (default tool0)")
-    e.add_argument("--module", default=None, help="RAPID module name (default PathoptPath)")
-    e.add_argument("--proc", default=None, help="RAPID PROC name (default main)")
+                   help="output file (default: in RESULT_DIR, named after the program; path_samples.csv, path.json)")
+    e.add_argument("--force", action="store_true",
+                   help="export even a result no shorter than the program's own (joint-linear) motion")
+    e.add_argument("--prefix", default=None,
+                   help="station names: PREFIX + target number, nodes PREFIX<n>_<k> (default: the program's "
+                        "names, else po)")
+    e.add_argument("--name", default=None, help="KRL/FANUC/URScript program name (default: the source's + _opt)")
+    e.add_argument("--pace", default="speed", choices=("speed", "time"),
+                   help="speed: the program's speeds (default); time: each move's duration from the time law "
+                        "(RAPID \\T, URScript t=, a KRL comment)")
+    e.add_argument("--speed", default=None, help="RAPID speeddata where the program gives none (default v1000)")
+    e.add_argument("--zone", default=None, help="RAPID zonedata at the nodes (default z10)")
+    e.add_argument("--tool", default=None, help="RAPID tooldata where the program gives none (default tool0)")
+    e.add_argument("--module", default=None, help="RAPID module name (default: the program's + Opt, or PathoptPath)")
+    e.add_argument("--proc", default=None, help="RAPID PROC name (default: the program's)")
     e.set_defaults(func=_cmd_export)
 
 
 def _cmd_export(args) -> int:
+    import sys
     options = {k: getattr(args, k) for k in ("speed", "zone", "tool", "module", "proc")
                if getattr(args, k) is not None}
-    target = export(args.result, args.format, args.out, **options)
+    target = export(args.result, args.format, args.out, force=args.force, prefix=args.prefix, name=args.name,
+                    pace=args.pace == "time",
+                    warn=lambda m: print(f"pathopt: warning: {m}", file=sys.stderr), **options)
     print(f"wrote {target} ({args.format})")
     return 0

@@ -22,7 +22,8 @@ import numpy as np
 from pathopt._io import InputError
 from pathopt.targets import Targets
 
-__all__ = ["Move", "Program", "Station", "MAKERS", "SUFFIXES", "maker_of", "read", "sha256", "targets_of"]
+__all__ = ["Move", "Program", "Station", "MAKERS", "MOTION", "SUFFIXES", "gain_line", "maker_of", "provenance", "read",
+           "sha256", "targets_of"]
 
 
 @dataclass(frozen=True)
@@ -124,6 +125,38 @@ def sha256(path: Union[str, os.PathLike]) -> str:
         for block in iter(lambda: f.read(1 << 16), b""):
             h.update(block)
     return h.hexdigest()
+
+
+def provenance(path: Union[str, os.PathLike], **options) -> Dict[str, object]:
+    """summary.json's record of where the targets came from: ``{"source": {"path": absolute path,
+    "sha256": hex, "format": maker or "csv"/"json", "options": reader options}}``."""
+    name = os.fspath(path)
+    ending = os.path.splitext(name)[1].lower()
+    fmt_ = maker_of(name) or ("json" if ending == ".json" else "csv")
+    out: Dict[str, object] = {"path": os.path.abspath(name), "sha256": sha256(name), "format": fmt_}
+    if options:
+        out["options"] = dict(options)
+    return {"source": out}
+
+
+#: The joint move of each maker's language (the program's own motion: joint-linear).
+MOTION = {"rapid": "MoveAbsJ", "krl": "PTP", "fanuc": "J", "urscript": "movej"}
+
+
+def gain_line(summary: Dict[str, object], path: Optional[str] = None) -> str:
+    """One line: how much shorter the result is than the program's own motion (joint-linear
+    interpolation, the ``linear`` baseline), and than the cubic spline; or that it is not."""
+    move = MOTION.get(maker_of(path) or "", "MoveJ") if path else "MoveJ"
+    own, length, cubic = summary.get("linear"), summary.get("length_m"), summary.get("cubic")
+    if not isinstance(own, (int, float)) or not isinstance(length, (int, float)) or own <= 0:
+        return "the program's own motion has length 0 (every target is the same): nothing to shorten"
+    cub = (f", {100.0 * (cubic - length) / cubic:.2f} % shorter than the cubic spline"
+           if isinstance(cubic, (int, float)) and cubic > 0 else "")
+    if length >= own:
+        return (f"NO SHORTER than the program's own motion ({move}, joint-linear: {own:.6f} m){cub}; "
+                f"pathopt export refuses it without --force")
+    return f"{100.0 * (own - length) / own:.2f} % shorter than the program's own motion ({move}, joint-linear: " \
+           f"{own:.6f} m){cub}"
 
 
 def targets_of(moves: Sequence[Move], path: str, *, what: str = "targets") -> Targets:

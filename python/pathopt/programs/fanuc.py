@@ -34,6 +34,7 @@ from __future__ import annotations
 import math
 import os
 import re
+import textwrap
 from typing import Dict, List, Optional, Sequence, Tuple
 
 from pathopt._io import InputError, read_text
@@ -216,21 +217,31 @@ def write(stations: Sequence[Station], *, name: str, speed: str = "100%", cnt: s
     with each point in joint representation (the point's name as its comment). With ``j23`` the J3
     written is the pendant's (J3 - j23 x J2). The speed stays the program's (a TP joint move has no
     duration)."""
-    out = [f"/PROG  {name}", "/ATTR", 'OWNER\t\t= MNEDITOR;', f'COMMENT\t\t= "pathopt";', f"LINE_COUNT\t= {len(stations)};",
-           "PROTECT\t\t= READ_WRITE;", "DEFAULT_GROUP\t= 1,*,*,*,*;", "/MN"]
+    remarks = [part for c in comments for part in textwrap.wrap(c.replace(";", ","), 30)]
+    out = [f"/PROG  {name}", "/ATTR", 'OWNER\t\t= MNEDITOR;', 'COMMENT\t\t= "pathopt";',
+           f"LINE_COUNT\t= {len(remarks) + len(stations)};", "PROTECT\t\t= READ_WRITE;",
+           "DEFAULT_GROUP\t= 1,*,*,*,*;", "/MN"]
     k = 0
-    for c in comments:
+    for c in remarks:  # a TP comment line holds 32 characters
         k += 1
-        out.append(f"{k:>4}:  !{c[:29]} ;")
+        out.append(f"{k:>4}:  !{c} ;")
+    index: dict = {}  # point name -> P[n]: a point the program moves to again keeps its number
+    for st in stations:
+        index.setdefault(st.name.lower(), len(index) + 1)
     for i, st in enumerate(stations):
         k += 1
         src = st.source
         sp = src.speed if (src is not None and src.speed) else speed
-        term = (src.zone or "FINE") if (st.kind == "target" and src is not None) else (
+        term = (src.zone or ("FINE" if src.fine else cnt)) if (st.kind == "target" and src is not None) else (
             "FINE" if st.kind == "target" else cnt)
-        out.append(f"{k:>4}:J P[{i + 1}] {sp} {term}    ;")
+        out.append(f"{k:>4}:J P[{index[st.name.lower()]}] {sp} {term}    ;")
     out.append("/POS")
-    for i, st in enumerate(stations):
+    written = set()
+    for st in stations:
+        if st.name.lower() in written:
+            continue
+        written.add(st.name.lower())
+        i = index[st.name.lower()] - 1
         q = list(st.q_deg)
         q[2] -= j23 * q[1]
         ut = 1

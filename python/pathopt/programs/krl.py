@@ -274,6 +274,7 @@ def write(stations: Sequence[Station], *, name: str, speed: int = 100, comments:
     src = ["&ACCESS RVP", "&REL 1", f"DEF {name}( )"]
     src += [f"; {c}" for c in comments]
     dat = ["&ACCESS RVP", "&REL 1", f"DEFDAT {name}"]
+    declared = set()
     for i, st in enumerate(stations):
         vel = _vel(st, speed)
         fine = st.source.fine if (st.kind == "target" and st.source is not None) else st.kind == "target"
@@ -293,8 +294,10 @@ def write(stations: Sequence[Station], *, name: str, speed: int = 100, comments:
             src.append(f"; time law: {st.seconds:.3f} s to here")
         src.append(f"PTP X{st.name}{approx}")
         src.append(";ENDFOLD")
-        dat.append(f"DECL E6AXIS X{st.name}={_point(st.q_deg, True)}")
-        dat.append(f"DECL FDAT F{st.name}={{TOOL_NO {tool},BASE_NO 0,IPO_FRAME #BASE,POINT2[] \" \"}}")
+        if st.name.lower() not in declared:  # a point the program moves to again is declared once
+            declared.add(st.name.lower())
+            dat.append(f"DECL E6AXIS X{st.name}={_point(st.q_deg, True)}")
+            dat.append(f"DECL FDAT F{st.name}={{TOOL_NO {tool},BASE_NO 0,IPO_FRAME #BASE,POINT2[] \" \"}}")
         dat.append(f"DECL PDAT {pdat}={{VEL {vel},ACC 100,APO_DIST 100}}")
     src.append("END")
     dat.append("ENDDAT")

@@ -59,7 +59,11 @@ def write(stations: Sequence[Station], *, module: str, proc: str, speed: str = "
     of the move that ends there)."""
     lines = [f"MODULE {module}"]
     lines += [f"  ! {c}" for c in comments]
+    declared = set()
     for st in stations:
+        if st.name.lower() in declared:
+            continue  # a point the program moves to again
+        declared.add(st.name.lower())
         lines.append(f"  LOCAL CONST jointtarget {st.name}:=[[{','.join(fmt(v) for v in st.q_deg)}],[{_EXT}]];")
     lines.append("")
     lines.append(f"  PROC {proc}()")
@@ -67,7 +71,7 @@ def write(stations: Sequence[Station], *, module: str, proc: str, speed: str = "
         src = st.source
         sp = (_speed_name(src.speed) if src is not None else None) or speed
         if st.kind == "target" and src is not None:
-            zn = src.zone or "fine"
+            zn = src.zone or ("fine" if src.fine else zone)
         elif st.kind == "target":
             zn = "fine"
         else:

@@ -195,7 +195,11 @@ def write(stations: Sequence[Station], *, name: str, blend: float = 0.005, comme
     with ``r=blend`` [m]. A station with ``seconds`` moves in ``t=`` (the time law's duration)."""
     out = [f"def {name}():"]
     out += [f"  # {c}" for c in comments]
+    assigned = set()
     for st in stations:
+        if st.name in assigned:
+            continue  # a position the program moves to again
+        assigned.add(st.name)
         out.append(f"  {st.name} = [{', '.join(fmt(math.radians(v), 8) for v in st.q_deg)}]")
     for i, st in enumerate(stations):
         src = st.source
@@ -207,7 +211,8 @@ def write(stations: Sequence[Station], *, name: str, blend: float = 0.005, comme
         if st.seconds is not None and i > 0:
             args.append(f"t={st.seconds:.3f}")
         if st.kind == "target":
-            r = src.zone if (src is not None and src.zone) else "r=0"
+            r = src.zone if (src is not None and src.zone) else (
+                f"r={blend:g}" if src is not None and not src.fine else "r=0")
         else:
             r = f"r={blend:g}"
         args.append(r)
