@@ -287,6 +287,15 @@ def read_target_sets(path: Union[str, os.PathLike], robot: Optional[Robot] = Non
     :func:`pathopt.read_targets` does.
     """
     name = os.fspath(path)
+    from pathopt.program import read_program
+    from pathopt.programs import maker_of
+    if maker_of(name) is not None or name.lower().endswith(".json"):
+        # A robot program (RAPID, KRL, FANUC TP, URScript) or JSON targets: one set, named by the file.
+        sid = Path(name).stem
+        if not _LABEL.match(sid):
+            raise InputError(f"the file name gives the set id {sid!r}, not a valid label (letters, digits, '.', "
+                             f"'_', '-')", path=name)
+        return [TargetSet(sid, read_program(name, robot))]
     text = read_text(name, "targets")
     sets = _split_sets(text, name, robot)
     if sets is not None:

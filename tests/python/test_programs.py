@@ -250,3 +250,36 @@ def test_a_robot_without_six_joints_is_refused(tmp_path):
     with pytest.raises(pathopt.Error, match=r"pick.script: a URScript joint position holds 6 robot axes, robot "
                                             r"'planar' has 2 joints"):
         pathopt.read_program(f, planar)
+
+
+def test_pathopt_run_takes_program_files_as_target_sets(tmp_path, run_cli):
+    from pathopt.experiment import load_experiment, read_target_sets
+    write(tmp_path, "WELD.src", KRL_SRC)
+    write(tmp_path, "WELD.dat", KRL_DAT)
+    write(tmp_path, "demo.ls", LS)
+    write(tmp_path, "pick.script", SCRIPT)
+    write(tmp_path, "cell.mod", "MODULE Cell\n  PROC main()\n"
+                                "    MoveAbsJ [[0,0,0,0,30,0],[9E9,9E9,9E9,9E9,9E9,9E9]], v100, fine, tool0;\n"
+                                "    MoveAbsJ [[20,10,-10,5,40,10],[9E9,9E9,9E9,9E9,9E9,9E9]], v100, z10, tool0;\n"
+                                "    MoveAbsJ [[30,0,-20,0,50,0],[9E9,9E9,9E9,9E9,9E9,9E9]], v100, fine, tool0;\n"
+                                "  ENDPROC\nENDMODULE\n")
+    [s] = read_target_sets(tmp_path / "demo.ls")
+    assert s.id == "demo"
+    np.testing.assert_allclose(s.targets.degrees, LS_DEG, atol=1e-12)
+    exp = write(tmp_path, "exp.yaml", "robot: irb140\ntargets: [cell.mod, WELD.src, demo.ls, pick.script]\n"
+                                      "methods:\n  - {name: sa, method: anneal, nodes: 2, density: 4, iterations: 3}\n"
+                                      "seeds: [1]\noutput: out\n")
+    e = load_experiment(exp)
+    assert [s.id for s in e.sets] == ["cell", "WELD", "demo", "pick"]
+    np.testing.assert_allclose(e.sets[3].targets.q, SCRIPT_RAD, atol=1e-12)
+    r = run_cli("run", exp, "--workers", "1", "--no-report")
+    assert r.returncode == 0, r.stderr
+    for sid in ("cell", "WELD", "demo", "pick"):
+        assert (tmp_path / "out" / "results" / sid / "sa" / "summary.json").is_file(), sid
+
+
+def test_pathopt_run_names_the_program_line_of_a_bad_set(tmp_path, run_cli):
+    write(tmp_path, "bad.ls", LS.replace("J P[2:above part]", "L P[2:above part]"))
+    exp = write(tmp_path, "exp.yaml", "robot: irb140\ntargets: bad.ls\n"
+                                      "methods:\n  - {name: sa, method: anneal, nodes: 2, density: 4, iterations: 3}\n")
+    assert_one_line_error(run_cli("run", exp), "bad.ls:9: L: L P[2] is a linear (Cartesian) move")
