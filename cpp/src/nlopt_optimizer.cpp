@@ -246,6 +246,9 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
         const long evals_before = out.evaluations;
         double best_J = std::numeric_limits<double>::infinity(), best_L = 0, best_R = 0;
         Eigen::VectorXd best_x = x0s;
+        // The best J any run of the part has seen, bend searches included: what progress reports show, so
+        // that the best-so-far they report never goes up from one run to the next.
+        double shown_J = best_J, shown_L = 0;
         // The state of one run: whole-path figures in the history, the part's best for progress reports.
         auto make_run = [&](const Bends* bends) {
             Run run;
@@ -256,8 +259,8 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
             run.cubic_length = cubic_length;
             run.evaluations = &out.evaluations;
             run.history = &out.history;
-            run.prior_J = best_J;
-            run.prior_L = best_L;
+            run.prior_J = std::min(best_J, shown_J);
+            run.prior_L = best_J <= shown_J ? best_L : shown_L;
             run.bends = bends;
             run.base = &x0s;
             if (decompose) {
@@ -281,6 +284,7 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
             const nlopt::result r = bends ? run_one(alg, o, run, -half_turn, half_turn, start, maxeval, maxtime)
                                           : run_one(alg, o, run, lo, hi, start, maxeval, maxtime);
             if (!bends) keep(run);
+            if (run.best_J < shown_J) { shown_J = run.best_J; shown_L = run.best_L; }
             if (r == nlopt::FORCED_STOP) status = Status::Interrupted;
             else if (status != Status::Interrupted) {
                 const Status st = status_of(r);

@@ -59,6 +59,13 @@ Problem::Problem(const Robot& robot, const Eigen::Ref<const RowMatrixXd>& target
                     " samples per spline piece would need " + std::to_string(static_cast<long long>(bytes / 1e9)) +
                     " GB of scratch (nodes x density too large)",
                     "nodes,density");
+    if (has_time_term()) {  // the timing law's three factors per time sample, every segment
+        const double law_bytes = 3.0 * S * ((options_.nodes + 1.0) * options_.time_density + 1.0) * sizeof(double);
+        if (law_bytes > 4e9)
+            throw Error("problem too large: the time term's law would need " +
+                        std::to_string(static_cast<long long>(law_bytes / 1e9)) +
+                        " GB (segments x nodes x time_density too large)", "nodes,time_density");
+    }
 
     const int D = options_.density;
     h00_.resize(D + 1); h10_.resize(D + 1); h01_.resize(D + 1); h11_.resize(D + 1);

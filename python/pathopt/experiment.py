@@ -39,10 +39,9 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictInt, StrictStr, create_model, \
     field_validator
 
-from pathopt._core import Error, Robot, axis_limits, interpolation_names, movej_times, nlopt_algorithm_names, \
-    parse_path_shape
+from pathopt._core import Error, Robot, interpolation_names, nlopt_algorithm_names, parse_path_shape
 from pathopt._io import InputError, read_text
-from pathopt.optimize import BASELINES, DEFAULTS, MAXIMUM, MINIMUM, parse_time_budget, segment_time_budget
+from pathopt.optimize import BASELINES, DEFAULTS, MAXIMUM, MINIMUM, check_options, check_problem, parse_time_budget
 from pathopt.robot_file import _describe, _format_loc, _node_line, load_yaml_mapping, validate_located
 from pathopt.robot_file import robot as load_robot_arg
 from pathopt.targets import Targets, check_limits, parse_targets
@@ -411,20 +410,24 @@ def load_experiment(path: Union[str, os.PathLike]) -> Experiment:
                                  line=s.targets.lines[-1], field="targets")
             sets.append(s)
 
-    # A time budget needs axis speeds and at least MoveJ's time on every set: refused before anything runs.
+    # Every method's options on every set, as optimize_path will check them (ranges, the time budget
+    # against MoveJ's time, the problem's size), and the seeds: refused before anything runs.
+    for k, seed in enumerate(spec.seeds):
+        try:
+            check_options({"seed": seed})
+        except InputError as e:
+            raise InputError(e.reason, **where("seeds", k)) from None
     for k, m in enumerate(spec.methods):
-        budget = m.options().get("time_budget")
-        if budget is None or parse_time_budget(budget)[0] == "none":
-            continue
-        if robot.max_velocity.size == 0:
-            raise InputError(f"robot '{robot.name}' has no max_velocity (axis speeds): a time budget needs them",
-                             **where("methods", k, "time_budget"))
-        limits = axis_limits(robot, m.options().get("vel_scale", 1.0), m.options().get("acc_scale", 1.0))
+        options = {key: v for key, v in m.options().items() if key != "method"}
         for s in sets:
             try:
-                segment_time_budget(budget, movej_times(s.targets.q, limits))
-            except InputError as e:
-                raise InputError(f"set {s.id!r}: {e.reason}", **where("methods", k, "time_budget")) from None
+                check_problem(robot, s.targets.q, **options)
+            except Error as e:
+                key = getattr(e, "field", None) or (getattr(e, "option", None) or "").split(",")[0] or None
+                key = {"limit_margin": "limit_margin_deg", "restart_sigma": "restart_sigma_deg"}.get(key, key)
+                loc = ("methods", k, key) if key in options else ("methods", k)
+                reason = getattr(e, "reason", None) or str(e)
+                raise InputError(f"set {s.id!r}: {reason}", **where(*loc)) from None
 
     robot_id = _robot_identity(robot_spec)
     suffix = len(spec.seeds) > 1

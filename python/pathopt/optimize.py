@@ -60,14 +60,15 @@ del _P, _O
 
 #: Smallest allowed value of each numeric option (floats must also be finite).
 MINIMUM: Dict[str, float] = dict(
-    nodes=1, density=1, creg=0, w_travel=0, w_smooth=0, w_limits=0, limit_margin_deg=0, w_time=0, time_margin=0, time_density=1,
+    nodes=1, density=1, seed=0, creg=0, w_travel=0, w_smooth=0, w_limits=0, limit_margin_deg=0, w_time=0,
+    time_margin=0, time_density=1,
     iterations=0, delta0_deg=0, delta_min_deg=0, temperature=0, maxeval=0, maxtime=0,
     ftol_rel=0, xtol_rel=0, restarts=0, restart_sigma_deg=0, coarse_density=0, coarse_share=0,
     global_starts=0, bend_modes=1, bend_evals=1, screen_evals=1, vector_storage=0,
 )
 
 #: Largest allowed value of the options that have one.
-MAXIMUM: Dict[str, float] = dict(bend_modes=64)
+MAXIMUM: Dict[str, float] = dict(bend_modes=64, seed=2**64 - 1)
 
 
 def check_options(options: Dict[str, Any], names: Optional[Dict[str, str]] = None) -> None:
@@ -219,6 +220,8 @@ class OptimizationRun:
         if self.limits is None:
             return {"time_budget": "none", "timing": "the robot has no axis speeds (max_velocity): not timed"}
         t = self.timing
+        if t is None:
+            return {"timing": "the path could not be timed (toppra and the reference pass both failed)"}
         movej = float(np.sum(self.movej_s))
         linear = self.baselines.get("linear", {}).get("total_m")
         out = {
@@ -270,9 +273,13 @@ def path_pieces(problem: _core.Problem, x: np.ndarray):
 
 
 def time_path(pieces, limits: _core.AxisLimits):
-    """:func:`pathopt.timing.time_pieces` under ``limits``."""
+    """:func:`pathopt.timing.time_pieces` under ``limits``; None where the path cannot be timed (a
+    :class:`pathopt.Error`, e.g. targets far outside the limits with ``--allow-out-of-limits``)."""
     from pathopt.timing import time_pieces
-    return time_pieces(pieces, limits.velocity, limits.acceleration)
+    try:
+        return time_pieces(pieces, limits.velocity, limits.acceleration)
+    except _core.Error:
+        return None
 
 
 #: Baselines measured by default (cubic is always measured: the optimisers compare against it).
@@ -293,7 +300,7 @@ def _baselines(robot: _core.Robot, q: np.ndarray, density: int, kinds: Sequence[
         if limits is not None:
             # MoveJ stops at every target (fine points); a spline through the targets flies through them.
             timing = time_path(_pieces(kind, q, stop_at_targets=kind == "linear"), limits)
-            out[kind]["cycle_time_s"] = timing.cycle_time_s
+            out[kind]["cycle_time_s"] = None if timing is None else timing.cycle_time_s
             out[kind]["timing"] = "stopping at every target" if kind == "linear" else "flying through the targets"
     return out
 
@@ -307,6 +314,20 @@ def optimize_path(robot: _core.Robot, targets_rad, *, progress: Optional[Callabl
     its baselines); the optimised path at ``density`` samples per station interval (the paper's
     convention for its optimised path). ``baselines``: the interpolations measured for comparison
     (``pathopt.interpolation_names()``; cubic is always measured)."""
+    s, problem, limits, movej, budget = _problem(robot, targets_rad, options)
+    q = problem.targets
+    oo = _to_core(_core.OptimizerOptions(), _OPTIMIZER_KEYS, s)
+    oo.method = str(s["method"])
+    measured = _baselines(robot, q, problem.options.density, baselines, limits)
+    result = _core.optimize(problem, oo, cubic_length=measured["cubic"]["total_m"], progress=progress)
+    bound = _core.straight_line_bound(robot, q).total
+    timing = time_path(path_pieces(problem, result.x), limits) if limits is not None else None
+    return OptimizationRun(robot, problem, result, s, measured, bound, limits, movej, budget, timing)
+
+
+def _problem(robot: _core.Robot, targets_rad, options: Dict[str, Any]):
+    """The settings (DEFAULTS with ``options``), the C++ problem, the limits, MoveJ's time per segment
+    and the time term's budget per segment (None without): every option checked, nothing run."""
     unknown = set(options) - set(DEFAULTS)
     if unknown:
         raise _core.Error(f"unknown option(s): {', '.join(sorted(unknown))}")
@@ -328,13 +349,15 @@ def optimize_path(robot: _core.Robot, targets_rad, *, progress: Optional[Callabl
     if budget is not None:
         po.segment_times = budget
     problem = _core.Problem(robot, q, po)
-    oo = _to_core(_core.OptimizerOptions(), _OPTIMIZER_KEYS, s)
-    oo.method = str(s["method"])
-    measured = _baselines(robot, q, po.density, baselines, limits)
-    result = _core.optimize(problem, oo, cubic_length=measured["cubic"]["total_m"], progress=progress)
-    bound = _core.straight_line_bound(robot, q).total
-    timing = time_path(path_pieces(problem, result.x), limits) if limits is not None else None
-    return OptimizationRun(robot, problem, result, s, measured, bound, limits, movej, budget, timing)
+    _to_core(_core.OptimizerOptions(), _OPTIMIZER_KEYS, s)  # the optimiser's fields take every value
+    return s, problem, limits, movej, budget
+
+
+def check_problem(robot: _core.Robot, targets_rad, **options: Any) -> None:
+    """Every check :func:`optimize_path` makes before it runs — option ranges, the time budget against
+    MoveJ's time, the problem's size — without running anything: raises :class:`pathopt.Error` (an
+    :class:`pathopt.InputError`, or a core error whose ``option`` names the option)."""
+    _problem(robot, targets_rad, options)
 
 
 def _csv(header, rows) -> str:

@@ -212,6 +212,7 @@ def test_two_targets_optimize(tmp_path):
     ("--maxeval", "-1", "must be at least 0, got -1"),
     ("--maxtime", "-1", "must be >= 0, got -1"),
     ("--maxtime", "nan", "must be a finite number"),
+    ("--seed", "-1", "must be at least 0, got -1"),
     ("--restarts", "-1", "must be at least 0, got -1"),
     ("--global-starts", "-1", "must be at least 0, got -1"),
     ("--bend-modes", "0", "must be at least 1, got 0"),

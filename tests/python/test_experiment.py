@@ -100,6 +100,19 @@ def test_time_budget_in_an_experiment(tmp_path, tiny):
     assert "set 'a': 1 s is below MoveJ's" in e.reason
 
 
+@pytest.mark.parametrize("change, where, needle", [
+    (("seeds: [1]", "seeds: [1, -1]"), (6, "seeds[1]"), "must be at least 0, got -1"),
+    (("coarse_density: 4}", "coarse_density: 4, coarse_share: 5}"), (5, "methods[1].coarse_share"),
+     "must be in (0, 1), got 5"),
+    (("nodes: 3, density: 8, maxeval", "nodes: 100000, density: 100000, maxeval"), (5, "methods[1].nodes"),
+     "problem too large"),
+])
+def test_values_that_would_fail_in_a_worker_are_refused_when_the_file_is_read(tmp_path, tiny, change, where, needle):
+    e = _error(tmp_path, TINY.replace(*change))
+    assert (e.line, e.field) == where
+    assert needle in e.reason
+
+
 def test_unknown_method_and_algorithm(tmp_path, tiny):
     e = _error(tmp_path, TINY.replace('"nlopt:LD_LBFGS"', '"nlopt:LD_LBFGZ"'))
     assert (e.line, e.field) == (5, "methods[1].method")
