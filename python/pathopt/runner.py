@@ -56,7 +56,17 @@ _PROGRESS_EVERY = 0.25
 # In the worker
 
 def _ignore_sigint() -> None:
+    """Initialiser of the worker and manager processes: Ctrl-C is the main process's to handle, and a
+    worker dies with its parent (Linux: PR_SET_PDEATHSIG), so a killed ``pathopt run`` leaves no
+    process behind that keeps writing into the output folder."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    parent = os.getppid()
+    if sys.platform.startswith("linux"):
+        import ctypes
+        PR_SET_PDEATHSIG = 1
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    if os.getppid() != parent:  # the parent died before the request was in place
+        os._exit(1)
 
 
 def _replace_dir(tmp: Path, final: Path) -> None:

@@ -421,3 +421,26 @@ def test_summary_csv_has_one_row_per_complete_task(tmp_path, tiny):
     assert int(rows[3]["evaluations"]) == s["evaluations"]
     assert float(rows[3]["cycle_time_s"]) == s["cycle_time_s"] and rows[3]["time_budget"] == "movej"
     assert float(rows[3]["cycle_time_vs_movej"]) <= 1.005
+
+
+def test_workers_die_with_a_killed_run(tmp_path):
+    # SIGKILL of `pathopt run` (no chance to clean up): its workers and manager go with it.
+    import psutil
+    _multi_set_csv(tmp_path / "sets.csv")
+    exp = tmp_path / "long.yaml"
+    exp.write_text(TINY.replace("nodes: 3, density: 8, maxeval: 40, coarse_density: 4", "maxtime: 60")
+                   .replace("nodes: 3, density: 8, iterations: 15", "iterations: 100000"))
+    proc = subprocess.Popen([sys.executable, "-m", "pathopt", "run", str(exp), "--workers", "2", "--out",
+                             str(tmp_path / "o")], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    parent = psutil.Process(proc.pid)
+    deadline = time.monotonic() + 60
+    while len(parent.children(recursive=True)) < 3:  # the manager and two workers at least
+        assert proc.poll() is None, "the run ended before its workers started"
+        assert time.monotonic() < deadline, "the workers did not start"
+        time.sleep(0.1)
+    time.sleep(1.0)
+    children = parent.children(recursive=True)
+    proc.kill()
+    proc.wait()
+    gone, alive = psutil.wait_procs(children, timeout=10)
+    assert not alive, [p.cmdline() for p in alive]
