@@ -391,15 +391,32 @@ def _settings_line(t) -> str:
     return f"<b>{html.escape(t.label)}</b>: " + ", ".join(parts)
 
 
+def shortest_per_method(s):
+    """``s`` with, of each method run with several seeds, only its shortest task (labelled so):
+    the figures of a study, where the seeds of one method would overlap."""
+    import dataclasses
+    from pathopt.report import method_groups
+    groups = method_groups(s)
+    if all(len(ts) == 1 for _, ts in groups):
+        return s
+    tasks = []
+    for m, ts in groups:
+        best = min(ts, key=lambda t: t.length)
+        tasks.append(dataclasses.replace(best, label=f"{m} (shortest of {len(ts)} seeds)" if len(ts) > 1 else m))
+    return dataclasses.replace(s, tasks=tasks)
+
+
 def set_section(s, level: int = 2) -> str:
-    """The views of one set: header table, settings, 3D paths, joints, segments (HTML divs)."""
+    """The views of one set: header table (every task), settings, then the figures (of several
+    seeds of a method only the shortest): 3D paths, joints, segments (HTML divs)."""
     parts = [f"<h{level}>{html.escape(s.name)} — robot {html.escape(s.robot.name)}, "
              f"{len(s.targets_rad)} targets</h{level}>",
              html_table(HEADER, header_rows(s), cls="header"),
              "<p class=note>MoveJ: the straight joint line, stopping at every target. Cycle times: time-optimal "
              "under the axis speed and acceleration limits. Ratios below 1: shorter / faster than MoveJ.</p>",
              "<ul>" + "".join(f"<li>{_settings_line(t)}</li>" for t in s.tasks) + "</ul>"]
-    for fig in (figure_3d(s), figure_motion(s), figure_segments(s)):
+    shown = shortest_per_method(s)
+    for fig in (figure_3d(shown), figure_motion(shown), figure_segments(shown)):
         if fig is not None:
             parts.append(fig.to_html(full_html=False, include_plotlyjs=False,
                                      config={"displaylogo": False, "responsive": True}))

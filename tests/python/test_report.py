@@ -514,6 +514,10 @@ def test_study_report_html(study):
     assert "<h3>Summary: per set and method, mean (min to max) over the seeds</h3>" in rest
     assert "<td>lbfgs</td>" in rest and "<th>cycle time / MoveJ&#x27;s</th>" in rest
     assert rest.count("Plotly.newPlot(") == 3  # one set: 3D paths, joints, segments
+    # the figures draw the shortest seed of each method; the header table lists every task
+    assert rest.count("sa (shortest of 3 seeds)") > 0 and "sa-seed2 (" not in rest
+    for k in (1, 2, 3):
+        assert f"<td>sa-seed{k}</td>" in rest
 
 
 def test_legends_are_clear_of_the_data(results, monkeypatch):
