@@ -8,7 +8,7 @@ Subcommands::
     pathopt demo
     pathopt reproduce [--out DIR]
     pathopt run EXPERIMENT.yaml [--workers N] [--resume] [--out DIR]
-    pathopt export RESULT_DIR [--format rapid|csv|json] [--out FILE] [--speed v1000 --zone z10 ...]
+    pathopt export RESULT_DIR [--format rapid|krl|fanuc|urscript|csv|json] [--out FILE] [--force] [--prefix P] ...
 
 Files and options are in degrees and the tables in metres (lengths) and degrees (joints).
 Bad input prints one line ``pathopt: error: FILE:LINE: field: message`` on stderr and exits 2;
@@ -535,10 +535,25 @@ def _terminate_like_ctrl_c() -> None:
         pass
 
 
+def _warnings_as_lines() -> None:
+    """pathopt's own warnings (e.g. a degrees file that looks like radians) as ``pathopt: warning: ...``."""
+    import warnings
+    from pathopt.targets import RadiansWarning
+    shown = warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, RadiansWarning):
+            _warn(str(message))
+        else:
+            shown(message, category, filename, lineno, file, line)
+    warnings.showwarning = show
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Run the command line with ``argv`` (default ``sys.argv[1:]``); returns the exit code:
     0 success, 2 bad input (one line on stderr), 130 interrupted (Ctrl-C or SIGTERM)."""
     _terminate_like_ctrl_c()
+    _warnings_as_lines()
     try:
         parser = build_parser()
         args = parser.parse_args(None if argv is None else list(argv))

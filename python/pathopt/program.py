@@ -29,6 +29,7 @@ import json
 import math
 import os
 import re
+import warnings
 from typing import Any, Dict, List, Optional, Tuple, Union
 
 import numpy as np
@@ -36,7 +37,7 @@ import numpy as np
 from pathopt._core import Robot
 from pathopt._io import InputError, read_text
 from pathopt.programs import SUFFIXES as _MAKER_SUFFIXES, maker_of
-from pathopt.targets import Targets, read_targets
+from pathopt.targets import RadiansWarning, Targets, looks_like_radians, read_targets
 
 __all__ = ["PROGRAM_SUFFIXES", "parse_json_targets", "read_json_targets", "read_program"]
 
@@ -198,17 +199,34 @@ def read_program(path: Union[str, os.PathLike], robot: Optional[Robot] = None, *
     (URScript, radians): see :mod:`pathopt.programs`.
 
     Returns :class:`pathopt.Targets` with the joint angles in RADIANS in ``.q`` and each target's
-    file line in ``.lines``. With ``robot`` the joint count must match. Raises
+    file line in ``.lines``. A file in degrees whose every value lies within ±2π issues a
+    :class:`pathopt.targets.RadiansWarning` (it looks like radians). With ``robot`` the joint count must match. Raises
     :class:`pathopt.InputError` ``FILE:LINE: field: message``.
     """
     name = os.fspath(path)
     suffix = os.path.splitext(name)[1].lower()
-    if maker_of(name) is not None:
+    maker = maker_of(name)
+    if maker is not None:
         from pathopt.programs import read
-        return read(name, robot, **options).targets
-    if options:
+        targets = read(name, robot, **options).targets
+    elif options:
         raise InputError(f"options {', '.join(sorted(options))} apply to robot programs only (RAPID modules only: proc, external_axes; FANUC .ls only: j23)",
                          path=name)
-    if suffix == ".json":
-        return read_json_targets(name, robot)
-    return read_targets(name, robot)  # .csv, and any other ending, as before read_program existed
+    elif suffix == ".json":
+        targets = read_json_targets(name, robot)
+        if _json_unit(name) == "rad":
+            return targets
+    else:
+        targets = read_targets(name, robot)  # .csv, and any other ending, as before read_program existed
+    if maker != "urscript":  # URScript is radians by definition
+        message = looks_like_radians(targets)
+        if message is not None:
+            warnings.warn(message, RadiansWarning, stacklevel=2)
+    return targets
+
+
+def _json_unit(name: str) -> Optional[str]:
+    try:
+        return json.loads(read_text(name, "targets")).get("unit")
+    except (ValueError, AttributeError):
+        return None

@@ -25,7 +25,8 @@ import numpy as np
 from pathopt._core import Robot
 from pathopt._io import InputError, read_text
 
-__all__ = ["Targets", "check_limits", "default_targets", "parse_targets", "read_targets"]
+__all__ = ["Targets", "RadiansWarning", "check_limits", "default_targets", "looks_like_radians", "parse_targets",
+           "read_targets"]
 
 _JOINT_NAME = re.compile(r"q(\d+)\Z")
 
@@ -197,3 +198,20 @@ def check_limits(robot: Robot, targets, path: Optional[str] = None,
     if lines is not None:
         raise InputError(reason, path=path, line=lines[k], field=name)
     raise InputError(reason, path=path, field=f"target {k + 1}, {name}")
+
+
+class RadiansWarning(UserWarning):
+    """A file read as DEGREES whose every value looks like radians (see :func:`looks_like_radians`)."""
+
+
+def looks_like_radians(targets: Targets) -> Optional[str]:
+    """A warning text when every joint value of ``targets`` (read from a file in DEGREES) lies
+    within ±2π, as radians would, and at least one is non-zero; else None. A real program in
+    degrees rarely keeps every joint within 6.3 deg, so this is a likely unit mix-up (the path would
+    be 57 times too short)."""
+    deg = targets.degrees
+    if deg.size == 0 or not np.any(deg != 0.0) or np.max(np.abs(deg)) > 2.0 * math.pi:
+        return None
+    return (f"{targets.path}: every joint value lies within ±2π (largest |value| {np.max(np.abs(deg)):.4g}): "
+            f"this looks like radians, but the file is read as degrees (write degrees, or JSON targets with "
+            f"\"unit\": \"rad\")")

@@ -283,3 +283,28 @@ def test_pathopt_run_names_the_program_line_of_a_bad_set(tmp_path, run_cli):
     exp = write(tmp_path, "exp.yaml", "robot: irb140\ntargets: bad.ls\n"
                                       "methods:\n  - {name: sa, method: anneal, nodes: 2, density: 4, iterations: 3}\n")
     assert_one_line_error(run_cli("run", exp), "bad.ls:9: L: L P[2] is a linear (Cartesian) move")
+
+
+def test_a_degrees_file_that_looks_like_radians_is_warned_about(tmp_path, run_cli):
+    from pathopt.targets import RadiansWarning
+    rad = write(tmp_path, "rad.csv", "q1,q2,q3,q4,q5,q6\n0.1,-0.5,0.5,0,1.5,0\n0.3,-0.2,0.3,0.1,1.0,0.2\n")
+    with pytest.warns(RadiansWarning, match=r"rad.csv: every joint value lies within ±2π \(largest \|value\| 1.5\): "
+                                            r"this looks like radians"):
+        pathopt.read_program(rad)
+    r = run_cli("length", "rad.csv", "--json")
+    assert r.returncode == 0
+    assert r.stderr.splitlines() == [
+        "pathopt: warning: rad.csv: every joint value lies within ±2π (largest |value| 1.5): this looks like radians, "
+        "but the file is read as degrees (write degrees, or JSON targets with \"unit\": \"rad\")"]
+    # The same in a RAPID module; not in URScript (radians by definition), nor JSON in "rad", nor degrees.
+    write(tmp_path, "rad.mod", "MODULE M\n  PROC main()\n"
+                               "    MoveAbsJ [[0.1,-0.5,0.5,0,1.5,0],[9E9,9E9,9E9,9E9,9E9,9E9]], v100, fine, tool0;\n"
+                               "    MoveAbsJ [[0.3,-0.2,0.3,0.1,1,0.2],[9E9,9E9,9E9,9E9,9E9,9E9]], v100, fine, tool0;\n"
+                               "  ENDPROC\nENDMODULE\n")
+    assert "looks like radians" in run_cli("length", "rad.mod", "--json").stderr
+    write(tmp_path, "pick.script", SCRIPT)
+    write(tmp_path, "small.json", json.dumps({"unit": "rad", "targets": [[0.01] * 6, [0.02] * 6]}))
+    write(tmp_path, "deg.csv", "q1,q2,q3,q4,q5,q6\n10,-30,30,0,90,0\n0.3,-0.2,0.3,0.1,1.0,0.2\n")
+    for name in ("pick.script", "small.json", "deg.csv"):
+        r = run_cli("length", name, "--json")
+        assert r.returncode == 0 and r.stderr == "", (name, r.stderr)
