@@ -25,6 +25,12 @@ find_package(PkgConfig REQUIRED)
 # Debian's KDL 1.5.1 CMake config exports variables only; its pkg-config file gives a target.
 pkg_check_modules(KDL REQUIRED IMPORTED_TARGET orocos-kdl)
 find_package(NLopt REQUIRED)
+# URDF: urdfdom reads the model (pkg-config), kdl_parser turns it into a KDL::Tree (Debian's
+# kdl_parser.pc requires ROS pkg-config files that are not installed, so the library is found directly).
+pkg_check_modules(URDFDOM REQUIRED urdfdom)
+pkg_check_modules(TINYXML2 REQUIRED tinyxml2)
+find_library(PATHOPT_KDL_PARSER_LIBRARY kdl_parser REQUIRED)
+find_path(PATHOPT_KDL_PARSER_INCLUDE_DIR kdl_parser/kdl_parser.hpp REQUIRED)
 # Debian ships the C++ API as a separate library (libnlopt-cxx-dev, target NLopt::nlopt_cxx).
 if(TARGET NLopt::nlopt_cxx)
   set(PATHOPT_NLOPT_TARGET NLopt::nlopt_cxx)

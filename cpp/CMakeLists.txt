@@ -1,6 +1,7 @@
 add_library(pathopt
   src/robot.cpp
   src/fk_kernel.cpp
+  src/urdf.cpp
   src/spline.cpp
   src/tool_path.cpp
   src/bench.cpp
@@ -15,6 +16,10 @@ target_include_directories(pathopt PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(pathopt PUBLIC Eigen3::Eigen PkgConfig::KDL PRIVATE ${PATHOPT_NLOPT_TARGET})
+# URDF reading stays private; absolute library paths, so that the exported static library needs no
+# imported targets of these in a consumer's find_package(pathopt).
+target_include_directories(pathopt PRIVATE ${PATHOPT_KDL_PARSER_INCLUDE_DIR} ${URDFDOM_INCLUDE_DIRS} ${TINYXML2_INCLUDE_DIRS})
+target_link_libraries(pathopt PRIVATE ${PATHOPT_KDL_PARSER_LIBRARY} ${URDFDOM_LINK_LIBRARIES} ${TINYXML2_LINK_LIBRARIES})
 target_compile_features(pathopt PUBLIC cxx_std_17)
 target_compile_options(pathopt PRIVATE -Wall -Wextra)
 if(PATHOPT_SANITIZE)

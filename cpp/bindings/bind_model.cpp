@@ -48,10 +48,47 @@ void bind_model(py::module_& m) {
              py::arg("max_velocity") = Eigen::VectorXd(), py::arg("max_acceleration") = Eigen::VectorXd())
         .def_static("irb140", &Robot::irb140, "The real ABB IRB140 (Table 2 read as modified DH)")
         .def_static("irb140_paper", &Robot::irb140_paper, "The paper's kinematics (Table 2 read as standard DH)")
+        .def_static("irb120", &Robot::irb120, "ABB IRB 120 (ABB product specification)")
+        .def_static("ur5e", &Robot::ur5e, "Universal Robots UR5e (UR's published DH parameters)")
+        .def_static("kr6_r900", &Robot::kr6_r900, "KUKA KR 6 R900 sixx (KUKA data sheet)")
+        .def_static("from_urdf_file", &Robot::from_urdf_file, py::arg("path"), py::arg("base") = kUrdfBase,
+                    py::arg("tip") = kUrdfTip,
+                    "the chain from link base to link tip of a URDF file (urdfdom + kdl_parser); "
+                    "limits and speeds from the URDF, accelerations assumed")
+        .def_static("from_urdf_string", &Robot::from_urdf_string, py::arg("xml"), py::arg("source"),
+                    py::arg("base") = kUrdfBase, py::arg("tip") = kUrdfTip,
+                    "the same from the XML text; source names it in messages")
+        .def(
+            "with_tool",
+            [](const Robot& r, const Eigen::Vector3d& offset, const Eigen::Vector3d& rpy) {
+                return r.with_tool(KDL::Frame(KDL::Rotation::RPY(rpy[0], rpy[1], rpy[2]),
+                                              KDL::Vector(offset[0], offset[1], offset[2])));
+            },
+            py::arg("offset"), py::arg("rpy") = Eigen::Vector3d::Zero(),
+            "this robot with a tool: its TCP at offset [m] in the flange frame, turned by rpy [rad] "
+            "(fixed axes x, y, z: KDL Rotation::RPY, URDF rpy)")
+        .def("with_accelerations", &Robot::with_accelerations, py::arg("max_acceleration"),
+             "this robot with maximum axis accelerations [rad/s^2] (no longer assumed)")
+        .def_property_readonly(
+            "tool_offset", [](const Robot& r) { return Eigen::Vector3d(r.tool().p.x(), r.tool().p.y(), r.tool().p.z()); },
+            "the TCP in the flange frame [m] (zero without a tool)")
+        .def_property_readonly(
+            "tool_rpy",
+            [](const Robot& r) {
+                double a, b, c;
+                r.tool().M.GetRPY(a, b, c);
+                return Eigen::Vector3d(a, b, c);
+            },
+            "the tool's rotation on the flange, fixed axes x, y, z [rad]")
+        .def_property_readonly("is_dh", &Robot::is_dh, "built from a DH table (else a chain or a URDF file)")
+        .def_property_readonly("joint_names", &Robot::joint_names, "q1..qn for DH tables, the URDF joint names")
         .def_static("preset", &Robot::preset, py::arg("name"))
         .def_static("preset_names", &Robot::preset_names)
         .def_property_readonly("name", &Robot::name)
-        .def_property_readonly("convention", &Robot::convention)
+        .def_property_readonly(
+            "convention",
+            [](const Robot& r) -> py::object { return r.is_dh() ? py::cast(r.convention()) : py::none(); },
+            "the DH convention; None for a robot from a chain or a URDF file")
         .def_property_readonly("joints", &Robot::joints)
         .def_property_readonly("dof", &Robot::dof)
         .def_property_readonly("lower", &Robot::lower, "lower joint limits [rad]")
@@ -93,7 +130,7 @@ void bind_model(py::module_& m) {
         .def("position_jacobian_kdl", &Robot::position_jacobian_kdl, py::arg("q"), "reference: KDL ChainJntToJacSolver")
         .def("__repr__", [](const Robot& r) {
             return "<pathopt.Robot '" + r.name() + "' " + std::to_string(r.dof()) + " joints, " +
-                   to_string(r.convention()) + " DH>";
+                   (r.is_dh() ? to_string(r.convention()) + " DH>" : std::string("chain>"));
         });
 
     py::enum_<Interpolation>(m, "Interpolation", "Joint-space interpolation through the targets")

@@ -1,12 +1,23 @@
-// The fast TCP evaluator: positions and position Jacobians of a batch of configurations.
+// The fast TCP evaluator: positions and position Jacobians of a batch of configurations, for any
+// serial chain of fixed transforms and revolute joints (DH tables and URDF chains alike).
+//
+// Robot::build_kernel reduces the KDL chain to TCP = G_1 Rz(q_1) G_2 Rz(q_2) ... G_n Rz(q_n) tip:
+// each joint's axis is turned onto z by a rotation folded into the fixed transforms around it, and
+// consecutive fixed segments (fixed joints, DH rows, the tool) are composed once at load. A G_j
+// whose rotation is a signed permutation (quarter turns: every DH twist of 0/+-90/180 deg, every
+// URDF rpy of quarter turns) costs a relabelling of the state's columns and sign flips; only a
+// general one costs a 3x3 product.
 //
 // Samples are processed in blocks of kBlock, structure-of-arrays, so that the compiler vectorises
 // every inner loop (sincos included). The kernels are compiled twice, for baseline x86-64 and for
 // AVX2, and chosen at load time (target_clones); floating-point contraction is off for this file,
-// so both paths compute bit-identical results. No heap allocation: scratch lives on the stack.
+// so both paths compute bit-identical results. No heap allocation in the kernels.
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
+
+#include <kdl/segment.hpp>
 
 #include "pathopt/error.hpp"
 #include "pathopt/robot.hpp"
@@ -28,7 +39,9 @@ constexpr int kBlock = 64;
 //! Per-joint constants of the evaluator, copied out of Robot for the free kernels.
 struct KernelParams {
     int n = 0, rot = 0;
-    const double *pre_a, *pre_ca, *pre_sa, *theta, *d, *post_a, *post_ca, *post_sa;
+    const double* fixed;  //!< 12 per joint (Robot::fixed_)
+    const int* kind;      //!< per joint (Robot::kind_)
+    const double* tip;    //!< 3
 };
 
 inline std::uint64_t bits(double x) {
@@ -90,51 +103,80 @@ PATHOPT_INLINE void sincos_block(const double* x, double* s, double* c, int n) {
     }
 }
 
-struct State { double *X0, *X1, *X2, *Y0, *Y1, *Y2, *Z0, *Z1, *Z2, *px, *py, *pz; };
 struct Jac { double *zx, *zy, *zz, *ox, *oy, *oz; };
 
-// One fused pass over a block for joint j: Tx(pa) Rx(pre) Rz(q + theta) Tz(d) Tx(qa) Rx(post).
-// The rotations about x are compiled in only where the joint has them: 0 none, 1 a quarter turn
-// (cos = 0, sin = +-1: a swap), 2 general.
-template <int kPre, int kPost, bool kJacobian>
-PATHOPT_INLINE void joint_pass(const State& S, const Jac& J, const double* sn, const double* cs, int m,
-                               double pa, double pca, double psa, double d, double qa, double qca, double qsa) {
+//! The state of a block: the rotation's columns X, Y, Z (component r of column c at C[c][r]) and
+//! the position p. Columns are pointers so that a signed permutation relabels them.
+struct State {
+    double* C[3][3];
+    double *px, *py, *pz;
+};
+
+// One joint whose fixed transform's rotation is a signed permutation (kSign) or the identity: the
+// columns are already relabelled, column c is scaled by sg[c]; then p += R' t, Rz(q).
+template <bool kSign, bool kJacobian>
+PATHOPT_INLINE void pass_permuted(const State& S, const Jac& J, const double* sn, const double* cs, int m,
+                                  const double* sg, const double* t) {
+    double *X0 = S.C[0][0], *X1 = S.C[0][1], *X2 = S.C[0][2];
+    double *Y0 = S.C[1][0], *Y1 = S.C[1][1], *Y2 = S.C[1][2];
+    double *Z0 = S.C[2][0], *Z1 = S.C[2][1], *Z2 = S.C[2][2];
+    const double sx = sg[0], sy = sg[1], sz = sg[2], tx = t[0], ty = t[1], tz = t[2];
 #pragma omp simd
     for (int i = 0; i < m; ++i) {
-        double x0 = S.X0[i], x1 = S.X1[i], x2 = S.X2[i];
-        double y0 = S.Y0[i], y1 = S.Y1[i], y2 = S.Y2[i];
-        double z0 = S.Z0[i], z1 = S.Z1[i], z2 = S.Z2[i];
-        double px = S.px[i] + pa * x0, py = S.py[i] + pa * x1, pz = S.pz[i] + pa * x2;
-        if constexpr (kPre == 2) {
-            const double t0 = pca * y0 + psa * z0, t1 = pca * y1 + psa * z1, t2 = pca * y2 + psa * z2;
-            z0 = pca * z0 - psa * y0; z1 = pca * z1 - psa * y1; z2 = pca * z2 - psa * y2;
-            y0 = t0; y1 = t1; y2 = t2;
-        } else if constexpr (kPre == 1) {
-            const double t0 = psa * z0, t1 = psa * z1, t2 = psa * z2;
-            z0 = -psa * y0; z1 = -psa * y1; z2 = -psa * y2;
-            y0 = t0; y1 = t1; y2 = t2;
+        double x0 = X0[i], x1 = X1[i], x2 = X2[i];
+        double y0 = Y0[i], y1 = Y1[i], y2 = Y2[i];
+        double z0 = Z0[i], z1 = Z1[i], z2 = Z2[i];
+        if constexpr (kSign) {
+            x0 *= sx; x1 *= sx; x2 *= sx;
+            y0 *= sy; y1 *= sy; y2 *= sy;
+            z0 *= sz; z1 *= sz; z2 *= sz;
         }
+        const double px = S.px[i] + (x0 * tx + y0 * ty + z0 * tz);
+        const double py = S.py[i] + (x1 * tx + y1 * ty + z1 * tz);
+        const double pz = S.pz[i] + (x2 * tx + y2 * ty + z2 * tz);
         if constexpr (kJacobian) {
             J.zx[i] = z0; J.zy[i] = z1; J.zz[i] = z2;
             J.ox[i] = px; J.oy[i] = py; J.oz[i] = pz;
         }
         const double c = cs[i], s = sn[i];
-        const double u0 = c * x0 + s * y0, u1 = c * x1 + s * y1, u2 = c * x2 + s * y2;
-        y0 = c * y0 - s * x0; y1 = c * y1 - s * x1; y2 = c * y2 - s * x2;
-        x0 = u0; x1 = u1; x2 = u2;
-        px += d * z0 + qa * x0; py += d * z1 + qa * x1; pz += d * z2 + qa * x2;
-        if constexpr (kPost == 2) {
-            const double t0 = qca * y0 + qsa * z0, t1 = qca * y1 + qsa * z1, t2 = qca * y2 + qsa * z2;
-            z0 = qca * z0 - qsa * y0; z1 = qca * z1 - qsa * y1; z2 = qca * z2 - qsa * y2;
-            y0 = t0; y1 = t1; y2 = t2;
-        } else if constexpr (kPost == 1) {
-            const double t0 = qsa * z0, t1 = qsa * z1, t2 = qsa * z2;
-            z0 = -qsa * y0; z1 = -qsa * y1; z2 = -qsa * y2;
-            y0 = t0; y1 = t1; y2 = t2;
+        X0[i] = c * x0 + s * y0; X1[i] = c * x1 + s * y1; X2[i] = c * x2 + s * y2;
+        Y0[i] = c * y0 - s * x0; Y1[i] = c * y1 - s * x1; Y2[i] = c * y2 - s * x2;
+        if constexpr (kSign) { Z0[i] = z0; Z1[i] = z1; Z2[i] = z2; }
+        S.px[i] = px; S.py[i] = py; S.pz[i] = pz;
+    }
+}
+
+// One joint with a general fixed transform: p += R g_p, R = R g_R, then Rz(q).
+template <bool kJacobian>
+PATHOPT_INLINE void pass_general(const State& S, const Jac& J, const double* sn, const double* cs, int m,
+                                 const double* g) {
+    double *X0 = S.C[0][0], *X1 = S.C[0][1], *X2 = S.C[0][2];
+    double *Y0 = S.C[1][0], *Y1 = S.C[1][1], *Y2 = S.C[1][2];
+    double *Z0 = S.C[2][0], *Z1 = S.C[2][1], *Z2 = S.C[2][2];
+    const double g00 = g[0], g01 = g[1], g02 = g[2], g10 = g[3], g11 = g[4], g12 = g[5], g20 = g[6],
+                 g21 = g[7], g22 = g[8], tx = g[9], ty = g[10], tz = g[11];
+#pragma omp simd
+    for (int i = 0; i < m; ++i) {
+        const double x0 = X0[i], x1 = X1[i], x2 = X2[i];
+        const double y0 = Y0[i], y1 = Y1[i], y2 = Y2[i];
+        const double z0 = Z0[i], z1 = Z1[i], z2 = Z2[i];
+        const double px = S.px[i] + (x0 * tx + y0 * ty + z0 * tz);
+        const double py = S.py[i] + (x1 * tx + y1 * ty + z1 * tz);
+        const double pz = S.pz[i] + (x2 * tx + y2 * ty + z2 * tz);
+        const double a0 = x0 * g00 + y0 * g10 + z0 * g20, a1 = x1 * g00 + y1 * g10 + z1 * g20,
+                     a2 = x2 * g00 + y2 * g10 + z2 * g20;
+        const double b0 = x0 * g01 + y0 * g11 + z0 * g21, b1 = x1 * g01 + y1 * g11 + z1 * g21,
+                     b2 = x2 * g01 + y2 * g11 + z2 * g21;
+        const double e0 = x0 * g02 + y0 * g12 + z0 * g22, e1 = x1 * g02 + y1 * g12 + z1 * g22,
+                     e2 = x2 * g02 + y2 * g12 + z2 * g22;
+        if constexpr (kJacobian) {
+            J.zx[i] = e0; J.zy[i] = e1; J.zz[i] = e2;
+            J.ox[i] = px; J.oy[i] = py; J.oz[i] = pz;
         }
-        S.X0[i] = x0; S.X1[i] = x1; S.X2[i] = x2;
-        S.Y0[i] = y0; S.Y1[i] = y1; S.Y2[i] = y2;
-        S.Z0[i] = z0; S.Z1[i] = z1; S.Z2[i] = z2;
+        const double c = cs[i], s = sn[i];
+        X0[i] = c * a0 + s * b0; X1[i] = c * a1 + s * b1; X2[i] = c * a2 + s * b2;
+        Y0[i] = c * b0 - s * a0; Y1[i] = c * b1 - s * a1; Y2[i] = c * b2 - s * a2;
+        Z0[i] = e0; Z1[i] = e1; Z2[i] = e2;
         S.px[i] = px; S.py[i] = py; S.pz[i] = pz;
     }
 }
@@ -143,7 +185,7 @@ PATHOPT_INLINE void joint_pass(const State& S, const Jac& J, const double* sn, c
 // With J != nullptr also writes the position Jacobian rows (stride ldj, 3 * n entries each).
 template <bool kJacobian>
 PATHOPT_INLINE void fk_block(const KernelParams& k, const double* Q, long ldq, int m, double* P, double* J,
-                     long ldj) {
+                             long ldj) {
     alignas(64) double R[9][kBlock];
     alignas(64) double p[3][kBlock];
     alignas(64) double ang[kBlock], sn[kBlock], cs[kBlock];
@@ -152,61 +194,52 @@ PATHOPT_INLINE void fk_block(const KernelParams& k, const double* Q, long ldq, i
     alignas(64) double ox[kJacobian ? kMaxDof : 1][kBlock], oy[kJacobian ? kMaxDof : 1][kBlock],
         oz[kJacobian ? kMaxDof : 1][kBlock];
 
-    double* X0 = R[0]; double* X1 = R[1]; double* X2 = R[2];
-    double* Y0 = R[3]; double* Y1 = R[4]; double* Y2 = R[5];
-    double* Z0 = R[6]; double* Z1 = R[7]; double* Z2 = R[8];
-
+    State st{{{R[0], R[1], R[2]}, {R[3], R[4], R[5]}, {R[6], R[7], R[8]}}, p[0], p[1], p[2]};
     for (int j = 0; j < k.n; ++j) {
-        const bool rotates = j < k.rot;
-        if (rotates) {
-            const double th = k.theta[j];
-            for (int i = 0; i < m; ++i) ang[i] = Q[i * ldq + j] + th;
+        if (j < k.rot) {
+            for (int i = 0; i < m; ++i) ang[i] = Q[i * ldq + j];
             sincos_block(ang, sn, cs, m);
         } else {
             for (int i = 0; i < m; ++i) { sn[i] = 0.0; cs[i] = 1.0; }
         }
-        const double pa = k.pre_a[j], pca = k.pre_ca[j], psa = k.pre_sa[j], d = k.d[j];
-        const double qa = rotates ? k.post_a[j] : 0.0, qca = rotates ? k.post_ca[j] : 1.0,
-                     qsa = rotates ? k.post_sa[j] : 0.0;
-        auto kind = [](double ca, double sa) { return sa == 0.0 && ca == 1.0 ? 0 : (ca == 0.0 ? 1 : 2); };
-        State st{X0, X1, X2, Y0, Y1, Y2, Z0, Z1, Z2, p[0], p[1], p[2]};
+        const double* g = k.fixed + 12 * j;
         const int jj = kJacobian ? j : 0;  // without the Jacobian the arrays have one row
         Jac jac{zx[jj], zy[jj], zz[jj], ox[jj], oy[jj], oz[jj]};
         if (j == 0) {
-            // The first joint acts on the identity: its frame in closed form, no pass over the state.
+            // The first joint acts on the identity: R = g_R Rz(q), p = g_p, in closed form.
             for (int i = 0; i < m; ++i) {
                 const double c = cs[i], s = sn[i];
-                const double x0 = c, x1 = s * pca, x2 = s * psa;      // Rz applied to the pre-rotated axes
-                const double y0 = -s, y1 = c * pca, y2 = c * psa;
-                const double z0 = 0.0, z1 = -psa, z2 = pca;
-                if constexpr (kJacobian) {
-                    jac.zx[i] = z0; jac.zy[i] = z1; jac.zz[i] = z2;
-                    jac.ox[i] = pa; jac.oy[i] = 0.0; jac.oz[i] = 0.0;
+                for (int r = 0; r < 3; ++r) {
+                    st.C[0][r][i] = c * g[3 * r] + s * g[3 * r + 1];
+                    st.C[1][r][i] = c * g[3 * r + 1] - s * g[3 * r];
+                    st.C[2][r][i] = g[3 * r + 2];
+                    p[r][i] = g[9 + r];
                 }
-                p[0][i] = pa + qa * x0;
-                p[1][i] = d * z1 + qa * x1;
-                p[2][i] = d * z2 + qa * x2;
-                X0[i] = x0; X1[i] = x1; X2[i] = x2;
-                Y0[i] = qca * y0 + qsa * z0; Y1[i] = qca * y1 + qsa * z1; Y2[i] = qca * y2 + qsa * z2;
-                Z0[i] = qca * z0 - qsa * y0; Z1[i] = qca * z1 - qsa * y1; Z2[i] = qca * z2 - qsa * y2;
+                if constexpr (kJacobian) {
+                    jac.zx[i] = g[2]; jac.zy[i] = g[5]; jac.zz[i] = g[8];
+                    jac.ox[i] = g[9]; jac.oy[i] = g[10]; jac.oz[i] = g[11];
+                }
             }
             continue;
         }
-#define PATHOPT_PASS(A, B) joint_pass<A, B, kJacobian>(st, jac, sn, cs, m, pa, pca, psa, d, qa, qca, qsa)
-        switch (3 * kind(pca, psa) + kind(qca, qsa)) {
-            case 0: PATHOPT_PASS(0, 0); break;
-            case 1: PATHOPT_PASS(0, 1); break;
-            case 2: PATHOPT_PASS(0, 2); break;
-            case 3: PATHOPT_PASS(1, 0); break;
-            case 4: PATHOPT_PASS(1, 1); break;
-            case 5: PATHOPT_PASS(1, 2); break;
-            case 6: PATHOPT_PASS(2, 0); break;
-            case 7: PATHOPT_PASS(2, 1); break;
-            default: PATHOPT_PASS(2, 2); break;
+        switch (k.kind[j]) {
+            case 0: pass_permuted<false, kJacobian>(st, jac, sn, cs, m, g, g + 9); break;
+            case 1: {
+                // new column c = sign_c * old column perm_c (g: perm[3], sign[3], unused[3], t[3])
+                double* old[3][3];
+                std::memcpy(old, st.C, sizeof old);
+                for (int c = 0; c < 3; ++c)
+                    for (int r = 0; r < 3; ++r) st.C[c][r] = old[static_cast<int>(g[c])][r];
+                pass_permuted<true, kJacobian>(st, jac, sn, cs, m, g + 3, g + 9);
+                break;
+            }
+            default: pass_general<kJacobian>(st, jac, sn, cs, m, g); break;
         }
-#undef PATHOPT_PASS
     }
+    const double tx = k.tip[0], ty = k.tip[1], tz = k.tip[2];
     for (int i = 0; i < m; ++i) {
+        for (int r = 0; r < 3; ++r)
+            p[r][i] += st.C[0][r][i] * tx + st.C[1][r][i] * ty + st.C[2][r][i] * tz;
         P[3 * i + 0] = p[0][i]; P[3 * i + 1] = p[1][i]; P[3 * i + 2] = p[2][i];
     }
     if constexpr (kJacobian) {
@@ -254,8 +287,7 @@ void Robot::tcp_positions(const Eigen::Ref<const RowMatrixXd>& Q, Eigen::Ref<Row
         throw Error("tcp_positions: output has " + std::to_string(P.rows()) + " rows, input " +
                     std::to_string(Q.rows()));
     if (P.outerStride() != 3) throw Error("tcp_positions: output rows must be contiguous");
-    const KernelParams k{dof(), rot_joints_, pre_a_.data(), pre_ca_.data(), pre_sa_.data(), theta_.data(),
-                         d_.data(), post_a_.data(), post_ca_.data(), post_sa_.data()};
+    const KernelParams k{dof(), rot_joints_, fixed_.data(), kind_.data(), tip_};
     fk_positions(k, Q.data(), Q.outerStride(), Q.rows(), P.data());
 }
 
@@ -265,9 +297,121 @@ void Robot::position_jacobians(const Eigen::Ref<const RowMatrixXd>& Q, Eigen::Re
     if (P.rows() != Q.rows() || J.rows() != Q.rows() || J.cols() != 3 * dof())
         throw Error("position_jacobians: outputs must be N x 3 and N x 3*dof");
     if (P.outerStride() != 3) throw Error("position_jacobians: output rows must be contiguous");
-    const KernelParams k{dof(), rot_joints_, pre_a_.data(), pre_ca_.data(), pre_sa_.data(), theta_.data(),
-                         d_.data(), post_a_.data(), post_ca_.data(), post_sa_.data()};
+    const KernelParams k{dof(), rot_joints_, fixed_.data(), kind_.data(), tip_};
     fk_jacobians(k, Q.data(), Q.outerStride(), Q.rows(), P.data(), J.data(), J.outerStride());
+}
+
+}  // namespace pathopt
+
+namespace pathopt {
+
+namespace {
+
+//! Entries within 1e-15 of 0 or +-1 snapped onto them: quarter turns computed in double (cos(pi/2)
+//! is 6e-17) become exact, so that their transforms are recognised as signed permutations.
+double snap(double v) {
+    if (std::abs(v) < 1e-15) return 0.0;
+    if (std::abs(std::abs(v) - 1.0) < 1e-15) return v > 0 ? 1.0 : -1.0;
+    return v;
+}
+
+KDL::Rotation snapped(const KDL::Rotation& R) {
+    KDL::Rotation out;
+    for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) out(r, c) = snap(R(r, c));
+    return out;
+}
+
+//! A rotation taking z onto the unit axis a: a signed permutation when a is +-x, +-y or +-z.
+KDL::Rotation z_onto(KDL::Vector a) {
+    a.Normalize();
+    const double ax = snap(a.x()), ay = snap(a.y()), az = snap(a.z());
+    using KDL::Vector;
+    const Vector ex(1, 0, 0), ey(0, 1, 0), ez(0, 0, 1);
+    if (ax == 0 && ay == 0) return az > 0 ? KDL::Rotation(ex, ey, ez) : KDL::Rotation(ex, -ey, -ez);
+    if (ay == 0 && az == 0) return ax > 0 ? KDL::Rotation(ey, ez, ex) : KDL::Rotation(-ey, ez, -ex);
+    if (ax == 0 && az == 0) return ay > 0 ? KDL::Rotation(ez, ex, ey) : KDL::Rotation(-ez, ex, -ey);
+    Vector helper = std::abs(a.x()) < 0.9 ? ex : ey;
+    Vector x = helper - KDL::dot(helper, a) * a;
+    x.Normalize();
+    return KDL::Rotation(x, a * x, a);
+}
+
+}  // namespace
+
+void Robot::build_kernel() {
+    fixed_.clear();
+    kind_.clear();
+    KDL::Frame T = KDL::Frame::Identity();  // fixed transform accumulated since the last joint
+    int joint = 0;
+    for (const KDL::Segment& seg : chain_.segments) {
+        const KDL::Joint& jt = seg.getJoint();
+        const std::string where = "robot '" + name_ + "', joint '" + jt.getName() + "'";
+        switch (jt.getType()) {
+            case KDL::Joint::Fixed:  // KDL's None
+                T = T * seg.pose(0.0);
+                continue;
+            case KDL::Joint::RotAxis: case KDL::Joint::RotX: case KDL::Joint::RotY: case KDL::Joint::RotZ:
+                break;
+            default:
+                throw Error(where + ": is a " + jt.getTypeName() +
+                            " joint; only revolute (rotational) joints are supported");
+        }
+        const KDL::Vector o = jt.JointOrigin(), a = jt.JointAxis();
+        // The evaluator assumes the segment's pose(q) = Trans(o) Rot(a, q) Trans(-o) pose(0):
+        // a rotation about the joint's axis line, unit scale, no offset. Checked at one angle.
+        const double probe = 0.7;
+        const KDL::Frame expect = KDL::Frame(o) * KDL::Frame(KDL::Rotation::Rot2(a, probe)) * KDL::Frame(-o) * seg.pose(0.0);
+        if (!KDL::Equal(seg.pose(probe), expect, 1e-12))
+            throw Error(where + ": joints with a scale or an offset are not supported");
+        const KDL::Rotation Ra = z_onto(a);
+        const KDL::Frame G = T * KDL::Frame(o) * KDL::Frame(Ra);
+        T = KDL::Frame(Ra.Inverse()) * KDL::Frame(-o) * seg.pose(0.0);
+
+        const KDL::Rotation GR = snapped(G.M);
+        double g[12];
+        for (int r = 0; r < 3; ++r)
+            for (int c = 0; c < 3; ++c) g[3 * r + c] = GR(r, c);
+        g[9] = G.p.x(); g[10] = G.p.y(); g[11] = G.p.z();
+        int kind = 2;
+        bool identity = true, permutation = true;
+        int perm[3] = {0, 0, 0};
+        double sign[3] = {1, 1, 1};
+        for (int c = 0; c < 3; ++c) {
+            int nonzero = 0;
+            for (int r = 0; r < 3; ++r) {
+                const double v = GR(r, c);
+                if (v != (r == c ? 1.0 : 0.0)) identity = false;
+                if (v != 0.0) {
+                    ++nonzero;
+                    perm[c] = r;
+                    sign[c] = v;
+                    if (v != 1.0 && v != -1.0) permutation = false;
+                }
+            }
+            if (nonzero != 1) permutation = false;
+        }
+        if (identity) {
+            kind = 0;
+        } else if (permutation && joint > 0) {
+            // new column c = sign_c * old column perm_c; the translation goes after the rotation:
+            // p + R g_p = p + (R g_R)(g_R^T g_p)
+            kind = 1;
+            const KDL::Vector t = GR.Inverse() * G.p;
+            for (int c = 0; c < 3; ++c) { g[c] = perm[c]; g[3 + c] = sign[c]; g[6 + c] = 0.0; }
+            g[9] = t.x(); g[10] = t.y(); g[11] = t.z();
+        }
+        fixed_.insert(fixed_.end(), g, g + 12);
+        kind_.push_back(kind);
+        ++joint;
+    }
+    if (joint != dof())
+        throw Error("robot '" + name_ + "': the chain has " + std::to_string(joint) + " joints but " +
+                    std::to_string(dof()) + " are named");
+    tip_[0] = T.p.x(); tip_[1] = T.p.y(); tip_[2] = T.p.z();
+    // A trailing joint whose axis passes through the TCP cannot move it.
+    rot_joints_ = dof();
+    if (tip_[0] == 0.0 && tip_[1] == 0.0) rot_joints_ = dof() - 1;
 }
 
 }  // namespace pathopt

@@ -1,5 +1,6 @@
 #include "pathopt/robot.hpp"
 
+#include <array>
 #include <cmath>
 #include <sstream>
 
@@ -38,6 +39,13 @@ Eigen::VectorXd irb140_lower() { return deg({-180, -90, -230, -200, -115, -400})
 Eigen::VectorXd irb140_upper() { return deg({180, 110, 50, 200, 115, 400}); }
 Eigen::VectorXd irb140_speed() { return deg({200, 200, 260, 360, 360, 450}); }
 
+//! Rows (a [m], alpha [deg], d [m], theta [deg]) in metres and radians.
+std::vector<DhJoint> dh_rows(std::initializer_list<std::array<double, 4>> rows) {
+    std::vector<DhJoint> out;
+    for (const auto& r : rows) out.push_back({r[0], r[1] * kRadPerDeg, r[2], r[3] * kRadPerDeg});
+    return out;
+}
+
 bool finite(double x) { return std::isfinite(x); }
 
 }  // namespace
@@ -52,21 +60,48 @@ std::string to_string(DhConvention convention) {
     return convention == DhConvention::Standard ? "standard" : "modified";
 }
 
-Robot::Robot(std::string name, DhConvention convention, std::vector<DhJoint> joints,
-             Eigen::VectorXd lower, Eigen::VectorXd upper, Eigen::VectorXd max_velocity,
-             Eigen::VectorXd max_acceleration)
-    : name_(std::move(name)),
-      convention_(convention),
-      joints_(std::move(joints)),
-      lower_(std::move(lower)),
-      upper_(std::move(upper)),
-      max_velocity_(std::move(max_velocity)),
-      max_acceleration_(std::move(max_acceleration)) {
+namespace {
+
+std::vector<std::string> numbered_joints(int n) {
+    std::vector<std::string> names;
+    for (int i = 0; i < n; ++i) names.push_back("q" + std::to_string(i + 1));
+    return names;
+}
+
+//! The KDL chain of a DH table.
+KDL::Chain dh_chain(DhConvention convention, const std::vector<DhJoint>& joints) {
+    using KDL::Frame;
+    using KDL::Joint;
+    using KDL::Segment;
+    KDL::Chain chain;
+    const int n = static_cast<int>(joints.size());
+    if (convention == DhConvention::Standard) {
+        for (int i = 0; i < n; ++i) {
+            const DhJoint& j = joints[i];
+            chain.addSegment(Segment(Joint("q" + std::to_string(i + 1), Joint::RotZ),
+                                     Frame::DH(j.a, j.alpha, j.d, j.theta)));
+        }
+    } else {
+        // KDL applies a segment's joint before its tip frame, so modified DH is a fixed base
+        // segment carrying row 1, then one RotZ joint per row whose tip carries the next row.
+        const DhJoint& j0 = joints[0];
+        chain.addSegment(Segment(Joint(Joint::Fixed), Frame::DH_Craig1989(j0.a, j0.alpha, j0.d, j0.theta)));
+        for (int i = 0; i < n; ++i) {
+            Frame tip = Frame::Identity();
+            if (i + 1 < n) {
+                const DhJoint& jn = joints[i + 1];
+                tip = Frame::DH_Craig1989(jn.a, jn.alpha, jn.d, jn.theta);
+            }
+            chain.addSegment(Segment(Joint("q" + std::to_string(i + 1), Joint::RotZ), tip));
+        }
+    }
+    return chain;
+}
+
+}  // namespace
+
+void Robot::check_limits() const {
     const int n = dof();
-    if (n < 1) throw Error("robot '" + name_ + "': the DH table has no joints");
-    if (n > kMaxDof)
-        throw Error("robot '" + name_ + "': " + std::to_string(n) + " joints, at most " +
-                    std::to_string(kMaxDof) + " are supported");
     if (lower_.size() != n || upper_.size() != n)
         throw Error("robot '" + name_ + "': " + std::to_string(n) + " joints but " +
                     std::to_string(lower_.size()) + " lower and " + std::to_string(upper_.size()) +
@@ -80,10 +115,7 @@ Robot::Robot(std::string name, DhConvention convention, std::vector<DhJoint> joi
     if (max_acceleration_.size() != 0 && max_velocity_.size() == 0)
         throw Error("robot '" + name_ + "': maximum accelerations given without maximum velocities");
     for (int i = 0; i < n; ++i) {
-        const DhJoint& j = joints_[i];
         const std::string where = "robot '" + name_ + "', joint " + std::to_string(i + 1) + ": ";
-        if (!finite(j.a) || !finite(j.alpha) || !finite(j.d) || !finite(j.theta))
-            throw Error(where + "DH parameters must be finite");
         if (!finite(lower_[i]) || !finite(upper_[i]) || !(lower_[i] < upper_[i]))
             throw Error(where + "joint limits must be finite with lower < upper");
         if (max_velocity_.size() && !(max_velocity_[i] > 0.0 && finite(max_velocity_[i])))
@@ -91,55 +123,85 @@ Robot::Robot(std::string name, DhConvention convention, std::vector<DhJoint> joi
         if (max_acceleration_.size() && !(max_acceleration_[i] > 0.0 && finite(max_acceleration_[i])))
             throw Error(where + "maximum acceleration must be positive and finite");
     }
+}
+
+Robot::Robot(std::string name, DhConvention convention, std::vector<DhJoint> joints,
+             Eigen::VectorXd lower, Eigen::VectorXd upper, Eigen::VectorXd max_velocity,
+             Eigen::VectorXd max_acceleration)
+    : name_(std::move(name)),
+      convention_(convention),
+      joints_(std::move(joints)),
+      lower_(std::move(lower)),
+      upper_(std::move(upper)),
+      max_velocity_(std::move(max_velocity)),
+      max_acceleration_(std::move(max_acceleration)) {
+    const int n = static_cast<int>(joints_.size());
+    if (n < 1) throw Error("robot '" + name_ + "': the DH table has no joints");
+    if (n > kMaxDof)
+        throw Error("robot '" + name_ + "': " + std::to_string(n) + " joints, at most " +
+                    std::to_string(kMaxDof) + " are supported");
+    joint_names_ = numbered_joints(n);
+    check_limits();
+    for (int i = 0; i < n; ++i) {
+        const DhJoint& j = joints_[i];
+        if (!finite(j.a) || !finite(j.alpha) || !finite(j.d) || !finite(j.theta))
+            throw Error("robot '" + name_ + "', joint " + std::to_string(i + 1) + ": DH parameters must be finite");
+    }
     if (max_velocity_.size() != 0 && max_acceleration_.size() == 0) {
         max_acceleration_ = kAssumedAccelerationPerSpeed * max_velocity_;
         acceleration_assumed_ = true;
     }
+    flange_chain_ = chain_ = dh_chain(convention_, joints_);
+    build_kernel();
+}
 
-    // Fast evaluator parameters: per joint, Tx(pre_a) Rx(pre_alpha) Rz(q + theta) Tz(d) Tx(post_a) Rx(post_alpha).
-    pre_a_.assign(n, 0.0); pre_ca_.assign(n, 1.0); pre_sa_.assign(n, 0.0);
-    post_a_.assign(n, 0.0); post_ca_.assign(n, 1.0); post_sa_.assign(n, 0.0);
-    theta_.resize(n); d_.resize(n);
-    for (int i = 0; i < n; ++i) {
-        const DhJoint& j = joints_[i];
-        theta_[i] = j.theta;
-        d_[i] = j.d;
-        // Quarter turns are snapped (cos(pi/2) is 6e-17 in double): the evaluator then swaps axes
-        // instead of multiplying, and differs from KDL by a few 1e-17 m at most.
-        double ca = std::cos(j.alpha), sa = std::sin(j.alpha);
-        if (std::abs(ca) < 1e-15) { ca = 0.0; sa = sa > 0 ? 1.0 : -1.0; }
-        if (std::abs(sa) < 1e-15) { sa = 0.0; ca = ca > 0 ? 1.0 : -1.0; }
-        if (convention_ == DhConvention::Standard) {
-            post_a_[i] = j.a; post_ca_[i] = ca; post_sa_[i] = sa;
-        } else {
-            pre_a_[i] = j.a; pre_ca_[i] = ca; pre_sa_[i] = sa;
-        }
+Robot::Robot(std::string name, KDL::Chain chain, Eigen::VectorXd lower, Eigen::VectorXd upper,
+             Eigen::VectorXd max_velocity, Eigen::VectorXd max_acceleration, std::vector<std::string> joint_names)
+    : name_(std::move(name)),
+      joint_names_(std::move(joint_names)),
+      lower_(std::move(lower)),
+      upper_(std::move(upper)),
+      max_velocity_(std::move(max_velocity)),
+      max_acceleration_(std::move(max_acceleration)),
+      flange_chain_(std::move(chain)) {
+    const int n = static_cast<int>(flange_chain_.getNrOfJoints());
+    if (n < 1) throw Error("robot '" + name_ + "': the chain has no joints");
+    if (n > kMaxDof)
+        throw Error("robot '" + name_ + "': " + std::to_string(n) + " joints, at most " +
+                    std::to_string(kMaxDof) + " are supported");
+    if (joint_names_.empty()) joint_names_ = numbered_joints(n);
+    if (static_cast<int>(joint_names_.size()) != n)
+        throw Error("robot '" + name_ + "': " + std::to_string(n) + " joints but " +
+                    std::to_string(joint_names_.size()) + " joint names");
+    check_limits();
+    if (max_velocity_.size() != 0 && max_acceleration_.size() == 0) {
+        max_acceleration_ = kAssumedAccelerationPerSpeed * max_velocity_;
+        acceleration_assumed_ = true;
     }
-    // A trailing joint whose following transform has no x offset cannot move the TCP.
-    rot_joints_ = n;
-    if (post_a_[n - 1] == 0.0) rot_joints_ = n - 1;
+    chain_ = flange_chain_;
+    build_kernel();
+}
 
-    // The KDL chain.
-    using KDL::Frame;
-    using KDL::Joint;
-    using KDL::Segment;
-    if (convention_ == DhConvention::Standard) {
-        for (const DhJoint& j : joints_)
-            chain_.addSegment(Segment(Joint(Joint::RotZ), Frame::DH(j.a, j.alpha, j.d, j.theta)));
-    } else {
-        // KDL applies a segment's joint before its tip frame, so modified DH is a fixed base
-        // segment carrying row 1, then one RotZ joint per row whose tip carries the next row.
-        const DhJoint& j0 = joints_[0];
-        chain_.addSegment(Segment(Joint(Joint::Fixed), Frame::DH_Craig1989(j0.a, j0.alpha, j0.d, j0.theta)));
-        for (int i = 0; i < n; ++i) {
-            Frame tip = Frame::Identity();
-            if (i + 1 < n) {
-                const DhJoint& jn = joints_[i + 1];
-                tip = Frame::DH_Craig1989(jn.a, jn.alpha, jn.d, jn.theta);
-            }
-            chain_.addSegment(Segment(Joint(Joint::RotZ), tip));
-        }
-    }
+Robot Robot::with_tool(const KDL::Frame& tool) const {
+    for (int i = 0; i < 3; ++i)
+        if (!finite(tool.p(i))) throw Error("robot '" + name_ + "': the tool offset must be finite");
+    Robot out = *this;
+    out.tool_ = tool;
+    out.chain_ = flange_chain_;
+    if (!KDL::Equal(tool, KDL::Frame::Identity(), 0.0))
+        out.chain_.addSegment(KDL::Segment("tool", KDL::Joint("tool", KDL::Joint::Fixed), tool));
+    out.build_kernel();
+    return out;
+}
+
+Robot Robot::with_accelerations(Eigen::VectorXd max_acceleration) const {
+    Robot out = *this;
+    out.max_acceleration_ = std::move(max_acceleration);
+    out.acceleration_assumed_ = false;
+    out.check_limits();
+    if (out.max_acceleration_.size() == 0)
+        throw Error("robot '" + name_ + "': no maximum accelerations given");
+    return out;
 }
 
 Robot Robot::irb140() {
@@ -152,11 +214,53 @@ Robot Robot::irb140_paper() {
                  irb140_upper(), irb140_speed());
 }
 
-std::vector<std::string> Robot::preset_names() { return {"irb140", "irb140-paper"}; }
+// ABB IRB 120 (3 kg, 0.58 m), ABB product specification 3HAC035960-001: base to axis 2 290 mm,
+// upper arm 270 mm, axis 3 to axis 4 70 mm, forearm 302 mm, axis 5 to flange 72 mm (TCP at q = 0:
+// (374, 0, 630) mm); axis ranges +-165, +-110, -90..+70, +-160, +-120, +-400 deg; speeds 250, 250,
+// 250, 320, 320, 420 deg/s. Modified DH laid out as the IRB140's Table 2.
+Robot Robot::irb120() {
+    return Robot("irb120", DhConvention::Modified,
+                 dh_rows({{0, 0, 0.290, 0}, {0, -90, 0, -90}, {0.270, 0, 0, 0}, {0.070, -90, 0.302, 0},
+                          {0, 90, 0, 0}, {0, -90, 0.072, 180}}),
+                 deg({-165, -110, -90, -160, -120, -400}), deg({165, 110, 70, 160, 120, 400}),
+                 deg({250, 250, 250, 320, 320, 420}));
+}
+
+// Universal Robots UR5e, UR's published DH parameters ("DH parameters for calculations of
+// kinematics and dynamics", universal-robots.com): d1 162.5, a2 -425, a3 -392.2, d4 133.3,
+// d5 99.7, d6 99.6 mm, alpha 90, 0, 0, 90, -90, 0 deg; UR5e technical specifications: every joint
+// +-360 deg at 180 deg/s.
+Robot Robot::ur5e() {
+    return Robot("ur5e", DhConvention::Standard,
+                 dh_rows({{0, 90, 0.1625, 0}, {-0.425, 0, 0, 0}, {-0.3922, 0, 0, 0}, {0, 90, 0.1333, 0},
+                          {0, -90, 0.0997, 0}, {0, 0, 0.0996, 0}}),
+                 deg({-360, -360, -360, -360, -360, -360}), deg({360, 360, 360, 360, 360, 360}),
+                 deg({180, 180, 180, 180, 180, 180}));
+}
+
+// KUKA KR 6 R900 sixx (KR AGILUS), KUKA data sheet / specification KR AGILUS sixx: base to A2
+// 400 mm, A1 to A2 25 mm, A2 to A3 455 mm, A3 to A4 35 mm, A4 to the wrist 420 mm, wrist to
+// flange 80 mm (reach 901.5 mm); ranges A1 +-170, A2 -190..+45, A3 -120..+156, A4 +-185,
+// A5 +-120, A6 +-350 deg; speeds 360, 300, 360, 381, 388, 615 deg/s. Modified DH with KUKA's own
+// A2/A3 zeros (A2 = 0 arm forward, A3 = 0 forearm in line with it; home A2 = -90, A3 = +90 puts
+// the TCP at (525, 0, 890) mm). A1, A4, A6 count about z up where KUKA counts about z down: a
+// mirror image, with the same lengths for the mirrored targets.
+Robot Robot::kr6_r900() {
+    return Robot("kr6-r900", DhConvention::Modified,
+                 dh_rows({{0, 0, 0.400, 0}, {0.025, -90, 0, 0}, {0.455, 0, 0, -90}, {0.035, -90, 0.420, 0},
+                          {0, 90, 0, 0}, {0, -90, 0.080, 0}}),
+                 deg({-170, -190, -120, -185, -120, -350}), deg({170, 45, 156, 185, 120, 350}),
+                 deg({360, 300, 360, 381, 388, 615}));
+}
+
+std::vector<std::string> Robot::preset_names() { return {"irb140", "irb140-paper", "irb120", "ur5e", "kr6-r900"}; }
 
 Robot Robot::preset(const std::string& name) {
     if (name == "irb140") return irb140();
     if (name == "irb140-paper") return irb140_paper();
+    if (name == "irb120") return irb120();
+    if (name == "ur5e") return ur5e();
+    if (name == "kr6-r900") return kr6_r900();
     std::string known;
     for (const auto& p : preset_names()) known += (known.empty() ? "" : ", ") + p;
     throw Error("unknown robot '" + name + "' (presets: " + known + ")");

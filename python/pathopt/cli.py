@@ -2,9 +2,9 @@
 
 Subcommands::
 
-    pathopt length TARGETS [--robot irb140] [--interp cubic] [--density 320] [--json]
-                           [--allow-out-of-limits]
-    pathopt bench fk [--samples N] [--repeats R] [--robot NAME] [--json]
+    pathopt length TARGETS [--robot irb140|ROBOT.yaml|ROBOT.urdf] [--interp cubic] [--density 320] [--json]
+                           [--allow-out-of-limits] [--tool X,Y,Z[,RX,RY,RZ]] [--base LINK] [--tip LINK]
+    pathopt bench fk [--samples N] [--repeats R] [--robot NAME] [--tool ...] [--json]
     pathopt demo
     pathopt reproduce [--out DIR]
     pathopt run EXPERIMENT.yaml [--workers N] [--resume] [--out DIR]
@@ -51,10 +51,37 @@ def _positive(value: int, option: str) -> int:
     return value
 
 
-def _robot(spec: str) -> Robot:
-    """--robot: a preset name or a YAML file (file errors carry their own location)."""
+#: --tool [m, rad], --base, --tip of the running command (set by main() before it dispatches), so
+#: that every command reading a robot through _robot() honours them.
+_robot_options: dict = {}
+
+
+def _tool_option(text: Optional[str]):
+    """--tool X,Y,Z[,RX,RY,RZ] (mm, deg, flange frame) as [m, m, m, rad, rad, rad], or None."""
+    if text is None:
+        return None
     try:
-        return load_robot_arg(spec)
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise InputError(f"expected X,Y,Z or X,Y,Z,RX,RY,RZ (mm, deg), got {text!r}", field="--tool") from None
+    if len(values) not in (3, 6) or not all(math.isfinite(v) for v in values):
+        raise InputError(f"expected 3 or 6 finite numbers X,Y,Z[,RX,RY,RZ] (mm, deg), got {text!r}",
+                         field="--tool")
+    return [v / 1000.0 for v in values[:3]] + [math.radians(v) for v in values[3:]]
+
+
+def _add_robot_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--tool", default=None, metavar="X,Y,Z[,RX,RY,RZ]",
+                   help="TCP in the flange frame, mm (and deg: fixed axes x, y, z); replaces the robot file's tool")
+    p.add_argument("--base", default=None, help="URDF robots: the chain's base link (default base_link)")
+    p.add_argument("--tip", default=None, help="URDF robots: the chain's tip link (default tool0)")
+
+
+def _robot(spec: str) -> Robot:
+    """--robot: a preset name, a YAML or a URDF file (file errors carry their own location), with
+    --tool/--base/--tip of the running command."""
+    try:
+        return load_robot_arg(spec, **_robot_options)
     except InputError:
         raise
     except Error as e:
@@ -88,10 +115,11 @@ def _cmd_length(args: argparse.Namespace) -> int:
     if args.json:
         out = result.to_dict()
         out["targets"] = targets.path
-        out["convention"] = arm.convention.name.lower()
+        out["convention"] = arm.convention.name.lower() if arm.is_dh else "urdf"
         print(json.dumps(out, indent=2))
         return 0
-    print(f"{targets.path}: {len(targets)} targets, robot {arm.name} ({arm.convention.name.lower()} DH), "
+    kind = f"{arm.convention.name.lower()} DH" if arm.is_dh else "URDF"
+    print(f"{targets.path}: {len(targets)} targets, robot {arm.name} ({kind}), "
           f"{interp} interpolation, {density} samples per segment")
     print(f"{'segment':>7}  {'targets':>8}  {'length [m]':>12}  {'straight [m]':>12}")
     for s, (length, straight) in enumerate(zip(result.segments, result.straight_segments)):
@@ -105,6 +133,12 @@ def _cmd_length(args: argparse.Namespace) -> int:
     note = ("the sampled path stays inside the joint limits" if viol == 0.0
             else "the sampled path leaves the joint limits between the targets")
     print(f"largest joint-limit violation of the sampled path: {viol:.2f} deg ({note})")
+    if result.cycle_time_s is not None:
+        how = "stopping at every target" if interp == "linear" else "flying through the targets"
+        assumed = ", accelerations assumed 5 x speed/s" if result.acceleration_assumed else ""
+        print(f"cycle time {result.cycle_time_s:.4f} s (time-optimal at the axis limits, {how}{assumed})")
+    else:
+        print("cycle time: not timed (the robot has no axis speeds)")
     return 0
 
 
@@ -144,7 +178,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     targets = default_targets()
     print(f"Set 1 of the paper (Table 3, {len(targets)} targets, {targets.path}); "
           f"lengths of the TCP path in metres, density = samples per segment.")
-    for name in Robot.preset_names():
+    for name in ("irb140", "irb140-paper"):  # the IRB140 presets: set 1 is an IRB140 program
         arm = Robot.preset(name)
         check_limits(arm, targets)
         with_paper = name == "irb140-paper"
@@ -386,7 +420,8 @@ def build_parser() -> argparse.ArgumentParser:
                                    "TCP path per segment, the total, the straight-line bound and their "
                                    "ratio (metres), and the largest joint-limit violation (degrees).")
     p.add_argument("targets", metavar="TARGETS", help="targets: CSV (header q1..qn, degrees), JSON or RAPID module (.mod/.modx/.prg)")
-    p.add_argument("--robot", default="irb140", help=f"preset ({robots}) or YAML robot file (default irb140)")
+    p.add_argument("--robot", default="irb140", help=f"preset ({robots}), YAML or URDF robot file (default irb140)")
+    _add_robot_options(p)
     p.add_argument("--interp", default="cubic",
                    help=f"joint interpolation: {', '.join(interpolation_names())} (default cubic)")
     p.add_argument("--density", type=int, default=320, help="samples per segment, >= 1 (default 320)")
@@ -402,7 +437,8 @@ def build_parser() -> argparse.ArgumentParser:
                                      "configurations: pathopt's fast path against KDL, same inputs.")
     fk.add_argument("--samples", type=int, default=100000, help="configurations per repeat (default 100000)")
     fk.add_argument("--repeats", type=int, default=5, help="repeats, the best is reported (default 5)")
-    fk.add_argument("--robot", default="irb140", help=f"preset ({robots}) or YAML robot file")
+    fk.add_argument("--robot", default="irb140", help=f"preset ({robots}), YAML or URDF robot file")
+    _add_robot_options(fk)
     fk.add_argument("--json", action="store_true", help="print one JSON object")
     fk.set_defaults(func=_cmd_bench_fk)
     ob = bsub.add_parser("objective", help="J, dJ/dx and the paper's annealing run against KDL",
@@ -438,7 +474,8 @@ def build_parser() -> argparse.ArgumentParser:
                                    "samples per segment (its convention for the baselines). Angles in "
                                    "degrees.")
     o.add_argument("targets", metavar="TARGETS", help="targets: CSV (header q1..qn, degrees), JSON or RAPID module (.mod/.modx/.prg)")
-    o.add_argument("--robot", default="irb140", help=f"preset ({robots}) or YAML robot file (default irb140)")
+    o.add_argument("--robot", default="irb140", help=f"preset ({robots}), YAML or URDF robot file (default irb140)")
+    _add_robot_options(o)
     o.add_argument("--method", default="nlopt:LD_LBFGS",
                    help="anneal or nlopt:ALGORITHM, e.g. nlopt:LD_LBFGS, nlopt:LN_BOBYQA, nlopt:GN_CRS2_LM")
     o.add_argument("--shape", default="per_segment", help="per_segment (the paper's) or global")
@@ -511,6 +548,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_run_parser(sub)
     from pathopt.pareto import add_parser as add_pareto_parser
     add_pareto_parser(sub)
+    _add_robot_options(sub.choices["pareto"])
     from pathopt.view import add_command as add_view_command  # pathopt view RESULT_DIR
     add_view_command(sub)
     parser.set_defaults(func=None, subparser=parser)
@@ -560,7 +598,16 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         if args.func is None:
             args.subparser.print_help(sys.stderr)
             return 2
-        return args.func(args)
+        _robot_options.clear()
+        if getattr(args, "tool", None) is not None:
+            _robot_options["tool"] = _tool_option(args.tool)
+        for link in ("base", "tip"):
+            if getattr(args, link, None) is not None:
+                _robot_options[link] = getattr(args, link)
+        try:
+            return args.func(args)
+        finally:
+            _robot_options.clear()
     except KeyboardInterrupt:
         return 130
     except BrokenPipeError:

@@ -191,6 +191,9 @@ class OptimizationRun:
         b = r.best
         out = {
             "robot": self.robot.name,
+            # the TCP every length and time is of: offset in the flange frame, rotation about fixed x, y, z
+            "tool": {"xyz_mm": [float(v) * 1000.0 for v in self.robot.tool_offset],
+                     "rpy_deg": [float(v) for v in np.degrees(self.robot.tool_rpy)]},
             **{k: v for k, v in self.settings.items()},
             "status": r.status.name.lower(),
             "message": r.message,

@@ -1,4 +1,4 @@
-"""Robots from presets or YAML files.
+"""Robots from presets, YAML files (DH tables) or URDF files.
 
 A robot file is YAML (see ``pathopt/data/irb140.yaml``, the shipped example)::
 
@@ -9,6 +9,10 @@ A robot file is YAML (see ``pathopt/data/irb140.yaml``, the shipped example)::
     joints:                         # joints[0] is joint 1 (q1)
       - {a: 0, alpha: 0, d: 352, theta: 0, lower: -180, upper: 180, max_velocity: 200}
       - ...
+
+An optional ``tool: [x, y, z]`` or ``[x, y, z, rx, ry, rz]`` (in the file's units) puts the TCP
+there in the flange frame (the rotation: fixed axes x, then y, then z, as URDF's rpy); without it
+the TCP is the flange.
 
 Per joint ``a``, ``alpha``, ``d``, ``theta`` (the DH row: lengths and angles), ``lower`` <
 ``upper`` (joint limits, angles), optionally ``max_velocity`` (axis speed, angle per second;
@@ -21,12 +25,25 @@ metres of :class:`pathopt.Robot`.
 
 Errors are :class:`pathopt.InputError` naming the file, the line and the key:
 ``irb.yaml:12: joints[2].alpha: Input should be a finite number (got .nan)``.
+
+A URDF file (``.urdf``) is read in C++ (urdfdom, kdl_parser: :meth:`pathopt.Robot.from_urdf_file`):
+the chain from link ``base`` (default ``base_link``) to link ``tip`` (default ``tool0``), fixed
+joints folded, limits and speeds from each joint's ``<limit>``. URDF has no accelerations: an
+optional YAML beside it, named ``FILE.urdf.yaml``, gives them (and a tool)::
+
+    units: {length: mm, angle: deg}
+    max_acceleration: {joint_1: 1000, joint_2: 1000, ...}   # every chain joint or none
+    tool: [0, 0, 150]                                       # optional, as above
+
+Without accelerations they are assumed, 5 x speed per second, as for the presets. Xacro files
+are refused (expand them first), and so are continuous and prismatic joints (by name).
 """
 from __future__ import annotations
 
 import math
 import os
-from typing import Annotated, Any, Callable, List, Literal, Optional, Sequence, Tuple, Union
+import re
+from typing import Annotated, Any, Callable, Dict, List, Literal, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import yaml
@@ -35,7 +52,8 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from pathopt._core import DhJoint, Error, Robot, parse_dh_convention
 from pathopt._io import InputError, read_text
 
-__all__ = ["JointSpec", "RobotFile", "Units", "load_robot", "parse_robot_yaml", "robot"]
+__all__ = ["JointSpec", "RobotFile", "UrdfSidecar", "Units", "load_robot", "load_urdf", "parse_robot_yaml",
+           "robot", "tool_from_file_units"]
 
 #: A finite number (int or float; strings, booleans, NaN and infinity are rejected).
 Finite = Annotated[float, Field(allow_inf_nan=False, strict=True)]
@@ -81,6 +99,24 @@ class JointSpec(BaseModel):
         return acceleration
 
 
+#: A tool: x, y, z (lengths) or x, y, z, rx, ry, rz (lengths, angles) in the flange frame.
+ToolSpec = List[Finite]
+
+
+def _check_tool(tool: Optional[List[float]]) -> Optional[List[float]]:
+    if tool is not None and len(tool) not in (3, 6):
+        raise ValueError(f"needs 3 numbers (x, y, z) or 6 (x, y, z, rx, ry, rz); got {len(tool)}")
+    return tool
+
+
+def tool_from_file_units(tool: Sequence[float], mm: bool, deg: bool) -> Tuple[np.ndarray, np.ndarray]:
+    """``(offset [m], rpy [rad])`` of a tool given as 3 or 6 numbers in mm or m, deg or rad."""
+    values = [float(v) for v in tool]
+    offset = np.array([v / 1000.0 if mm else v for v in values[:3]])
+    rpy = np.array([math.radians(v) if deg else v for v in values[3:]] or [0.0, 0.0, 0.0])
+    return offset, rpy
+
+
 class RobotFile(BaseModel):
     """The content of a robot file (validated; see the module docstring for the format)."""
 
@@ -91,6 +127,12 @@ class RobotFile(BaseModel):
     convention: Literal["standard", "modified"]
     units: Units
     joints: Annotated[List[JointSpec], Field(min_length=1)]
+    tool: Optional[ToolSpec] = None
+
+    @field_validator("tool")
+    @classmethod
+    def _tool_size(cls, tool: Optional[List[float]]) -> Optional[List[float]]:
+        return _check_tool(tool)
 
     @field_validator("joints")
     @classmethod
@@ -121,7 +163,25 @@ class RobotFile(BaseModel):
         upper = np.array([to_rad(j.upper) for j in self.joints])
         speed = np.array([to_rad(j.max_velocity) for j in self.joints if j.max_velocity is not None])
         accel = np.array([to_rad(j.max_acceleration) for j in self.joints if j.max_acceleration is not None])
-        return Robot(self.name, parse_dh_convention(self.convention), rows, lower, upper, speed, accel)
+        arm = Robot(self.name, parse_dh_convention(self.convention), rows, lower, upper, speed, accel)
+        if self.tool is not None:
+            arm = arm.with_tool(*tool_from_file_units(self.tool, mm, self.units.angle == "deg"))
+        return arm
+
+
+class UrdfSidecar(BaseModel):
+    """``FILE.urdf.yaml``: what a URDF lacks (accelerations) and a tool, in the stated units."""
+
+    model_config = ConfigDict(extra="forbid", strict=True)
+
+    units: Units
+    max_acceleration: Optional[Dict[str, Annotated[Finite, Field(gt=0)]]] = None
+    tool: Optional[ToolSpec] = None
+
+    @field_validator("tool")
+    @classmethod
+    def _tool_size(cls, tool: Optional[List[float]]) -> Optional[List[float]]:
+        return _check_tool(tool)
 
 
 # --------------------------------------------------------------------------------------------
@@ -268,6 +328,55 @@ def validate_located(model, data: dict, root: yaml.Node, path: str, *,
         raise InputError(reason, path=path, line=line, field=_format_loc(loc) if loc else root_field) from None
 
 
+_LOCATED = re.compile(r"^(?:(?P<line>\d+):)? (?P<reason>.*)$", re.S)
+
+
+def _urdf_error(e: Error, path: str) -> InputError:
+    """The core's one-line URDF error ("FILE:LINE: reason" or "FILE: reason") as an InputError."""
+    text = str(e)
+    m = _LOCATED.match(text[len(path) + 1:]) if text.startswith(path + ":") else None
+    if m:
+        return InputError(m["reason"], path=path, line=int(m["line"]) if m["line"] else None)
+    return InputError(text, path=path)
+
+
+def load_urdf(path: Union[str, os.PathLike], base: Optional[str] = None, tip: Optional[str] = None) -> Robot:
+    """The :class:`pathopt.Robot` of a URDF file: the chain from link ``base`` (default
+    ``base_link``) to link ``tip`` (default ``tool0``), with the accelerations and the tool of
+    ``FILE.urdf.yaml`` when that file exists (see the module docstring).
+
+    Raises :class:`pathopt.InputError` naming the file (and the line, where known) for every
+    refusal of the URDF (see :meth:`pathopt.Robot.from_urdf_file`) or of its YAML.
+    """
+    name = os.fspath(path)
+    read_text(name, "URDF file")  # unreadable, binary or not UTF-8: located like every other file
+    try:
+        arm = Robot.from_urdf_file(name, base or "base_link", tip or "tool0")
+    except Error as e:
+        raise _urdf_error(e, name) from None
+    side = name + ".yaml"
+    if not os.path.isfile(side):
+        return arm
+    data, root = load_yaml_mapping(read_text(side, "URDF's YAML"), side, what="URDF's YAML",
+                                   expected="units, max_acceleration, tool")
+    spec = validate_located(UrdfSidecar, data, root, side)
+    deg = spec.units.angle == "deg"
+    if spec.max_acceleration is not None:
+        names = list(arm.joint_names)
+        unknown = [k for k in spec.max_acceleration if k not in names]
+        missing = [k for k in names if k not in spec.max_acceleration]
+        if unknown or missing:
+            what = (f"no joint {', '.join(repr(k) for k in unknown)} on the chain" if unknown
+                    else f"missing for {', '.join(missing)}")
+            raise InputError(f"{what} (give every chain joint: {', '.join(names)})", path=side,
+                             line=_node_line(root, ("max_acceleration",), False), field="max_acceleration")
+        acc = np.array([math.radians(spec.max_acceleration[k]) if deg else spec.max_acceleration[k] for k in names])
+        arm = arm.with_accelerations(acc)
+    if spec.tool is not None:
+        arm = arm.with_tool(*tool_from_file_units(spec.tool, spec.units.length == "mm", deg))
+    return arm
+
+
 def load_robot(path: Union[str, os.PathLike]) -> Robot:
     """The :class:`pathopt.Robot` of a YAML robot file (file units converted to radians, metres).
 
@@ -283,27 +392,56 @@ def load_robot(path: Union[str, os.PathLike]) -> Robot:
 
 
 def _looks_like_file(name: str) -> bool:
-    return (name.lower().endswith((".yaml", ".yml")) or os.sep in name
+    return (name.lower().endswith((".yaml", ".yml", ".urdf", ".xacro")) or os.sep in name
             or (os.altsep is not None and os.altsep in name))
 
 
-def robot(name_or_path: Union[str, os.PathLike, Robot] = "irb140") -> Robot:
-    """A :class:`pathopt.Robot` from a preset name or a YAML robot file.
+def _is_urdf(name: str) -> bool:
+    return name.lower().endswith((".urdf", ".xacro"))
 
-    Presets (``Robot.preset_names()``): ``"irb140"`` (the real ABB IRB140, the default) and
-    ``"irb140-paper"`` (the paper's Table 2 read as standard DH, which its figures use). Anything
-    ending in ``.yaml``/``.yml``, containing a path separator, given as a path object, or naming
-    an existing file that is not a preset is read as a robot file (see :func:`load_robot`).
-    A Robot is returned unchanged. Raises :class:`pathopt.Error` for an unknown name.
+
+def _with_tool(arm: Robot, tool: Optional[Sequence[float]]) -> Robot:
+    if tool is None:
+        return arm
+    values = [float(v) for v in tool]
+    if len(values) not in (3, 6) or not all(math.isfinite(v) for v in values):
+        raise Error(f"tool: needs 3 or 6 finite numbers (x, y, z [m], rx, ry, rz [rad]); got {list(tool)!r}")
+    return arm.with_tool(np.array(values[:3]), np.array(values[3:] or [0.0, 0.0, 0.0]))
+
+
+def robot(name_or_path: Union[str, os.PathLike, Robot] = "irb140", *, base: Optional[str] = None,
+          tip: Optional[str] = None, tool: Optional[Sequence[float]] = None) -> Robot:
+    """A :class:`pathopt.Robot` from a preset name, a YAML robot file or a URDF file: the one
+    entry point the command line, the experiment files and Python share.
+
+    Presets (``Robot.preset_names()``): ``"irb140"`` (the real ABB IRB140, the default),
+    ``"irb140-paper"`` (the paper's Table 2 read as standard DH, which its figures use),
+    ``"irb120"``, ``"ur5e"``, ``"kr6-r900"`` (from the makers' published data). Anything ending in
+    ``.urdf`` is read as URDF (``base``/``tip`` links, defaults ``base_link``/``tool0``; see
+    :func:`load_urdf`); anything else ending in ``.yaml``/``.yml``, containing a path separator,
+    given as a path object, or naming an existing file that is not a preset is read as a YAML robot
+    file (see :func:`load_robot`). ``tool``: 3 or 6 numbers, x, y, z [m] and rx, ry, rz [rad] in the
+    flange frame; it replaces the file's tool. A Robot is returned unchanged (with ``tool`` applied).
+    Raises :class:`pathopt.Error` for an unknown name or ``base``/``tip`` given for a robot that is
+    not a URDF file.
     """
     if isinstance(name_or_path, Robot):
-        return name_or_path
-    if isinstance(name_or_path, os.PathLike):
-        return load_robot(name_or_path)
-    name = str(name_or_path)
-    presets = list(Robot.preset_names())
-    if name in presets:
-        return Robot.preset(name)
-    if _looks_like_file(name) or os.path.isfile(name):
-        return load_robot(name)
-    raise Error(f"unknown robot '{name}' (presets: {', '.join(presets)}; or the path of a YAML robot file)")
+        arm, urdf = name_or_path, False
+    else:
+        name = os.fspath(name_or_path) if isinstance(name_or_path, os.PathLike) else str(name_or_path)
+        presets = list(Robot.preset_names())
+        urdf = _is_urdf(name)
+        if urdf:
+            arm = load_urdf(name, base, tip)
+        elif isinstance(name_or_path, os.PathLike):
+            arm = load_robot(name)
+        elif name in presets:
+            arm = Robot.preset(name)
+        elif _looks_like_file(name) or os.path.isfile(name):
+            arm = load_robot(name)
+        else:
+            raise Error(f"unknown robot '{name}' (presets: {', '.join(presets)}; or the path of a YAML or "
+                        f"URDF robot file)")
+    if not urdf and (base is not None or tip is not None):
+        raise Error("base and tip name links of a URDF file; this robot is not one")
+    return _with_tool(arm, tool)

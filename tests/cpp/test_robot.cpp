@@ -3,6 +3,8 @@
 #include <limits>
 
 #include <gtest/gtest.h>
+#include <kdl/chainfksolverpos_recursive.hpp>
+#include <kdl/jntarray.hpp>
 
 #include "pathopt/pathopt.hpp"
 #include "support.hpp"
@@ -11,6 +13,7 @@ namespace pathopt {
 namespace {
 
 using test::kDeg;
+using test::max_abs;
 
 std::vector<DhJoint> two_rows() { return {{0.3, 0.0, 0.0, 0.0}, {0.2, 0.0, 0.0, 0.0}}; }
 Eigen::VectorXd vec(std::initializer_list<double> v) {
@@ -156,8 +159,9 @@ TEST(RobotPreset, UnknownNameThrows) {
 
 TEST(RobotPreset, NamesResolveToTheirRobots) {
     const auto names = Robot::preset_names();
-    ASSERT_EQ(names, (std::vector<std::string>{"irb140", "irb140-paper"}));
+    ASSERT_EQ(names, (std::vector<std::string>{"irb140", "irb140-paper", "irb120", "ur5e", "kr6-r900"}));
     for (const auto& n : names) EXPECT_EQ(Robot::preset(n).name(), n);
+    for (const auto& n : names) EXPECT_TRUE(Robot::preset(n).is_dh()) << n;
     EXPECT_EQ(Robot::preset("irb140").convention(), DhConvention::Modified);
     EXPECT_EQ(Robot::preset("irb140-paper").convention(), DhConvention::Standard);
 }
@@ -210,6 +214,105 @@ TEST(RobotPreset, Irb140JointSixNeverMovesTcp) {
             EXPECT_LT(r.position_jacobian(q).col(5).cwiseAbs().maxCoeff(), 1e-15) << r.name();
         }
     }
+}
+
+// The other presets against the makers' published figures (see robot.cpp for the sources).
+TEST(RobotPreset, Irb120HomeTcpRangesAndSpeeds) {
+    const Robot r = Robot::irb120();
+    const Eigen::Vector3d home(0.374, 0.0, 0.630);  // 302 + 72 mm forward, 290 + 270 + 70 mm up
+    EXPECT_LT(max_abs(r.tcp_position(Eigen::VectorXd::Zero(6)) - home), 1e-12);
+    EXPECT_TRUE(r.lower().isApprox(vec({-165, -110, -90, -160, -120, -400}) * kDeg, 1e-15));
+    EXPECT_TRUE(r.upper().isApprox(vec({165, 110, 70, 160, 120, 400}) * kDeg, 1e-15));
+    EXPECT_TRUE(r.max_velocity().isApprox(vec({250, 250, 250, 320, 320, 420}) * kDeg, 1e-15));
+    EXPECT_TRUE(r.acceleration_assumed());
+}
+
+TEST(RobotPreset, Ur5eHomeTcpRangesAndSpeeds) {
+    const Robot r = Robot::ur5e();
+    // UR's zero pose: arm stretched along -x, a2 + a3 = 817.2 mm; y = -(d4 + d6); z = d1 - d5
+    const Eigen::Vector3d home(-0.8172, -0.2329, 0.0628);
+    EXPECT_LT(max_abs(r.tcp_position(Eigen::VectorXd::Zero(6)) - home), 1e-12) << r.tcp_position(Eigen::VectorXd::Zero(6)).transpose();
+    EXPECT_TRUE(r.lower().isApprox(Eigen::VectorXd::Constant(6, -360 * kDeg), 1e-15));
+    EXPECT_TRUE(r.upper().isApprox(Eigen::VectorXd::Constant(6, 360 * kDeg), 1e-15));
+    EXPECT_TRUE(r.max_velocity().isApprox(Eigen::VectorXd::Constant(6, 180 * kDeg), 1e-15));
+}
+
+TEST(RobotPreset, Kr6R900HomeTcpReachRangesAndSpeeds) {
+    const Robot r = Robot::kr6_r900();
+    // KUKA's home A2 = -90, A3 = +90: 25 + 420 + 80 mm forward, 400 + 455 + 35 mm up
+    const Eigen::VectorXd home = vec({0, -90, 90, 0, 0, 0}) * kDeg;
+    EXPECT_LT(max_abs(r.tcp_position(home) - Eigen::Vector3d(0.525, 0.0, 0.890)), 1e-12) << r.tcp_position(home).transpose();
+    // A2 = 0 and A3 = 0 stretch the arm forward: 25 + 455 + 420 + 80 mm, the A3-A4 offset 35 mm up
+    const Eigen::Vector3d flat = r.tcp_position(Eigen::VectorXd::Zero(6));
+    EXPECT_LT(max_abs(flat - Eigen::Vector3d(0.980, 0.0, 0.435)), 1e-12) << flat.transpose();
+    EXPECT_TRUE(r.lower().isApprox(vec({-170, -190, -120, -185, -120, -350}) * kDeg, 1e-15));
+    EXPECT_TRUE(r.upper().isApprox(vec({170, 45, 156, 185, 120, 350}) * kDeg, 1e-15));
+    EXPECT_TRUE(r.max_velocity().isApprox(vec({360, 300, 360, 381, 388, 615}) * kDeg, 1e-15));
+}
+
+TEST(RobotTool, TcpIsTheFlangePlusTheToolOffsetTurnedByTheFlangeRotation) {
+    // Independent of the evaluator: KDL's flange frame, then p_flange + R_flange * t by hand.
+    const Robot flange = Robot::irb140();
+    const KDL::Frame tool(KDL::Rotation::RPY(0.3, -0.2, 1.1), KDL::Vector(0.012, -0.034, 0.2105));
+    const Robot r = flange.with_tool(tool);
+    EXPECT_TRUE(KDL::Equal(r.tool(), tool, 1e-15));
+    EXPECT_EQ(r.chain().getNrOfSegments(), flange.chain().getNrOfSegments() + 1);
+    KDL::ChainFkSolverPos_recursive solver(flange.chain());
+    const RowMatrixXd Q = test::random_configurations(r, 300, 0.1, 21);
+    for (Eigen::Index i = 0; i < Q.rows(); ++i) {
+        KDL::JntArray q(6);
+        q.data = Q.row(i).transpose();
+        KDL::Frame f;
+        solver.JntToCart(q, f);
+        const KDL::Vector tcp = f.p + f.M * tool.p;
+        const Eigen::Vector3d fast = r.tcp_position(Q.row(i).transpose());
+        EXPECT_LT(max_abs(fast - Eigen::Vector3d(tcp.x(), tcp.y(), tcp.z())), 1e-12);
+        // the tool moved the TCP by its length
+        EXPECT_NEAR((fast - flange.tcp_position(Q.row(i).transpose())).norm(), tool.p.Norm(), 1e-12);
+        // the tool makes joint 6 move the TCP: its Jacobian column is no longer zero
+        EXPECT_GT(r.position_jacobian(Q.row(i).transpose()).col(5).norm(), 0.01);
+        EXPECT_LT(max_abs(r.position_jacobian(Q.row(i).transpose()) - r.position_jacobian_kdl(Q.row(i).transpose())), 1e-12);
+    }
+}
+
+TEST(RobotTool, ToolRotationAloneLeavesTheTcpPosition) {
+    const Robot flange = Robot::irb140();
+    const Robot r = flange.with_tool(KDL::Frame(KDL::Rotation::RPY(0.5, 0.6, 0.7)));
+    const RowMatrixXd Q = test::random_configurations(r, 50, 0.0, 3);
+    EXPECT_LT(max_abs(r.tcp_positions(Q) - flange.tcp_positions(Q)), 1e-15);
+}
+
+TEST(RobotTool, NonFiniteOffsetThrows) {
+    EXPECT_THROW(Robot::irb140().with_tool(KDL::Frame(KDL::Vector(std::nan(""), 0, 0))), Error);
+}
+
+TEST(RobotAcceleration, WithAccelerationsReplacesTheAssumedOnes) {
+    const Robot r = Robot::irb140().with_accelerations(Eigen::VectorXd::Constant(6, 7.0));
+    EXPECT_FALSE(r.acceleration_assumed());
+    EXPECT_TRUE(r.max_acceleration().isApprox(Eigen::VectorXd::Constant(6, 7.0)));
+    EXPECT_THROW(Robot::irb140().with_accelerations(Eigen::VectorXd::Constant(5, 7.0)), Error);
+    EXPECT_THROW(Robot::irb140().with_accelerations(Eigen::VectorXd::Constant(6, -1.0)), Error);
+}
+
+TEST(RobotChainConstructor, RefusesPrismaticJointsByName) {
+    KDL::Chain chain;
+    chain.addSegment(KDL::Segment(KDL::Joint("slide", KDL::Joint::TransZ), KDL::Frame(KDL::Vector(0.1, 0, 0))));
+    try {
+        Robot("r", chain, Eigen::VectorXd::Constant(1, -1), Eigen::VectorXd::Constant(1, 1));
+        FAIL() << "no error";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("'slide'"), std::string::npos) << e.what();
+    }
+}
+
+TEST(RobotChainConstructor, NamesJointsAndChecksTheirCount) {
+    KDL::Chain chain;
+    chain.addSegment(KDL::Segment(KDL::Joint("a", KDL::Joint::RotZ), KDL::Frame(KDL::Vector(0.1, 0, 0))));
+    const Robot r("r", chain, Eigen::VectorXd::Constant(1, -1), Eigen::VectorXd::Constant(1, 1));
+    EXPECT_EQ(r.joint_names(), std::vector<std::string>{"q1"});
+    EXPECT_FALSE(r.is_dh());
+    EXPECT_THROW(Robot("r", chain, Eigen::VectorXd::Constant(1, -1), Eigen::VectorXd::Constant(1, 1), {}, {},
+                       {"a", "b"}), Error);
 }
 
 TEST(RobotLimits, ZeroInsideAndOnTheBounds) {

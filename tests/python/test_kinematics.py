@@ -1,10 +1,14 @@
-"""FK and position Jacobians of the presets: batch against single against KDL, and finite differences."""
+"""FK and position Jacobians of the presets and the IRB140 URDF: batch against single against KDL,
+and finite differences."""
+from importlib import resources
+
 import numpy as np
 import pytest
 
 import pathopt
 
-PRESETS = ["irb140", "irb140-paper"]
+URDF = str(resources.files("pathopt").joinpath("data", "irb140.urdf"))
+PRESETS = ["irb140", "irb140-paper", "irb120", "ur5e", "kr6-r900", URDF]
 
 
 def random_q(robot, n, seed):

@@ -1,5 +1,5 @@
 """Property-based tests (hypothesis) of the Python API on random target sets, densities, node
-counts and DH tables: invariants that must hold for every input, not just the paper's set."""
+counts, DH tables and URDF chains: invariants that must hold for every input, not just the paper's set."""
 import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -21,8 +21,38 @@ def dh_robot(draw):
 
 
 @st.composite
+def urdf_robot(draw):
+    """A random serial URDF: 1..7 revolute joints with random origins, rpy (quarter turns or any)
+    and axes (+-x/y/z or any), fixed joints in between, a tool0 off the last axis."""
+    n = draw(st.integers(1, 7))
+    length = st.floats(-0.5, 0.5, allow_nan=False)
+    angle = st.one_of(st.sampled_from([0.0, np.pi / 2, -np.pi / 2, np.pi]), st.floats(-np.pi, np.pi))
+    axis = st.one_of(st.sampled_from([(1, 0, 0), (0, 1, 0), (0, 0, 1), (-1, 0, 0), (0, -1, 0), (0, 0, -1)]),
+                     st.tuples(length, length, st.floats(0.1, 1.0)))
+
+    def origin():
+        return (f'<origin xyz="{draw(length)!r} {draw(length)!r} {draw(length)!r}" '
+                f'rpy="{draw(angle)!r} {draw(angle)!r} {draw(angle)!r}"/>')
+
+    parts, parent = ['<robot name="random">', '<link name="base_link"/>'], "base_link"
+    for j in range(n):
+        if draw(st.booleans()):
+            parts += [f'<link name="f{j}"/>', f'<joint name="fixed{j}" type="fixed"><parent link="{parent}"/>'
+                      f'<child link="f{j}"/>{origin()}</joint>']
+            parent = f"f{j}"
+        ax = draw(axis)
+        parts += [f'<link name="l{j}"/>', f'<joint name="j{j}" type="revolute"><parent link="{parent}"/>'
+                  f'<child link="l{j}"/>{origin()}<axis xyz="{ax[0]!r} {ax[1]!r} {ax[2]!r}"/>'
+                  f'<limit lower="-3.1" upper="3.1" velocity="2" effort="0"/></joint>']
+        parent = f"l{j}"
+    parts += ['<link name="tool0"/>', f'<joint name="to_tool0" type="fixed"><parent link="{parent}"/>'
+              f'<child link="tool0"/><origin xyz="0.05 0.02 0.1" rpy="0 1.5707963267948966 0"/></joint>', "</robot>"]
+    return pathopt.Robot.from_urdf_string("\n".join(parts), "random.urdf")
+
+
+@st.composite
 def robot_and_targets(draw, min_targets=2, max_targets=7):
-    robot = draw(dh_robot())
+    robot = draw(st.one_of(dh_robot(), urdf_robot()))
     N = draw(st.integers(min_targets, max_targets))
     seed = draw(st.integers(0, 2**31 - 1))
     rng = np.random.default_rng(seed)
@@ -55,6 +85,16 @@ def test_length_never_below_the_straight_line_bound(rt, density, kind):
 def test_fast_fk_agrees_with_kdl(rt):
     robot, q = rt
     np.testing.assert_allclose(robot.tcp_positions(q), robot.tcp_positions_kdl(q), atol=1e-12)
+
+
+@SETTINGS
+@given(urdf_robot(), st.integers(0, 2**31 - 1))
+def test_urdf_fk_and_jacobians_agree_with_kdl(robot, seed):
+    q = np.random.default_rng(seed).uniform(-3.1, 3.1, size=(20, robot.dof))
+    np.testing.assert_allclose(robot.tcp_positions(q), robot.tcp_positions_kdl(q), rtol=0, atol=1e-12)
+    P, J = robot.position_jacobians(q)
+    for qi, Ji in zip(q, J):
+        np.testing.assert_allclose(Ji, robot.position_jacobian_kdl(qi), rtol=0, atol=1e-12)
 
 
 @SETTINGS

@@ -1,11 +1,13 @@
 #pragma once
-//! \file robot.hpp Serial arms from DH tables: KDL chain, fast TCP positions and position Jacobians.
+//! \file robot.hpp Serial arms from DH tables or URDF files: one KDL chain of fixed transforms and
+//! revolute joints, a tool on the flange, fast TCP positions and position Jacobians.
 
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
 #include <kdl/chain.hpp>
+#include <kdl/frames.hpp>
 
 #include "pathopt/types.hpp"
 
@@ -39,9 +41,16 @@ inline constexpr double kAssumedAccelerationPerSpeed = 5.0;
 //! Largest number of joints the fast evaluator handles.
 inline constexpr int kMaxDof = 16;
 
+//! Default base and tip links of a URDF chain (the ROS-Industrial names).
+inline constexpr const char* kUrdfBase = "base_link";
+inline constexpr const char* kUrdfTip = "tool0";
+
 //! An immutable serial arm of revolute joints. Thread-safe: every method is const and
 //! allocation-free scratch lives on the stack, so threads may share one Robot.
-//! Joint angles are radians, lengths metres. The TCP is the origin of the last DH frame.
+//! Joint angles are radians, lengths metres. The flange is the origin of the last DH frame (or the
+//! URDF tip link); the TCP is the tool's origin on the flange (the flange itself without a tool).
+//! Every robot, DH or URDF, is a KDL chain; the fast evaluator runs on that chain reduced to one
+//! fixed transform before each joint and one after the last (fixed joints folded in).
 class Robot {
 public:
     //! \param lower, upper  joint limits [rad], each of size dof
@@ -52,18 +61,55 @@ public:
           Eigen::VectorXd lower, Eigen::VectorXd upper, Eigen::VectorXd max_velocity = {},
           Eigen::VectorXd max_acceleration = {});
 
+    //! Any serial chain of fixed segments and rotational joints (KDL::Joint::RotAxis/RotX/RotY/RotZ,
+    //! unit scale, zero offset); anything else throws Error naming the joint.
+    //! \param joint_names  one name per joint; empty gives q1..qn
+    Robot(std::string name, KDL::Chain chain, Eigen::VectorXd lower, Eigen::VectorXd upper,
+          Eigen::VectorXd max_velocity = {}, Eigen::VectorXd max_acceleration = {},
+          std::vector<std::string> joint_names = {});
+
+    //! The chain from link `base` to link `tip` of a URDF file (urdfdom + kdl_parser), fixed
+    //! joints folded, limits and speeds from each joint's <limit>, accelerations assumed.
+    //! Throws Error (one line, "FILE:LINE: ..." where a line is known) for malformed XML, xacro,
+    //! unknown links (naming those there are), a tip not below the base, continuous or prismatic
+    //! joints (refused by name), a joint without limits.
+    static Robot from_urdf_file(const std::string& path, const std::string& base = kUrdfBase,
+                                const std::string& tip = kUrdfTip);
+    //! The same from the XML text; `source` names it in messages and becomes the robot's name stem.
+    static Robot from_urdf_string(const std::string& xml, const std::string& source,
+                                  const std::string& base = kUrdfBase, const std::string& tip = kUrdfTip);
+
+    //! This robot with `tool` (the TCP frame in the flange frame [m]) replacing its tool.
+    Robot with_tool(const KDL::Frame& tool) const;
+    //! This robot with the given maximum accelerations [rad/s^2] (no longer assumed).
+    Robot with_accelerations(Eigen::VectorXd max_acceleration) const;
+
     //! The real ABB IRB140: the paper's Table 2 read as modified DH, ABB's axis ranges and speeds.
     static Robot irb140();
     //! The paper's kinematics: Table 2 read as standard DH (not the real arm), same limits.
     static Robot irb140_paper();
-    //! A preset by name ("irb140", "irb140-paper"); throws Error naming the known presets.
+    //! ABB IRB 120 (product specification 3HAC035960-001): modified DH, ABB's ranges and speeds.
+    static Robot irb120();
+    //! Universal Robots UR5e (UR's published DH parameters): standard DH, +-360 deg, 180 deg/s.
+    static Robot ur5e();
+    //! KUKA KR 6 R900 sixx (KR AGILUS, KUKA data sheet): modified DH, KUKA's ranges and speeds.
+    static Robot kr6_r900();
+    //! A preset by name (preset_names()); throws Error naming the known presets.
     static Robot preset(const std::string& name);
     static std::vector<std::string> preset_names();
 
     const std::string& name() const { return name_; }
+    //! True for a robot built from a DH table (convention() and joints() describe it).
+    bool is_dh() const { return !joints_.empty(); }
+    //! The DH convention (meaningful only when is_dh()).
     DhConvention convention() const { return convention_; }
+    //! The DH table; empty for a robot built from a chain or a URDF file.
     const std::vector<DhJoint>& joints() const { return joints_; }
-    int dof() const { return static_cast<int>(joints_.size()); }
+    //! One name per joint: q1..qn for DH tables, the URDF joint names.
+    const std::vector<std::string>& joint_names() const { return joint_names_; }
+    int dof() const { return static_cast<int>(joint_names_.size()); }
+    //! The tool: the TCP frame in the flange frame [m]; identity without a tool.
+    const KDL::Frame& tool() const { return tool_; }
     const Eigen::VectorXd& lower() const { return lower_; }                 //!< [rad]
     const Eigen::VectorXd& upper() const { return upper_; }                 //!< [rad]
     const Eigen::VectorXd& max_velocity() const { return max_velocity_; }   //!< [rad/s], may be empty
@@ -71,8 +117,11 @@ public:
     const Eigen::VectorXd& max_acceleration() const { return max_acceleration_; }
     //! The accelerations are the assumed default (kAssumedAccelerationPerSpeed x speed), not the maker's.
     bool acceleration_assumed() const { return acceleration_assumed_; }
-    //! The KDL chain built from the DH table (Frame::DH or Frame::DH_Craig1989).
+    //! The KDL chain to the TCP (the DH table's Frame::DH / Frame::DH_Craig1989 segments, or the
+    //! URDF chain, followed by a fixed tool segment when a tool is set): the reference kinematics.
     const KDL::Chain& chain() const { return chain_; }
+    //! The same chain to the flange (without the tool segment).
+    const KDL::Chain& flange_chain() const { return flange_chain_; }
 
     //! Largest amount by which q leaves the joint limits [rad]; 0 when inside.
     double limit_violation(const Eigen::Ref<const Eigen::VectorXd>& q) const;
@@ -97,17 +146,24 @@ public:
 
 private:
     void check_dof(Eigen::Index cols, const char* what) const;
+    void check_limits() const;   //!< sizes and values of limits, speeds, accelerations
+    void build_kernel();         //!< chain_ -> fixed_, kind_, tip_, rot_joints_
 
     std::string name_;
-    DhConvention convention_;
+    DhConvention convention_ = DhConvention::Standard;
     std::vector<DhJoint> joints_;
+    std::vector<std::string> joint_names_;
     Eigen::VectorXd lower_, upper_, max_velocity_, max_acceleration_;
     bool acceleration_assumed_ = false;
-    KDL::Chain chain_;
-    //! Per joint: the fixed transform before the joint, Tx(pre_a) Rx(pre_alpha), and after it,
-    //! Tz(d) Tx(post_a) Rx(post_alpha). Standard DH has pre = 0; modified DH shifts a/alpha forward.
-    std::vector<double> pre_a_, pre_ca_, pre_sa_, theta_, d_, post_a_, post_ca_, post_sa_;
-    int rot_joints_ = 0;  //!< joints whose rotation moves the TCP (a trailing joint with no x offset does not)
+    KDL::Frame tool_ = KDL::Frame::Identity();
+    KDL::Chain flange_chain_, chain_;
+    //! The fast evaluator's chain: TCP = G_1 Rz(q_1) G_2 Rz(q_2) ... G_n Rz(q_n) tip. Per joint 12
+    //! numbers: the rotation of G_j (row-major) [-], then its translation [m] -- for kind 1 (a signed
+    //! permutation) that translation is pre-rotated, G_R^T G_p, see fk_kernel.cpp.
+    std::vector<double> fixed_;
+    std::vector<int> kind_;      //!< per joint: 0 G_j's rotation is the identity, 1 a signed permutation, 2 general
+    double tip_[3] = {0, 0, 0};  //!< TCP in the last joint's frame [m]
+    int rot_joints_ = 0;  //!< joints whose rotation moves the TCP (a trailing joint with the TCP on its axis does not)
 };
 
 namespace detail {
