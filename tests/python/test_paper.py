@@ -84,7 +84,8 @@ def test_to_dict_is_json_ready():
     d = json.loads(json.dumps(r.to_dict()))
     assert d["segments"] == pytest.approx(list(r.segments))
     assert d["total"] == pytest.approx(r.total)
-    assert d["units"] == {"length": "m", "angle": "deg"}
+    assert d["units"] == {"length": "m", "angle": "deg", "time": "s"}
+    assert d["cycle_time_s"] == pytest.approx(r.cycle_time_s) and d["cycle_time_s"] > 0
 
 
 def test_interpolate_passes_through_the_targets_in_radians():
