@@ -434,13 +434,19 @@ def _set_rows(s: SetResult) -> List[List[Any]]:
         if b:
             entries.append((kind, float(b["total_m"]), s.baseline_cycle_time(kind), None,
                             float(b.get("max_limit_violation_deg", float("nan"))), None))
-    for t in s.tasks:
+    refs = [(cubic, quintic, movej_len, movej_t)] * len(entries)
+    for t in s.tasks:  # each task against the baselines of its own summary (methods may differ in density)
+        own = t.summary.get("baselines", {})
+        refs.append((_num(own.get("cubic", {}).get("total_m")) or cubic,
+                     _num(own.get("quintic", {}).get("total_m")) or quintic,
+                     _num(own.get("linear", {}).get("total_m")) or movej_len,
+                     _num(t.summary.get("movej_time_s")) or movej_t))
         entries.append((t.label, t.length, t.cycle_time, t.seconds,
                         float(t.summary.get("max_limit_violation_deg", float("nan"))), t.summary.get("evaluations")))
-    for path, length, cycle, seconds, viol, evals in entries:
-        dc, pc = _diff(length, cubic)
-        dq, pq = _diff(length, quintic)
-        rows.append([s.name, path, length, cycle, _ratio(cycle, movej_t), _ratio(length, movej_len), seconds, evals,
+    for (path, length, cycle, seconds, viol, evals), (c, q5, mlen, mt) in zip(entries, refs):
+        dc, pc = _diff(length, c)
+        dq, pq = _diff(length, q5)
+        rows.append([s.name, path, length, cycle, _ratio(cycle, mt), _ratio(length, mlen), seconds, evals,
                      dc, pc, dq, pq, viol])
     return rows
 

@@ -482,6 +482,21 @@ def test_study_report_opens_with_the_summary_over_seeds(study):
     assert f"{np.mean(sa):.4f} ({min(sa):.4f} to {max(sa):.4f})" in md_rows[4]
 
 
+def test_study_sets_table_against_each_tasks_own_baselines(study):
+    header, rows = read_table(study / "tables" / "sets.csv")
+    col = {h: i for i, h in enumerate(header)}
+    S = _study_summaries(study)
+    tasks = [r for r in rows if r[col["path"]] in S]
+    assert len(tasks) == 6
+    for r in tasks:
+        s = S[r[col["path"]]]
+        cubic, movej = s["baselines"]["cubic"]["total_m"], s["baselines"]["linear"]["total_m"]
+        assert num(r[col["vs_cubic_pct"]]) == pytest.approx(100 * (s["length_m"] - cubic) / cubic, rel=1e-12)
+        assert num(r[col["length_vs_movej"]]) == pytest.approx(s["length_m"] / movej, rel=1e-12)
+    cubics = {round(s["baselines"]["cubic"]["total_m"], 12) for s in S.values()}
+    assert len(cubics) == 2  # sa and lbfgs ran at different densities: the references differ
+
+
 def test_study_settings_are_each_methods_own(study):
     text = (study / "report.md").read_text()
     header, rows = read_table(study / "tables" / "settings.csv")
