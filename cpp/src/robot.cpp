@@ -188,7 +188,10 @@ Robot Robot::with_tool(const KDL::Frame& tool) const {
     Robot out = *this;
     out.tool_ = tool;
     out.chain_ = flange_chain_;
-    if (!KDL::Equal(tool, KDL::Frame::Identity(), 0.0))
+    bool identity = tool.p.x() == 0.0 && tool.p.y() == 0.0 && tool.p.z() == 0.0;
+    for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) identity = identity && tool.M(r, c) == (r == c ? 1.0 : 0.0);
+    if (!identity)  // no tool: the reference chain stays the flange's
         out.chain_.addSegment(KDL::Segment("tool", KDL::Joint("tool", KDL::Joint::Fixed), tool));
     out.build_kernel();
     return out;

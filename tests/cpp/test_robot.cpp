@@ -282,6 +282,14 @@ TEST(RobotTool, ToolRotationAloneLeavesTheTcpPosition) {
     EXPECT_LT(max_abs(r.tcp_positions(Q) - flange.tcp_positions(Q)), 1e-15);
 }
 
+TEST(RobotTool, IdentityToolIsTheFlange) {
+    const Robot flange = Robot::irb140();
+    const Robot r = flange.with_tool(KDL::Frame::Identity());
+    EXPECT_EQ(r.chain().getNrOfSegments(), flange.chain().getNrOfSegments());
+    const RowMatrixXd Q = test::random_configurations(r, 50, 0.0, 4);
+    EXPECT_EQ(max_abs(r.tcp_positions(Q) - flange.tcp_positions(Q)), 0.0);
+}
+
 TEST(RobotTool, NonFiniteOffsetThrows) {
     EXPECT_THROW(Robot::irb140().with_tool(KDL::Frame(KDL::Vector(std::nan(""), 0, 0))), Error);
 }
