@@ -7,10 +7,14 @@ Subcommands::
     pathopt bench fk [--samples N] [--repeats R] [--robot NAME] [--tool ...] [--json]
     pathopt demo
     pathopt reproduce [--out DIR]
-    pathopt run EXPERIMENT.yaml [--workers N] [--resume] [--out DIR]
+    pathopt optimize TARGETS --out DIR [--time-budget movej|none|SECONDS|PCT%] [--vel-scale X] [--acc-scale Y] ...
+    pathopt pareto TARGETS --out DIR [--points N] [--maxtime S | --maxeval N] ...
+    pathopt run EXPERIMENT.yaml [--workers N] [--resume] [--out DIR] [--scheduler tcp://HOST:PORT]
+    pathopt view RESULT_DIR [--out FILE.html]
     pathopt export RESULT_DIR [--format rapid|krl|fanuc|urscript|csv|json] [--out FILE] [--force] [--prefix P] ...
 
-Files and options are in degrees and the tables in metres (lengths) and degrees (joints).
+Files and options are in degrees and the tables in metres (lengths), seconds (cycle times) and degrees
+(joints).
 Bad input prints one line ``pathopt: error: FILE:LINE: field: message`` on stderr and exits 2;
 Ctrl-C exits 130.
 """

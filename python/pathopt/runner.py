@@ -13,6 +13,11 @@ SIGINT, report progress through a ``multiprocessing.Manager().Queue()`` and stop
 when the main process sets the stop event (Ctrl-C). A worker that dies costs only the task it was
 running: after a broken pool the tasks that were in flight are re-run one at a time to find it.
 
+With a Dask scheduler (``--scheduler``, the experiment's ``scheduler:`` or
+``DASK_SCHEDULER_ADDRESS``) the same tasks run on that cluster instead (:mod:`pathopt.cluster`):
+they send their files back and this process writes them. Either way the output folder is locked
+for the run (:func:`output_lock`), and local workers die with the run (PR_SET_PDEATHSIG).
+
 Exit codes: 0 all tasks done, 1 some task failed (the others are kept), 130 interrupted.
 """
 from __future__ import annotations
