@@ -324,7 +324,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
             print(f"  against MoveJ: length {100 * s['length_vs_movej']:.2f} %, cycle time "
                   f"{100 * s['cycle_time_vs_movej']:.2f} %")
     else:
-        print("  cycle time: not timed (the robot has no axis speeds)")
+        print(f"  cycle time: not timed ({s['timing']})")
     v = s["max_limit_violation_deg"]
     print(f"  largest sampled joint-limit violation: {v:.4f} deg"
           + ("" if s["within_limits"] else "  -- THIS PATH LEAVES THE JOINT LIMITS"))

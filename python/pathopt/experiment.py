@@ -10,6 +10,7 @@ An experiment file (see ``examples/paper_case_study.yaml``)::
       - {name: lbfgs, method: "nlopt:LD_LBFGS", maxtime: 3}
     seeds: [1, 2, 3]                   # default [1]
     output: ../results/study           # result folder (relative: to this file)
+    scheduler: tcp://10.0.0.5:8786     # optional: run the tasks on this Dask cluster
 
 A method entry takes ``name`` (its label: letters, digits, ``._-``), ``method`` (``anneal`` or
 ``nlopt:ALGORITHM``) and any option of :data:`pathopt.optimize.DEFAULTS` except ``method`` and
