@@ -329,6 +329,8 @@ class Task:
     baselines: Tuple[str, ...]
     folder: str
     fingerprint: str
+    #: Where the targets came from (:func:`pathopt.programs.provenance`: path, SHA-256, format), or None
+    source: Optional[Tuple[Tuple[str, Any], ...]] = None
 
     @property
     def key(self) -> str:
@@ -337,9 +339,12 @@ class Task:
 
     def extra(self) -> Dict[str, Any]:
         """What summary.json gets besides the run's own figures."""
-        return {"set": self.set_id, "label": self.folder.split("/", 1)[1], "method_label": self.label,
-                "seed": self.seed, "robot_spec": self.robot_spec, "task": self.folder,
-                "task_fingerprint": self.fingerprint}
+        out = {"set": self.set_id, "label": self.folder.split("/", 1)[1], "method_label": self.label,
+               "seed": self.seed, "robot_spec": self.robot_spec, "task": self.folder,
+               "task_fingerprint": self.fingerprint}
+        if self.source is not None:
+            out["source"] = dict(self.source)
+        return out
 
 
 @dataclass(frozen=True)
@@ -433,6 +438,12 @@ def load_experiment(path: Union[str, os.PathLike]) -> Experiment:
     robot_id = _robot_identity(robot_spec)
     suffix = len(spec.seeds) > 1
     tasks = []
+    from pathopt.programs import provenance
+    sources = {}
+    for s in sets:
+        path = s.targets.path
+        if path and os.path.isfile(path) and path not in sources:
+            sources[path] = tuple(provenance(path)["source"].items())
     for s in sets:
         q = tuple(tuple(float(v) for v in row) for row in s.targets.q)
         for m in spec.methods:
@@ -443,7 +454,8 @@ def load_experiment(path: Union[str, os.PathLike]) -> Experiment:
                                    "baselines": list(spec.baselines)}, sort_keys=True)
                 tasks.append(Task(set_id=s.id, label=m.name, seed=seed, robot_spec=robot_spec, targets_rad=q,
                                   options=tuple(sorted(options.items())), baselines=tuple(spec.baselines),
-                                  folder=folder, fingerprint=hashlib.sha256(blob.encode()).hexdigest()))
+                                  folder=folder, fingerprint=hashlib.sha256(blob.encode()).hexdigest(),
+                                  source=sources.get(s.targets.path)))
     output = None if spec.output is None else _resolve(base, spec.output)
     return Experiment(path=name, spec=spec, robot=robot, robot_spec=robot_spec, sets=tuple(sets),
                       tasks=tuple(tasks), output=output)

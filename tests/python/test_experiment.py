@@ -421,6 +421,10 @@ def test_summary_csv_has_one_row_per_complete_task(tmp_path, tiny):
     assert int(rows[3]["evaluations"]) == s["evaluations"]
     assert float(rows[3]["cycle_time_s"]) == s["cycle_time_s"] and rows[3]["time_budget"] == "movej"
     assert float(rows[3]["cycle_time_vs_movej"]) <= 1.005
+    # provenance: the targets file and its SHA-256
+    import hashlib
+    assert s["source"]["path"] == str((tiny.parent / "sets.csv").resolve())
+    assert s["source"]["sha256"] == hashlib.sha256((tiny.parent / "sets.csv").read_bytes()).hexdigest()
 
 
 def test_workers_die_with_a_killed_run(tmp_path):
