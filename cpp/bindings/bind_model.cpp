@@ -128,6 +128,20 @@ void bind_model(py::module_& m) {
             },
             py::arg("Q"))
         .def("position_jacobian_kdl", &Robot::position_jacobian_kdl, py::arg("q"), "reference: KDL ChainJntToJacSolver")
+        .def(
+            "joint_origins",
+            [](const Robot& r, const ConstRows& Q) {
+                RowMatrixXd O;
+                {
+                    py::gil_scoped_release release;
+                    O = r.joint_origins(Q);
+                }
+                py::array_t<double> out({static_cast<py::ssize_t>(Q.rows()), static_cast<py::ssize_t>(r.dof() + 1),
+                                         py::ssize_t(3)});
+                std::copy(O.data(), O.data() + O.size(), out.mutable_data());
+                return out;
+            },
+            py::arg("Q"), "N x (dof + 1) x 3 [m]: the base, the frame after each joint but the last, the TCP")
         .def("__repr__", [](const Robot& r) {
             return "<pathopt.Robot '" + r.name() + "' " + std::to_string(r.dof()) + " joints, " +
                    (r.is_dh() ? to_string(r.convention()) + " DH>" : std::string("chain>"));

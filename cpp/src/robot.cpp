@@ -334,6 +334,28 @@ void Robot::tcp_positions_kdl(const Eigen::Ref<const RowMatrixXd>& Q, Eigen::Ref
     }
 }
 
+RowMatrixXd Robot::joint_origins(const Eigen::Ref<const RowMatrixXd>& Q) const {
+    check_dof(Q.cols(), "joint_origins");
+    const int n = dof();
+    std::vector<int> ends;  // segments after which a moving joint's frame ends, in chain order
+    for (unsigned i = 0; i < chain_.getNrOfSegments(); ++i)
+        if (chain_.getSegment(i).getJoint().getType() != KDL::Joint::Fixed) ends.push_back(static_cast<int>(i) + 1);
+    KDL::ChainFkSolverPos_recursive solver(chain_);
+    KDL::JntArray jq(n);
+    KDL::Frame f;
+    RowMatrixXd out = RowMatrixXd::Zero(Q.rows(), 3 * (n + 1));
+    for (Eigen::Index r = 0; r < Q.rows(); ++r) {
+        jq.data = Q.row(r).transpose();
+        for (int k = 0; k + 1 < n; ++k) {
+            solver.JntToCart(jq, f, ends[k]);
+            out(r, 3 * (k + 1)) = f.p.x(); out(r, 3 * (k + 1) + 1) = f.p.y(); out(r, 3 * (k + 1) + 2) = f.p.z();
+        }
+        solver.JntToCart(jq, f);
+        out(r, 3 * n) = f.p.x(); out(r, 3 * n + 1) = f.p.y(); out(r, 3 * n + 2) = f.p.z();
+    }
+    return out;
+}
+
 Matrix3Xd Robot::position_jacobian_kdl(const Eigen::Ref<const Eigen::VectorXd>& q) const {
     check_dof(q.size(), "position_jacobian_kdl");
     KDL::ChainJntToJacSolver solver(chain_);

@@ -81,6 +81,17 @@ def _add_robot_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--tip", default=None, help="URDF robots: the chain's tip link (default tool0)")
 
 
+def robot_record(spec: str) -> dict:
+    """summary.json's record of how the robot was loaded, so that a result folder's readers (view,
+    report) load the same robot: ``robot_spec`` (a preset name or a file's absolute path) and, for a
+    URDF, ``robot_options`` (base and tip links). The tool is in the summary's ``tool``."""
+    out = {"robot_spec": os.path.abspath(spec) if os.path.isfile(spec) else spec}
+    links = {k: v for k, v in _robot_options.items() if k in ("base", "tip")}
+    if links:
+        out["robot_options"] = links
+    return out
+
+
 def _robot(spec: str) -> Robot:
     """--robot: a preset name, a YAML or a URDF file (file errors carry their own location), with
     --tool/--base/--tip of the running command."""
@@ -304,7 +315,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     from pathopt.export import remove_exports
     from pathopt.programs import gain_line, provenance
     remove_exports(args.out)  # the programs exported from the result this one replaces
-    write_results(run, args.out, extra=provenance(args.targets))
+    write_results(run, args.out, extra={**provenance(args.targets), **robot_record(args.robot)})
     s = run.summary()
     if run.result.status.name == "Interrupted":
         _warn("interrupted: the best result so far was written")

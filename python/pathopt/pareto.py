@@ -208,9 +208,11 @@ def _figure(rows: Sequence[Dict[str, Any]], title: str):
     return fig
 
 
-def write_front(front: Sequence[ParetoPoint], out: Union[str, os.PathLike], title: str) -> Path:
-    """Write the front into ``out`` (an existing pareto folder is replaced): the point folders, pareto.csv,
-    pareto.png and pareto.svg, built under ``.NAME.tmp-PID`` beside it and renamed when complete."""
+def write_front(front: Sequence[ParetoPoint], out: Union[str, os.PathLike], title: str,
+                extra: Optional[Dict[str, Any]] = None) -> Path:
+    """Write the front into ``out`` (an existing pareto folder is replaced): the point folders (``extra``
+    merged into each summary.json), pareto.csv, pareto.png and pareto.svg, built under ``.NAME.tmp-PID``
+    beside it and renamed when complete."""
     from pathopt.optimize import write_results
     from pathopt.runner import _replace_dir
 
@@ -221,7 +223,8 @@ def write_front(front: Sequence[ParetoPoint], out: Union[str, os.PathLike], titl
     try:
         tmp.mkdir()
         for p in front:
-            write_results(p.run, tmp / "points" / p.folder, extra={"pareto_point": p.point, "budget": p.budget})
+            write_results(p.run, tmp / "points" / p.folder,
+                          extra={**(extra or {}), "pareto_point": p.point, "budget": p.budget})
         rows = front_rows(front)
         (tmp / "pareto.csv").write_text(_csv_text(rows), encoding="utf-8")
         fig = _figure(rows, title)
@@ -289,7 +292,8 @@ def _cmd_pareto(args) -> int:
     title = f"Length against cycle time: {arm.name}, {set_name} ({len(targets)} targets)"
     try:
         front = pareto_front(arm, np.asarray(targets), args.points, on_point=on_point, **opts)
-        out = write_front(front, args.out, title)
+        from pathopt.cli import robot_record
+        out = write_front(front, args.out, title, extra=robot_record(args.robot))
     except KeyboardInterrupt:
         print(f"pathopt: interrupted: {args.out} not written", file=sys.stderr)
         return 130

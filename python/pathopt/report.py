@@ -292,18 +292,24 @@ class SetResult:
 
 
 def _load_robot(summary: Dict[str, Any], base: Path) -> _core.Robot:
+    """The robot a result was computed on: ``robot_spec`` (a file, relative to ``base`` or absolute, or a
+    preset) with the recorded URDF links and tool, else the ``robot`` name as a preset."""
     from pathopt.robot_file import robot as load_robot
+    options: Dict[str, Any] = dict(summary.get("robot_options") or {})
+    tool = summary.get("tool")
+    if isinstance(tool, dict) and (any(tool.get("xyz_mm") or []) or any(tool.get("rpy_deg") or [])):
+        options["tool"] = [v / 1000.0 for v in tool["xyz_mm"]] + [math.radians(v) for v in tool["rpy_deg"]]
     spec = summary.get("robot_spec")
     if spec:
         p = Path(str(spec))
         for cand in (p, base / p):
             if cand.exists():
-                return load_robot(str(cand))
+                return load_robot(str(cand), **options)
         try:
-            return load_robot(str(spec))  # a preset name
+            return load_robot(str(spec), **options)  # a preset name
         except (ValueError, OSError):
             pass
-    return load_robot(str(summary["robot"]))
+    return load_robot(str(summary["robot"]), **{k: v for k, v in options.items() if k == "tool"})
 
 
 def load_results(out_dir: Union[str, os.PathLike]) -> List[SetResult]:
@@ -832,15 +838,9 @@ def _path_parameter(samples: np.ndarray) -> np.ndarray:
 
 
 def _joint_origins(robot: _core.Robot, q: np.ndarray) -> np.ndarray:
-    """(n + 1) x 3: the base and the origin of every frame 1..n at configuration q [rad]
-    (frame k's origin = the TCP of the chain truncated to its first k DH rows)."""
-    pts = [np.zeros(3)]
-    lower, upper = np.asarray(robot.lower), np.asarray(robot.upper)
-    joints = list(robot.joints)
-    for k in range(1, robot.dof + 1):
-        sub = _core.Robot(f"{robot.name}[:{k}]", robot.convention, joints[:k], lower[:k], upper[:k])
-        pts.append(np.asarray(sub.tcp_positions(np.ascontiguousarray(q[None, :k])))[0])
-    return np.array(pts)
+    """(n + 1) x 3: the base, the frame after each joint but the last, and the TCP at configuration q
+    [rad] (:meth:`pathopt.Robot.joint_origins`, along the KDL chain: DH and URDF robots alike)."""
+    return np.asarray(robot.joint_origins(np.ascontiguousarray(np.asarray(q, dtype=float)[None, :])))[0]
 
 
 def _set_axes_equal(ax, pts: np.ndarray) -> None:

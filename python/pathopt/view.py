@@ -93,17 +93,10 @@ def _tcp(robot: _core.Robot, Q_rad: np.ndarray) -> np.ndarray:
 
 
 def joint_origins(robot: _core.Robot, Q_rad: np.ndarray) -> np.ndarray:
-    """F x (n + 1) x 3: the base and the origin of every frame 1..n at each of the F
-    configurations ``Q_rad`` (F x n) [m] (frame k = the TCP of the chain cut after joint k, as
-    :func:`pathopt.report._joint_origins`), in n batched FK calls."""
-    Q = np.atleast_2d(np.asarray(Q_rad, dtype=float))
-    out = np.zeros((len(Q), robot.dof + 1, 3))
-    lower, upper = np.asarray(robot.lower), np.asarray(robot.upper)
-    joints = list(robot.joints)
-    for k in range(1, robot.dof + 1):
-        sub = _core.Robot(f"{robot.name}[:{k}]", robot.convention, joints[:k], lower[:k], upper[:k])
-        out[:, k] = _tcp(sub, Q[:, :k])
-    return out
+    """F x (n + 1) x 3: the base, the frame after each joint but the last, and the TCP at each of the F
+    configurations ``Q_rad`` (F x n) [m] (:meth:`pathopt.Robot.joint_origins`: DH and URDF robots)."""
+    Q = np.ascontiguousarray(np.atleast_2d(np.asarray(Q_rad, dtype=float)))
+    return np.asarray(robot.joint_origins(Q))
 
 
 def _baseline_paths(s) -> List[Tuple[str, np.ndarray, float, bool]]:

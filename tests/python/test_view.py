@@ -248,3 +248,37 @@ def test_chromium_renders_the_page(page, tmp_path):
     # the 3D scene (plotly's grey-blue background) fills a block in the upper part of the page
     scene_bg = np.all(np.abs(img - np.array([229, 236, 246]) / 255) < 0.02, axis=-1)
     assert scene_bg[300:900].mean() > 0.05
+
+
+def test_joint_origins_follow_the_chain_for_dh_and_urdf_robots(tmp_path, run_cli):
+    from pathlib import Path
+    from pathopt import _core
+    Q = np.ascontiguousarray(np.asarray(pathopt.default_targets())[:4])
+    # Standard DH: the frame after joint k is the TCP of the table cut after row k (an independent FK).
+    arm = pathopt.robot("irb140-paper")
+    O = joint_origins(arm, Q)
+    for k in range(1, arm.dof):
+        sub = _core.Robot("cut", arm.convention, list(arm.joints)[:k], np.asarray(arm.lower)[:k],
+                          np.asarray(arm.upper)[:k])
+        np.testing.assert_allclose(O[:, k], sub.tcp_positions(np.ascontiguousarray(Q[:, :k])), atol=1e-12)
+    # A URDF robot has no DH table: its arm is drawn along its chain, ending at its TCP, and its view works.
+    urdf = pathopt.robot(str(Path(pathopt.__file__).parent / "data" / "irb140.urdf"))
+    Ou = joint_origins(urdf, Q)
+    assert Ou.shape == (4, urdf.dof + 1, 3)
+    np.testing.assert_allclose(Ou[:, -1], urdf.tcp_positions(Q), atol=1e-12)
+    np.testing.assert_allclose(Ou[:, -1], pathopt.robot("irb140").tcp_positions(Q), atol=1e-9)
+    # A result of a URDF robot (and a tool) records how the robot was loaded; its view draws that robot.
+    urdf_file = Path(pathopt.__file__).parent / "data" / "irb140.urdf"
+    targets = tmp_path / "t.csv"
+    targets.write_text("q1,q2,q3,q4,q5,q6\n" + "\n".join(",".join(repr(float(v)) for v in np.degrees(row))
+                                                      for row in Q) + "\n")
+    proc = run_cli("optimize", targets, "--robot", urdf_file, "--tool", "0,0,150", "--maxeval", "200",
+                   "--nodes", "3", "--density", "8", "--out", tmp_path / "urdf")
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((tmp_path / "urdf" / "summary.json").read_text())
+    assert summary["robot_spec"] == str(urdf_file) and summary["tool"]["xyz_mm"] == [0.0, 0.0, 150.0]
+    s = _load_set(tmp_path / "urdf")
+    tcp = s.robot.tcp_positions(Q)
+    np.testing.assert_allclose(tcp, pathopt.robot(str(urdf_file), tool=(0, 0, 0.15)).tcp_positions(Q), atol=1e-12)
+    page = pathopt.view(tmp_path / "urdf")
+    assert page.exists() and page.stat().st_size > 1_000_000

@@ -142,6 +142,9 @@ public:
     //! Reference implementations through KDL's ChainFkSolverPos_recursive / ChainJntToJacSolver.
     Eigen::Vector3d tcp_position_kdl(const Eigen::Ref<const Eigen::VectorXd>& q) const;
     void tcp_positions_kdl(const Eigen::Ref<const RowMatrixXd>& Q, Eigen::Ref<RowMatrixX3d> P) const;
+    //! For drawing the arm: per configuration (rows of Q [rad]) dof + 1 points [m], row-major N x 3(dof + 1):
+    //! the base, the origin of the frame after each of joints 1..dof-1 along the KDL chain, and the TCP.
+    RowMatrixXd joint_origins(const Eigen::Ref<const RowMatrixXd>& Q) const;
     Matrix3Xd position_jacobian_kdl(const Eigen::Ref<const Eigen::VectorXd>& q) const;
 
 private:
