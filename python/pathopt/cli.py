@@ -81,6 +81,25 @@ def _add_robot_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--tip", default=None, help="URDF robots: the chain's tip link (default tool0)")
 
 
+def _add_program_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--fanuc-j23", type=float, default=None, metavar="F",
+                   help="FANUC .ls programs: the kinematic J3 is J3 + F x J2 (FANUC's J2/J3 interaction; "
+                        "1 for models whose pendant measures J3 against the horizon; default 0)")
+
+
+def program_options(args: argparse.Namespace) -> dict:
+    """The reader options of the command's targets file (``read_program``): ``j23`` for FANUC programs.
+    --fanuc-j23 on another kind of file is refused."""
+    j23 = getattr(args, "fanuc_j23", None)
+    if j23 is None:
+        return {}
+    if not str(args.targets).lower().endswith(".ls"):
+        raise InputError("only for FANUC TP programs (.ls)", path=args.targets, field="--fanuc-j23")
+    if not math.isfinite(j23):
+        raise InputError(f"must be a finite number, got {j23!r}", field="--fanuc-j23")
+    return {"j23": j23}
+
+
 def robot_record(spec: str) -> dict:
     """summary.json's record of how the robot was loaded, so that a result folder's readers (view,
     report) load the same robot: ``robot_spec`` (a preset name or a file's absolute path) and, for a
@@ -118,7 +137,7 @@ def _cmd_length(args: argparse.Namespace) -> int:
     interp = _interp(args.interp)
     arm = _robot(args.robot)
     check_density(density, arm.dof, "--density")
-    targets = read_program(args.targets, robot=arm)
+    targets = read_program(args.targets, robot=arm, **program_options(args))
     try:
         check_limits(arm, targets)
     except InputError as e:
@@ -265,7 +284,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     import numpy as np
 
     arm = _robot(args.robot)
-    targets = read_program(args.targets, robot=arm)
+    targets = read_program(args.targets, robot=arm, **program_options(args))
     if args.allow_out_of_limits:
         try:
             check_limits(arm, targets, path=args.targets)
@@ -315,7 +334,8 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     from pathopt.export import remove_exports
     from pathopt.programs import gain_line, provenance
     remove_exports(args.out)  # the programs exported from the result this one replaces
-    write_results(run, args.out, extra={**provenance(args.targets), **robot_record(args.robot)})
+    write_results(run, args.out, extra={**provenance(args.targets, **program_options(args)),
+                                        **robot_record(args.robot)})
     s = run.summary()
     if run.result.status.name == "Interrupted":
         _warn("interrupted: the best result so far was written")
@@ -437,6 +457,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("targets", metavar="TARGETS", help="targets: CSV (header q1..qn, degrees), JSON or RAPID module (.mod/.modx/.prg)")
     p.add_argument("--robot", default="irb140", help=f"preset ({robots}), YAML or URDF robot file (default irb140)")
     _add_robot_options(p)
+    _add_program_options(p)
     p.add_argument("--interp", default="cubic",
                    help=f"joint interpolation: {', '.join(interpolation_names())} (default cubic)")
     p.add_argument("--density", type=int, default=320, help="samples per segment, >= 1 (default 320)")
@@ -491,6 +512,7 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("targets", metavar="TARGETS", help="targets: CSV (header q1..qn, degrees), JSON or RAPID module (.mod/.modx/.prg)")
     o.add_argument("--robot", default="irb140", help=f"preset ({robots}), YAML or URDF robot file (default irb140)")
     _add_robot_options(o)
+    _add_program_options(o)
     o.add_argument("--method", default="nlopt:LD_LBFGS",
                    help="anneal or nlopt:ALGORITHM, e.g. nlopt:LD_LBFGS, nlopt:LN_BOBYQA, nlopt:GN_CRS2_LM")
     o.add_argument("--shape", default="per_segment", help="per_segment (the paper's) or global")
@@ -564,6 +586,7 @@ def build_parser() -> argparse.ArgumentParser:
     from pathopt.pareto import add_parser as add_pareto_parser
     add_pareto_parser(sub)
     _add_robot_options(sub.choices["pareto"])
+    _add_program_options(sub.choices["pareto"])
     from pathopt.view import add_command as add_view_command  # pathopt view RESULT_DIR
     add_view_command(sub)
     parser.set_defaults(func=None, subparser=parser)

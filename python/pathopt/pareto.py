@@ -270,7 +270,8 @@ def _cmd_pareto(args) -> int:
     if not arm.max_velocity.size:
         raise InputError(f"robot '{arm.name}' has no max_velocity (axis speeds): a front of length against "
                          "cycle time needs them", field="--robot")
-    targets = read_program(args.targets, robot=arm)
+    from pathopt.cli import program_options
+    targets = read_program(args.targets, robot=arm, **program_options(args))
     check_limits(arm, targets, path=args.targets)
     opts = dict(shape=args.shape, nodes=args.nodes, density=args.density, seed=args.seed,
                 maxeval=args.maxeval, maxtime=args.maxtime, vel_scale=args.vel_scale, acc_scale=args.acc_scale)

@@ -308,3 +308,23 @@ def test_a_degrees_file_that_looks_like_radians_is_warned_about(tmp_path, run_cl
     for name in ("pick.script", "small.json", "deg.csv"):
         r = run_cli("length", name, "--json")
         assert r.returncode == 0 and r.stderr == "", (name, r.stderr)
+
+
+def test_fanuc_j23_on_the_command_line_and_in_the_provenance(tmp_path, run_cli):
+    f = write(tmp_path, "demo.ls", LS)
+    plain = json.loads(run_cli("length", f, "--interp", "linear", "--json").stdout)
+    proc = run_cli("length", f, "--interp", "linear", "--json", "--fanuc-j23", "1")
+    assert proc.returncode == 0, proc.stderr
+    coupled = json.loads(proc.stdout)
+    assert coupled["total"] != plain["total"]  # J3 moved with J2: another path
+    expected = pathopt.tool_path_length("irb140", pathopt.read_program(f, j23=1.0).q, "linear", 320)
+    assert coupled["total"] == pytest.approx(expected.total, rel=1e-12)
+    proc = run_cli("optimize", f, "--fanuc-j23", "1", "--maxeval", "100", "--nodes", "2", "--density", "6",
+                   "--out", tmp_path / "o")
+    assert proc.returncode == 0, proc.stderr
+    source = json.loads((tmp_path / "o" / "summary.json").read_text())["source"]
+    assert source["format"] == "fanuc" and source["options"] == {"j23": 1.0}
+    csv = tmp_path / "t.csv"
+    csv.write_text("q1,q2,q3,q4,q5,q6\n0,0,0,0,0,0\n10,10,10,10,10,10\n")
+    assert_one_line_error(run_cli("length", csv, "--fanuc-j23", "1"),
+                          "t.csv: --fanuc-j23: only for FANUC TP programs (.ls)")
