@@ -132,9 +132,30 @@ def _interp(name: str) -> str:
 # --------------------------------------------------------------------------------------------
 # pathopt length
 
+def _tool_text(arm: Robot) -> str:
+    return "x, y, z " + ", ".join(f"{1000 * v:g}" for v in arm.tool_offset) + " mm in the flange frame"
+
+
+def tool_from_program(args: argparse.Namespace) -> Optional[str]:
+    """A RAPID module's tool: without --tool, when its moves name a ``tooldata`` the module declares,
+    that tool becomes the robot's TCP (for the robots the command loads next); returns its name."""
+    if getattr(args, "tool", None) is not None or not str(args.targets).lower().endswith(
+            (".mod", ".modx", ".prg", ".sys")):
+        return None
+    from pathopt._io import read_text
+    from pathopt.rapid import parse_rapid, program_tool
+    tool = program_tool(parse_rapid(read_text(args.targets, "program", latin1_fallback=True), args.targets),
+                        args.targets)
+    if tool is None:
+        return None
+    _robot_options["tool"] = tool.tool()
+    return tool.name
+
+
 def _cmd_length(args: argparse.Namespace) -> int:
     density = _positive(args.density, "--density")
     interp = _interp(args.interp)
+    tool_name = tool_from_program(args)
     arm = _robot(args.robot)
     check_density(density, arm.dof, "--density")
     targets = read_program(args.targets, robot=arm, **program_options(args))
@@ -149,12 +170,16 @@ def _cmd_length(args: argparse.Namespace) -> int:
     if args.json:
         out = result.to_dict()
         out["targets"] = targets.path
+        if tool_name:
+            out["tool_name"] = tool_name
         out["convention"] = arm.convention.name.lower() if arm.is_dh else "urdf"
         print(json.dumps(out, indent=2))
         return 0
     kind = f"{arm.convention.name.lower()} DH" if arm.is_dh else "URDF"
     print(f"{targets.path}: {len(targets)} targets, robot {arm.name} ({kind}), "
           f"{interp} interpolation, {density} samples per segment")
+    if tool_name:
+        print(f"TCP of tool {tool_name} (the module's tooldata, {_tool_text(arm)})")
     print(f"{'segment':>7}  {'targets':>8}  {'length [m]':>12}  {'straight [m]':>12}")
     for s, (length, straight) in enumerate(zip(result.segments, result.straight_segments)):
         print(f"{s + 1:>7}  {f'{s + 1}->{s + 2}':>8}  {length:12.6f}  {straight:12.6f}")
@@ -283,6 +308,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     from pathopt.optimize import BASELINES, check_options, optimize_path, write_results
     import numpy as np
 
+    tool_name = tool_from_program(args)
     arm = _robot(args.robot)
     targets = read_program(args.targets, robot=arm, **program_options(args))
     if args.allow_out_of_limits:
@@ -335,7 +361,8 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     from pathopt.programs import gain_line, provenance
     remove_exports(args.out)  # the programs exported from the result this one replaces
     write_results(run, args.out, extra={**provenance(args.targets, **program_options(args)),
-                                        **robot_record(args.robot)})
+                                        **robot_record(args.robot),
+                                        **({"tool_name": tool_name} if tool_name else {})})
     s = run.summary()
     if run.result.status.name == "Interrupted":
         _warn("interrupted: the best result so far was written")

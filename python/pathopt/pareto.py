@@ -266,6 +266,8 @@ def _cmd_pareto(args) -> int:
     if args.points < 2:
         raise InputError(f"must be at least 2 (MoveJ's time and the pure-length optimum), got {args.points}",
                          field="--points")
+    from pathopt.cli import tool_from_program
+    tool_from_program(args)
     arm = _robot(args.robot)
     if not arm.max_velocity.size:
         raise InputError(f"robot '{arm.name}' has no max_velocity (axis speeds): a front of length against "

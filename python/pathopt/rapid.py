@@ -144,6 +144,30 @@ class _Move:
 
 
 @dataclass(frozen=True)
+class RapidTool:
+    """A ``tooldata`` declaration: ``robhold``, the TCP offset in the flange frame [mm] and its
+    orientation quaternion (q1..q4 = w, x, y, z), and its line."""
+    name: str
+    robhold: bool
+    xyz_mm: Tuple[float, float, float]
+    quaternion: Tuple[float, float, float, float]
+    line: int
+
+    def tool(self) -> Tuple[float, ...]:
+        """x, y, z [m] and the rotation about fixed x, y, z [rad] (``pathopt.robot(..., tool=)``)."""
+        w, x, y, z = self.quaternion
+        n = math.sqrt(w * w + x * x + y * y + z * z)
+        w, x, y, z = w / n, x / n, y / n, z / n
+        roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+        pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
+        yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+        return tuple(v / 1000.0 for v in self.xyz_mm) + (roll, pitch, yaw)
+
+
+_TOOLDATA = re.compile(r"^\[(TRUE|FALSE),\[\[([^\[\]]*)\],\[([^\[\]]*)\]\],", re.IGNORECASE)
+
+
+@dataclass(frozen=True)
 class RapidProgram:
     """A RAPID module read by :func:`parse_rapid`.
 
@@ -159,6 +183,7 @@ class RapidProgram:
     module: Optional[str]
     proc: Optional[str]
     move_args: Tuple[Tuple[str, ...], ...] = ()  # per target: speed, zone, tool as written ("v1000\\T:=2", "z10", "tool0")
+    tools: Tuple[RapidTool, ...] = ()  # the module's tooldata declarations
 
 
 class _Parser:
@@ -258,7 +283,8 @@ class _Parser:
                       tuple(t for _, t, _ in ext), start.line)
 
     # -- statements ---------------------------------------------------------------------------
-    def declaration(self, decls: Dict[str, _Decl], robtargets: Dict[str, int]) -> None:
+    def declaration(self, decls: Dict[str, _Decl], robtargets: Dict[str, int],
+                    tools: Optional[Dict[str, RapidTool]] = None) -> None:
         keyword = self.next()
         type_tok = self.next()
         if type_tok.kind != "ident":
@@ -271,6 +297,28 @@ class _Parser:
         kind = type_tok.low
         if kind == "robtarget":
             robtargets[name_tok.low] = name_tok.line
+        if kind == "tooldata" and tools is not None and self.peek().kind == "assign":
+            self.next()
+            start, text, depth = self.peek(), "", 0
+            while not (self.peek().text == ";" and depth <= 0):
+                tok = self.next()
+                if tok.kind == "end":
+                    raise self.error("missing ';' at the end of the statement", tok)
+                depth += (tok.text in "[({") - (tok.text in "])}")
+                text += tok.text
+            self.next()
+            m = _TOOLDATA.match(text)
+            try:
+                xyz = tuple(float(v) for v in m.group(2).split(",")) if m else ()
+                quat = tuple(float(v) for v in m.group(3).split(",")) if m else ()
+            except ValueError:
+                xyz = quat = ()
+            if len(xyz) != 3 or len(quat) != 4 or not all(math.isfinite(v) for v in xyz + quat) or \
+                    not any(quat):
+                raise InputError("malformed tooldata (expected [robhold,[[x,y,z],[q1,q2,q3,q4]],[load...]])",
+                                 path=self.path, line=start.line, field=name_tok.text)
+            tools[name_tok.low] = RapidTool(name_tok.text, m.group(1).upper() == "TRUE", xyz, quat, start.line)
+            return
         if kind != "jointtarget":
             self.skip_to_semicolon()
             return
@@ -392,6 +440,7 @@ def parse_rapid(text: str, path: str = "<rapid>", robot: Optional[Robot] = None,
     p = _Parser(tokens, path)
     decls: Dict[str, _Decl] = {}
     robtargets: Dict[str, int] = {}
+    tools: Dict[str, RapidTool] = {}
     procs: List[Tuple[str, int, List[_Move], List[_Tok]]] = []  # name, line, MoveAbsJ, Cartesian moves
     module: Optional[str] = None
     routine: Optional[str] = None  # the end keyword of the routine we are in
@@ -417,7 +466,7 @@ def parse_rapid(text: str, path: str = "<rapid>", robot: Optional[Robot] = None,
             if p.peek().kind == "ident":
                 module = p.next().text
         elif low in _DECLARATION and depth <= 0:
-            p.declaration(decls, robtargets)
+            p.declaration(decls, robtargets, tools)
         elif low in _ROUTINE_START and routine is None:
             p.next()
             if low == "func":
@@ -528,7 +577,31 @@ def parse_rapid(text: str, path: str = "<rapid>", robot: Optional[Robot] = None,
     q.setflags(write=False)
     targets = Targets(q=q, names=_JOINT_NAMES, lines=tuple(v.line for v in values), path=str(path))
     return RapidProgram(targets, tuple(names), tuple(move_lines), module,
-                        chosen[0] if chosen is not None else None, tuple(move_args))
+                        chosen[0] if chosen is not None else None, tuple(move_args), tuple(tools.values()))
+
+
+def program_tool(program: RapidProgram, path: str = "<rapid>") -> Optional[RapidTool]:
+    """The ``tooldata`` the module's moves name (their tool argument), or None when they name ``tool0``
+    or a tool the module does not declare (it lives in another module: pass it as ``--tool``). Moves
+    naming two different declared tools, or a stationary tool (``robhold`` FALSE), are refused:
+    pathopt optimises one TCP held by the robot."""
+    declared = {t.name.lower(): t for t in program.tools}
+    named = []
+    for args, line in zip(program.move_args, program.move_lines):
+        tool = args[2].split("\\")[0].strip() if len(args) > 2 else ""
+        if tool.lower() in declared and all(t.name.lower() != tool.lower() for t, _ in named):
+            named.append((declared[tool.lower()], line))
+    if not named:
+        return None
+    if len(named) > 1:
+        (a, _), (b, line) = named[0], named[1]
+        raise InputError(f"the moves use two tools, {a.name} and {b.name}: pathopt optimises the path of one "
+                         f"TCP (split the program, or give --tool)", path=path, line=line, field=b.name)
+    tool, _ = named[0]
+    if not tool.robhold:
+        raise InputError(f"tooldata {tool.name} is a stationary tool (robhold FALSE): pathopt needs a tool the "
+                         f"robot holds", path=path, line=tool.line, field=tool.name)
+    return tool
 
 
 def read_rapid(path: Union[str, os.PathLike], robot: Optional[Robot] = None, *, proc: Optional[str] = None,

@@ -327,3 +327,52 @@ ENDMODULE
     p = parse_rapid(text)
     assert p.proc == "main" and p.target_names == ("a", "b", "a")
     np.testing.assert_allclose(p.targets.degrees[:, 0], [1, 2, 1], atol=1e-12)
+
+
+TOOL_MODULE = """MODULE Weld
+  PERS tooldata tGripper:=[TRUE,[[10,-20,150],[0.7071068,0,0,0.7071068]],[1,[0,0,50],[1,0,0,0],0,0,0]];
+  PERS tooldata tFixed:=[FALSE,[[0,0,100],[1,0,0,0]],[1,[0,0,50],[1,0,0,0],0,0,0]];
+  CONST jointtarget a:=[[0,0,0,0,30,0],[9E9,9E9,9E9,9E9,9E9,9E9]];
+  CONST jointtarget b:=[[40,10,-20,30,-40,50],[9E9,9E9,9E9,9E9,9E9,9E9]];
+  CONST jointtarget c:=[[-30,20,10,-60,20,-90],[9E9,9E9,9E9,9E9,9E9,9E9]];
+  PROC weld()
+    MoveAbsJ a\\NoEOffs, v1000, fine, TOOL;
+    MoveAbsJ b\\NoEOffs, v1000, z10, TOOL;
+    MoveAbsJ c\\NoEOffs, v1000, fine, TOOL;
+  ENDPROC
+ENDMODULE
+"""
+
+
+def test_the_modules_tooldata_is_the_tcp(tmp_path, run_cli):
+    import json
+    from pathopt.rapid import parse_rapid, program_tool
+    mod = tmp_path / "weld.mod"
+    mod.write_text(TOOL_MODULE.replace("TOOL", "tGripper"))
+    tool = program_tool(parse_rapid(mod.read_text(), str(mod)), str(mod))
+    assert tool.name == "tGripper" and tool.xyz_mm == (10.0, -20.0, 150.0)
+    np.testing.assert_allclose(tool.tool(), [0.01, -0.02, 0.15, 0.0, 0.0, np.pi / 2], atol=1e-6)  # 90 deg about z
+    csv = tmp_path / "weld.csv"
+    csv.write_text("q1,q2,q3,q4,q5,q6\n0,0,0,0,30,0\n40,10,-20,30,-40,50\n-30,20,10,-60,20,-90\n")
+    from_module = json.loads(run_cli("length", mod, "--json").stdout)
+    from_flag = json.loads(run_cli("length", csv, "--json", "--tool", "10,-20,150,0,0,90").stdout)
+    flange = json.loads(run_cli("length", csv, "--json").stdout)
+    assert from_module["tool_name"] == "tGripper"
+    assert from_module["total"] == pytest.approx(from_flag["total"], rel=1e-9) != flange["total"]
+    # --tool wins over the module's tool; tool0 or an undeclared tool leave the flange
+    assert json.loads(run_cli("length", mod, "--json", "--tool", "0,0,0").stdout)["total"] == \
+        pytest.approx(flange["total"], rel=1e-12)
+    mod.write_text(TOOL_MODULE.replace("TOOL", "tool0"))
+    assert json.loads(run_cli("length", mod, "--json").stdout)["total"] == pytest.approx(flange["total"], rel=1e-12)
+
+
+def test_a_stationary_tool_or_two_tools_are_refused(tmp_path, run_cli):
+    from cli_checks import assert_one_line_error
+    mod = tmp_path / "weld.mod"
+    mod.write_text(TOOL_MODULE.replace("TOOL", "tFixed"))
+    assert_one_line_error(run_cli("length", mod), "weld.mod:3: tFixed: tooldata tFixed is a stationary tool")
+    mod.write_text(TOOL_MODULE.replace("TOOL", "tGripper").replace("fine, tGripper;\n  ENDPROC",
+                                                                   "fine, tFixed;\n  ENDPROC"))
+    assert_one_line_error(run_cli("length", mod), "the moves use two tools, tGripper and tFixed")
+    mod.write_text(TOOL_MODULE.replace("TOOL", "tGripper").replace("[[10,-20,150],", "[[10,-20],"))
+    assert_one_line_error(run_cli("length", mod), "weld.mod:2: tGripper: malformed tooldata")
