@@ -27,6 +27,16 @@ ProblemOptions recommended_problem_options() {
 }
 
 namespace {
+// Second derivative of the cubic Hermite basis (h00, h10, h01, h11) at t = i / D, i = 0..D.
+void second_derivative_basis(int D, Eigen::VectorXd& b00, Eigen::VectorXd& b10, Eigen::VectorXd& b01,
+                             Eigen::VectorXd& b11) {
+    b00.resize(D + 1); b10.resize(D + 1); b01.resize(D + 1); b11.resize(D + 1);
+    for (int i = 0; i <= D; ++i) {
+        const double t = static_cast<double>(i) / D;
+        b00[i] = 12 * t - 6; b10[i] = 6 * t - 4; b01[i] = 6 - 12 * t; b11[i] = 6 * t - 2;
+    }
+}
+
 // Stations in one spline piece, and pieces per problem.
 int piece_stations(const ProblemOptions& o, int segments) {
     return o.shape == PathShape::PerSegment ? o.nodes + 2 : segments * (o.nodes + 1) + 1;
@@ -59,8 +69,8 @@ Problem::Problem(const Robot& robot, const Eigen::Ref<const RowMatrixXd>& target
                     " samples per spline piece would need " + std::to_string(static_cast<long long>(bytes / 1e9)) +
                     " GB of scratch (nodes x density too large)",
                     "nodes,density");
-    if (has_time_term()) {  // the timing law's three factors per time sample, every segment
-        const double law_bytes = 3.0 * S * ((options_.nodes + 1.0) * options_.time_density + 1.0) * sizeof(double);
+    if (has_time_term()) {  // the timing law's two factors per time sample, every segment
+        const double law_bytes = 2.0 * S * ((options_.nodes + 1.0) * options_.time_density + 1.0) * sizeof(double);
         if (law_bytes > 4e9)
             throw Error("problem too large: the time term's law would need " +
                         std::to_string(static_cast<long long>(law_bytes / 1e9)) +
@@ -69,13 +79,12 @@ Problem::Problem(const Robot& robot, const Eigen::Ref<const RowMatrixXd>& target
 
     const int D = options_.density;
     h00_.resize(D + 1); h10_.resize(D + 1); h01_.resize(D + 1); h11_.resize(D + 1);
-    d00_.resize(D + 1); d10_.resize(D + 1); d01_.resize(D + 1); d11_.resize(D + 1);
     for (int i = 0; i <= D; ++i) {
         const double t = static_cast<double>(i) / D, t2 = t * t, t3 = t2 * t;
         h00_[i] = 2 * t3 - 3 * t2 + 1; h10_[i] = t3 - 2 * t2 + t;
         h01_[i] = -2 * t3 + 3 * t2;    h11_[i] = t3 - t2;
-        d00_[i] = 12 * t - 6; d10_[i] = 6 * t - 4; d01_[i] = 6 - 12 * t; d11_[i] = 6 * t - 2;
     }
+    second_derivative_basis(D, d00_, d10_, d01_, d11_);
     const int M = static_cast<int>(stations);
     if (has_time_term()) init_time_term();
     thomas_inv_.resize(M);
@@ -100,22 +109,20 @@ void Problem::init_time_term() {
     inv_v_ = limits_.velocity.cwiseInverse();
     inv_a_ = limits_.acceleration.cwiseInverse();
     // Hermite basis of p' and p'' at t = i / Dt.
-    for (Eigen::VectorXd* b : {&e00_, &e10_, &e01_, &e11_, &f00_, &f10_, &f01_, &f11_}) b->resize(Dt + 1);
+    for (Eigen::VectorXd* b : {&e00_, &e10_, &e01_, &e11_}) b->resize(Dt + 1);
     for (int i = 0; i <= Dt; ++i) {
         const double t = static_cast<double>(i) / Dt, t2 = t * t;
         e00_[i] = 6 * t2 - 6 * t; e10_[i] = 3 * t2 - 4 * t + 1;
         e01_[i] = 6 * t - 6 * t2; e11_[i] = 3 * t2 - 2 * t;
-        f00_[i] = 12 * t - 6; f10_[i] = 6 * t - 4; f01_[i] = 6 - 12 * t; f11_[i] = 6 * t - 2;
     }
-    // The law's factors per sample (segment-major, `per` each): q' = A p', q'' = B p'' + C p' with A = dsigma/dt,
-    // B = A^2, C = d2sigma/dt2, sigma the path parameter in station intervals (nodes + 1 per segment).
+    second_derivative_basis(Dt, f00_, f10_, f01_, f11_);
+    // The law's factors per sample (segment-major, `per` each): q' = A p', q'' = A^2 p'' + C p' with
+    // A = dsigma/dt, C = d2sigma/dt2, sigma the path parameter in station intervals (nodes + 1 per segment).
     const long per = static_cast<long>(z + 1) * Dt + 1;
     const double Sigma = z + 1.0;
-    law_a_.resize(S * per); law_b_.resize(S * per); law_c_.resize(S * per);
+    law_a_.resize(S * per); law_c_.resize(S * per);
     law_time_.resize(S);
-    auto set = [&](int s, long i, double a, double c) {
-        law_a_[s * per + i] = a; law_b_[s * per + i] = a * a; law_c_[s * per + i] = c;
-    };
+    auto set = [&](int s, long i, double a, double c) { law_a_[s * per + i] = a; law_c_[s * per + i] = c; };
     auto ramp_of = [&](int s) {
         const MoveJProfile mj = movej_profile((targets_.row(s + 1) - targets_.row(s)).transpose(), limits_);
         return mj.bottleneck >= 0 ? std::min(mj.ramp, 0.5 * T[s]) : 0.5 * T[s];
@@ -390,7 +397,6 @@ Evaluation Problem::evaluate_piece(int piece, const double* x, double* grad, det
         for (int ls = 0; ls < segs; ++ls) {
             const int seg = per_segment ? piece : ls;
             const double* la = law_a_.data() + seg * per;
-            const double* lb = law_b_.data() + seg * per;
             const double* lc = law_c_.data() + seg * per;
             const double *e00 = e00_.data(), *e10 = e10_.data(), *e01 = e01_.data(), *e11 = e11_.data();
             const double *d00 = f00_.data(), *d10 = f10_.data(), *d01 = f01_.data(), *d11 = f11_.data();
@@ -399,7 +405,7 @@ Evaluation Problem::evaluate_piece(int piece, const double* x, double* grad, det
             for (int kl = 0; kl <= z; ++kl) {
                 const int k = ls * (z + 1) + kl;  // station starting this interval
                 const int count = kl == z ? Dt + 1 : Dt;  // the last interval also owns the target at its end
-                const double* A = la + i0; const double* B = lb + i0; const double* C = lc + i0;
+                const double* A = la + i0; const double* C = lc + i0;
                 // Joint by joint, the samples of the interval in one branch-free loop the compiler vectorises.
                 for (int j = 0; j < n; ++j) {
                     const double s0 = S(k, j), v0 = V(k, j), s1 = S(k + 1, j), v1 = V(k + 1, j);
@@ -410,7 +416,8 @@ Evaluation Problem::evaluate_piece(int piece, const double* x, double* grad, det
                         for (int ti = 0; ti < count; ++ti) {
                             const double pd = e00[ti] * s0 + e10[ti] * v0 + e01[ti] * s1 + e11[ti] * v1;
                             const double pdd = d00[ti] * s0 + d10[ti] * v0 + d01[ti] * s1 + d11[ti] * v1;
-                            const double rv = std::abs(A[ti] * pd) * iv, ra = std::abs(B[ti] * pdd + C[ti] * pd) * ia;
+                            const double rv = std::abs(A[ti] * pd) * iv;
+                            const double ra = std::abs(A[ti] * A[ti] * pdd + C[ti] * pd) * ia;
                             rvm = rvm > rv ? rvm : rv;
                             ram = ram > ra ? ram : ra;
                             const double ev_ = rv > lim ? rv - lim : 0.0, ea = ra > lim ? ra - lim : 0.0;
@@ -421,7 +428,8 @@ Evaluation Problem::evaluate_piece(int piece, const double* x, double* grad, det
                         for (int ti = 0; ti < count; ++ti) {
                             const double pd = e00[ti] * s0 + e10[ti] * v0 + e01[ti] * s1 + e11[ti] * v1;
                             const double pdd = d00[ti] * s0 + d10[ti] * v0 + d01[ti] * s1 + d11[ti] * v1;
-                            const double qd = A[ti] * pd, qdd = B[ti] * pdd + C[ti] * pd;
+                            const double B = A[ti] * A[ti];
+                            const double qd = A[ti] * pd, qdd = B * pdd + C[ti] * pd;
                             const double rv = std::abs(qd) * iv, ra = std::abs(qdd) * ia;
                             rvm = rvm > rv ? rvm : rv;
                             ram = ram > ra ? ram : ra;
@@ -430,7 +438,7 @@ Evaluation Problem::evaluate_piece(int piece, const double* x, double* grad, det
                             // d(excess^2)/dp' and /dp'', through q' = A p' and q'' = B p'' + C p'
                             const double tv = qd > 0.0 ? g2 * ev_ * iv : -g2 * ev_ * iv;
                             const double ta = qdd > 0.0 ? g2 * ea * ia : -g2 * ea * ia;
-                            const double gpd = tv * A[ti] + ta * C[ti], gpdd = ta * B[ti];
+                            const double gpd = tv * A[ti] + ta * C[ti], gpdd = ta * B;
                             G0 += e00[ti] * gpd + d00[ti] * gpdd; G1 += e10[ti] * gpd + d10[ti] * gpdd;
                             G2 += e01[ti] * gpd + d01[ti] * gpdd; G3 += e11[ti] * gpd + d11[ti] * gpdd;
                         }

@@ -26,13 +26,15 @@ std::string to_string(PathShape shape);
 
 //! The objective J = L + creg * R + w_travel * T + w_smooth * S + w_limits * P + w_time * C, a sum of terms.
 //!
-//! The time term C: the path is run along its path parameter by a fixed timing law — per segment, in
-//! segment_times[s] seconds by a trapezoid (TrapezoidLaw, at rest at both targets, the ramp time of MoveJ's
-//! profile for that segment); for the global shape, in their sum by one law flying through the targets
-//! (speed piecewise linear in time through each segment's mean speed, at rest at the ends) —; C integrates, over the path parameter (time_density samples per station interval), the
-//! squared excess of every joint's sampled |q'(t)| / v and |q''(t)| / a over 1 - time_margin. With C = 0 the path runs in segment_times under the
-//! limits (at the samples), so a time-optimal parameterisation is at least as fast. The nodes shape the
-//! path and its parameterisation together, so the fixed law restricts nothing but the spline's freedom.
+//! The time term C: the path is run along its path parameter by a fixed timing law. Per segment, in
+//! segment_times[s] seconds by a trapezoid (TrapezoidLaw, at rest at both targets, with the ramp time of
+//! MoveJ's profile for that segment); for the global shape, in their sum by one law flying through the
+//! targets (speed piecewise linear in time through each segment's mean speed, at rest at the ends).
+//! C integrates, over the path parameter (time_density samples per station interval), the squared excess
+//! of every joint's sampled |q'(t)| / v and |q''(t)| / a over 1 - time_margin. With C = 0 the path runs in
+//! segment_times under the limits (at the samples), so a time-optimal parameterisation is at least as fast.
+//! The nodes shape the path and its parameterisation together, so the fixed law restricts nothing but the
+//! spline's freedom.
 struct ProblemOptions {
     PathShape shape = PathShape::PerSegment;  //!< path shape [-]
     int nodes = 20;                           //!< internal nodes per segment z [-]
@@ -141,11 +143,12 @@ private:
     // Thomas factorisation of the natural-cubic velocity system for one piece.
     Eigen::VectorXd thomas_c_, thomas_inv_;
     // Time term: Hermite basis of p' (e) and p'' (f) at t = i / time_density; the limits; per segment and
-    // sample (segment-major, (nodes + 1) * time_density + 1 each) the law's factors: q' = a p', q'' = b p'' + c p'.
+    // sample (segment-major, (nodes + 1) * time_density + 1 each) the law's factors:
+    // q' = a p', q'' = a^2 p'' + c p'.
     Eigen::VectorXd e00_, e10_, e01_, e11_, f00_, f10_, f01_, f11_;
     AxisLimits limits_;
     Eigen::VectorXd inv_v_, inv_a_;
-    Eigen::VectorXd law_a_, law_b_, law_c_;
+    Eigen::VectorXd law_a_, law_c_;
     Eigen::VectorXd law_time_;  // time the law spends in each segment [s]
 };
 
