@@ -28,7 +28,7 @@ import signal
 import sys
 from typing import Optional, Sequence
 
-from pathopt._core import Error, Robot, bench_fk, interpolation_names
+from pathopt._core import ASSUMED_ACCELERATION_PER_SPEED, Error, Robot, bench_fk, interpolation_names
 from pathopt._data import paper_tables
 from pathopt._io import InputError
 from pathopt.robot_file import robot as load_robot_arg
@@ -54,6 +54,9 @@ def _positive(value: int, option: str) -> int:
         raise InputError(f"must be at least 1, got {value}", field=option)
     return value
 
+
+#: How the outputs say that the accelerations are pathopt's assumption, not the maker's.
+_ASSUMED = f"assumed {ASSUMED_ACCELERATION_PER_SPEED:g} x speed/s"
 
 #: --tool [m, rad], --base, --tip of the running command (set by main() before it dispatches), so
 #: that every command reading a robot through _robot() honours them.
@@ -194,10 +197,11 @@ def _cmd_length(args: argparse.Namespace) -> int:
     print(f"largest joint-limit violation of the sampled path: {viol:.2f} deg ({note})")
     if result.cycle_time_s is not None:
         how = "stopping at every target" if interp == "linear" else "flying through the targets"
-        assumed = ", accelerations assumed 5 x speed/s" if result.acceleration_assumed else ""
+        assumed = f", accelerations {_ASSUMED}" if result.acceleration_assumed else ""
         print(f"cycle time {result.cycle_time_s:.4f} s (time-optimal at the axis limits, {how}{assumed})")
     else:
-        print("cycle time: not timed (the robot has no axis speeds)")
+        why = "the path cannot be timed" if arm.max_velocity.size else "the robot has no axis speeds"
+        print(f"cycle time: not timed ({why})")
     return 0
 
 
@@ -375,7 +379,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     print(f"  {gain_line(s, args.targets)}")
     if s["cycle_time_s"] is not None:
         budget = "" if s["time_budget"] == "none" else f", budget {s['time_budget_s']:.4f} s ({s['time_budget']})"
-        assumed = " (accelerations assumed 5 x speed/s)" if s["acceleration_assumed"] else ""
+        assumed = f" (accelerations {_ASSUMED})" if s["acceleration_assumed"] else ""
         print(f"  cycle time {s['cycle_time_s']:.4f} s{budget}; MoveJ {s['movej_time_s']:.4f} s, "
               f"cubic {s['baselines']['cubic']['cycle_time_s']:.4f} s{assumed}")
         if s["length_vs_movej"] is not None and s["cycle_time_vs_movej"] is not None:

@@ -42,7 +42,8 @@ from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictInt, Strict
 
 from pathopt._core import Error, Robot, interpolation_names, nlopt_algorithm_names, parse_path_shape
 from pathopt._io import InputError, read_text
-from pathopt.optimize import BASELINES, DEFAULTS, MAXIMUM, MINIMUM, check_options, check_problem, parse_time_budget
+from pathopt.optimize import (BASELINES, DEFAULTS, MAXIMUM, MINIMUM, check_options, check_problem, parse_time_budget,
+                              python_key)
 from pathopt.robot_file import _describe, _format_loc, _node_line, load_yaml_mapping, validate_located
 from pathopt.robot_file import robot as load_robot_arg
 from pathopt.targets import Targets, check_limits, parse_targets
@@ -429,8 +430,7 @@ def load_experiment(path: Union[str, os.PathLike]) -> Experiment:
             try:
                 check_problem(robot, s.targets.q, **options)
             except Error as e:
-                key = getattr(e, "field", None) or (getattr(e, "option", None) or "").split(",")[0] or None
-                key = {"limit_margin": "limit_margin_deg", "restart_sigma": "restart_sigma_deg"}.get(key, key)
+                key = getattr(e, "field", None) or python_key((getattr(e, "option", None) or "").split(",")[0])
                 loc = ("methods", k, key) if key in options else ("methods", k)
                 reason = getattr(e, "reason", None) or str(e)
                 raise InputError(f"set {s.id!r}: {reason}", **where(*loc)) from None

@@ -328,8 +328,9 @@ def _comments(result: Result, program, note: Optional[str], zone_text: str) -> L
         out.append(f"motion (joint-linear) {s['linear']:.6f} m: {gain:.2f} % shorter")
     if isinstance(s.get("cycle_time_s"), (int, float)) and isinstance(s.get("movej_time_s"), (int, float)):
         out.append(f"cycle time {s['cycle_time_s']:.3f} s (MoveJ {s['movej_time_s']:.3f} s): time-optimal")
-        out.append("at the axis limits" + (", accelerations assumed 5 x speed/s" if s.get("acceleration_assumed")
-                                           else "") + ";")
+        from pathopt._core import ASSUMED_ACCELERATION_PER_SPEED as per_speed
+        out.append("at the axis limits" + (f", accelerations assumed {per_speed:g} x speed/s"
+                                           if s.get("acceleration_assumed") else "") + ";")
         out.append("the controller's own motion planner will differ")
     if note:
         out.append(note)

@@ -36,6 +36,12 @@ def _field(key: str) -> str:
     return key[:-4] if key.endswith("_deg") else key
 
 
+def python_key(field: str) -> str:
+    """The option of :data:`DEFAULTS` whose C++ field is ``field`` (``limit_margin`` ->
+    ``limit_margin_deg``); ``field`` itself when no option has it."""
+    return next((k for k in (*_PROBLEM_KEYS, *_OPTIMIZER_KEYS) if _field(k) == field), field)
+
+
 def _from_core(options: Any, keys: Sequence[str]) -> Dict[str, Any]:
     return {k: _deg(getattr(options, _field(k))) if k.endswith("_deg") else getattr(options, _field(k))
             for k in keys}
@@ -256,13 +262,6 @@ def _timing_note(robot: _core.Robot, shape: str) -> str:
     return f"time-optimal under the axis speeds and accelerations ({acc}), {stops} (toppra)"
 
 
-def _pieces(spline_kind: str, q: np.ndarray, stop_at_targets: bool):
-    spline = _core.JointSpline(_core.parse_interpolation(spline_kind), q)
-    if stop_at_targets:
-        return [(spline, float(k), float(k + 1)) for k in range(len(q) - 1)]
-    return [(spline, 0.0, float(len(q) - 1))]
-
-
 def path_pieces(problem: _core.Problem, x: np.ndarray):
     """The optimised path through the nodes ``x`` as timing pieces ``(spline, u0, u1)``: per segment its
     natural cubic through its stations (stopping at every target), or the global natural cubic through
@@ -273,16 +272,6 @@ def path_pieces(problem: _core.Problem, x: np.ndarray):
         return [(_core.JointSpline(_core.Interpolation.Cubic, st[s * (z + 1):(s + 1) * (z + 1) + 1]), 0.0, z + 1.0)
                 for s in range(problem.num_segments)]
     return [(_core.JointSpline(_core.Interpolation.Cubic, st), 0.0, float(len(st) - 1))]
-
-
-def time_path(pieces, limits: _core.AxisLimits):
-    """:func:`pathopt.timing.time_pieces` under ``limits``; None where the path cannot be timed (a
-    :class:`pathopt.Error`, e.g. targets far outside the limits with ``--allow-out-of-limits``)."""
-    from pathopt.timing import time_pieces
-    try:
-        return time_pieces(pieces, limits.velocity, limits.acceleration)
-    except _core.Error:
-        return None
 
 
 #: Baselines measured by default (cubic is always measured: the optimisers compare against it).
@@ -302,7 +291,8 @@ def _baselines(robot: _core.Robot, q: np.ndarray, density: int, kinds: Sequence[
         }
         if limits is not None:
             # MoveJ stops at every target (fine points); a spline through the targets flies through them.
-            timing = time_path(_pieces(kind, q, stop_at_targets=kind == "linear"), limits)
+            from pathopt.timing import interpolation_pieces, time_path
+            timing = time_path(interpolation_pieces(spline), limits)
             out[kind]["cycle_time_s"] = None if timing is None else timing.cycle_time_s
             out[kind]["timing"] = "stopping at every target" if kind == "linear" else "flying through the targets"
     return out
@@ -317,20 +307,22 @@ def optimize_path(robot: _core.Robot, targets_rad, *, progress: Optional[Callabl
     its baselines); the optimised path at ``density`` samples per station interval (the paper's
     convention for its optimised path). ``baselines``: the interpolations measured for comparison
     (``pathopt.interpolation_names()``; cubic is always measured)."""
-    s, problem, limits, movej, budget = _problem(robot, targets_rad, options)
+    s, problem, oo, limits, movej, budget = _problem(robot, targets_rad, options)
     q = problem.targets
-    oo = _to_core(_core.OptimizerOptions(), _OPTIMIZER_KEYS, s)
-    oo.method = str(s["method"])
     measured = _baselines(robot, q, problem.options.density, baselines, limits)
     result = _core.optimize(problem, oo, cubic_length=measured["cubic"]["total_m"], progress=progress)
     bound = _core.straight_line_bound(robot, q).total
-    timing = time_path(path_pieces(problem, result.x), limits) if limits is not None else None
+    timing = None
+    if limits is not None:
+        from pathopt.timing import time_path  # toppra: imported only for a robot that is timed
+        timing = time_path(path_pieces(problem, result.x), limits)
     return OptimizationRun(robot, problem, result, s, measured, bound, limits, movej, budget, timing)
 
 
 def _problem(robot: _core.Robot, targets_rad, options: Dict[str, Any]):
-    """The settings (DEFAULTS with ``options``), the C++ problem, the limits, MoveJ's time per segment
-    and the time term's budget per segment (None without): every option checked, nothing run."""
+    """The settings (DEFAULTS with ``options``), the C++ problem and optimiser options, the limits,
+    MoveJ's time per segment and the time term's budget per segment (None without): every option
+    checked, nothing run."""
     unknown = set(options) - set(DEFAULTS)
     if unknown:
         raise _core.Error(f"unknown option(s): {', '.join(sorted(unknown))}")
@@ -352,8 +344,9 @@ def _problem(robot: _core.Robot, targets_rad, options: Dict[str, Any]):
     if budget is not None:
         po.segment_times = budget
     problem = _core.Problem(robot, q, po)
-    _to_core(_core.OptimizerOptions(), _OPTIMIZER_KEYS, s)  # the optimiser's fields take every value
-    return s, problem, limits, movej, budget
+    oo = _to_core(_core.OptimizerOptions(), _OPTIMIZER_KEYS, s)
+    oo.method = str(s["method"])
+    return s, problem, oo, limits, movej, budget
 
 
 def check_problem(robot: _core.Robot, targets_rad, **options: Any) -> None:

@@ -31,10 +31,10 @@ import toppra.algorithm
 import toppra.constraint
 import toppra.interpolator
 
-from pathopt._core import Error, JointSpline
+from pathopt._core import AxisLimits, Error, Interpolation, JointSpline
 
-__all__ = ["PathTiming", "PieceTiming", "Trajectory", "time_piece", "time_pieces",
-           "write_trajectory_csv"]
+__all__ = ["PathTiming", "PieceTiming", "Trajectory", "interpolation_pieces", "time_path", "time_piece",
+           "time_pieces", "write_trajectory_csv"]
 
 #: Grid intervals per piece, uniform in u [-]. Both methods converge as 1/grid from above (the
 #: discrete timing is conservative): on set 1, stopping at each target, 800 overestimates a cubic
@@ -356,6 +356,26 @@ def time_pieces(pieces: Sequence[Tuple[JointSpline, float, float]], vmax, amax, 
                          for f in ("t", "q", "qd", "qdd")))
     v, a = _check_limits(vmax, amax, whole.q.shape[1])
     return PathTiming(timed, v, a, whole)
+
+
+def interpolation_pieces(spline: JointSpline) -> List[Tuple[JointSpline, float, float]]:
+    """A program's motion through the targets of ``spline`` as pieces for :func:`time_pieces`:
+    joint-linear interpolation (MoveJ, MoveAbsJ, PTP) stops at every target; a spline flies through
+    them, at rest at the first and the last."""
+    N = spline.num_targets
+    if spline.kind == Interpolation.Linear:
+        return [(spline, float(k), float(k + 1)) for k in range(N - 1)]
+    return [(spline, 0.0, float(N - 1))]
+
+
+def time_path(pieces: Sequence[Tuple[JointSpline, float, float]], limits: AxisLimits) -> Optional[PathTiming]:
+    """:func:`time_pieces` under ``limits`` (``pathopt.axis_limits``); None where the path cannot be
+    timed (a :class:`pathopt.Error`, e.g. targets far outside the limits with ``--allow-out-of-limits``),
+    for the caller to say so."""
+    try:
+        return time_pieces(pieces, limits.velocity, limits.acceleration)
+    except Error:
+        return None
 
 
 def _movej_time(delta_rad, vmax, amax) -> float:

@@ -13,7 +13,7 @@ from typing import Any, Dict, Union
 
 import numpy as np
 
-from pathopt._core import (Error, Interpolation, JointSpline, Robot, joint_travel, max_limit_violation,
+from pathopt._core import (Interpolation, JointSpline, Robot, axis_limits, joint_travel, max_limit_violation,
                            parse_interpolation, path_length, straight_line_bound)
 from pathopt._io import InputError
 from pathopt.robot_file import robot as _robot
@@ -130,15 +130,10 @@ def tool_path_length(robot: Union[Robot, str, os.PathLike], targets_rad,
     ratio = total / bound.total if bound.total > 0 else math.inf
     cycle = segment_times = None
     if arm.max_velocity.size:
-        from pathopt.timing import time_pieces
-        N = spline.num_targets
-        pieces = ([(spline, float(k), float(k + 1)) for k in range(N - 1)] if spline.kind == Interpolation.Linear
-                  else [(spline, 0.0, float(N - 1))])
-        try:
-            timing = time_pieces(pieces, arm.max_velocity, arm.max_acceleration)
+        from pathopt.timing import interpolation_pieces, time_path
+        timing = time_path(interpolation_pieces(spline), axis_limits(arm))
+        if timing is not None:  # None: e.g. targets far outside the limits (--allow-out-of-limits)
             cycle, segment_times = timing.cycle_time_s, [float(t) for t in timing.segment_times_s]
-        except Error:  # e.g. targets far outside the limits (--allow-out-of-limits): not timed, said so
-            pass
     return ToolPathLength(
         robot=arm.name,
         interp=interpolation_name(spline.kind),
