@@ -15,7 +15,7 @@ from __future__ import annotations
 import hashlib
 import os
 from dataclasses import dataclass, field
-from typing import Dict, Optional, Sequence, Tuple, Union
+from typing import Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -187,6 +187,25 @@ def check_external(points, path: str, what: str = "external axis") -> None:
                 raise InputError(f"{what} {j + 1} moves ({b:g} here, {a:g} at {first[0]}): pathopt optimises "
                                  f"the six robot axes only and would ignore a moving external axis",
                                  path=path, line=line, field=label)
+
+
+def split_commas(text: str) -> List[str]:
+    """``text`` split at the commas outside ``()``, ``[]`` and ``{}``, each part stripped (an empty last
+    part dropped): the arguments of a URScript call, the components of a KRL aggregate."""
+    parts, depth, cur = [], 0, ""
+    for ch in text:
+        if ch in "([{":
+            depth += 1
+        elif ch in ")]}":
+            depth -= 1
+        if ch == "," and depth == 0:
+            parts.append(cur.strip())
+            cur = ""
+        else:
+            cur += ch
+    if cur.strip():
+        parts.append(cur.strip())
+    return parts
 
 
 def fmt(v: float, decimals: int = 6) -> str:

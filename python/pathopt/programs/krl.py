@@ -36,7 +36,7 @@ from pathlib import Path
 from typing import Dict, List, Optional, Sequence, Tuple
 
 from pathopt._io import InputError, read_text
-from pathopt.programs import Move, Program, Station, check_external, fmt, targets_of
+from pathopt.programs import Move, Program, Station, check_external, fmt, split_commas, targets_of
 
 __all__ = ["parse", "read", "write", "SUFFIX"]
 
@@ -58,20 +58,7 @@ def _code(line: str) -> str:
 def _aggregate(body: str, path: str, line: int, what: str) -> Dict[str, str]:
     """``A1 0.0, A2 -90`` -> {"A1": "0.0", ...} (keys upper-case)."""
     out: Dict[str, str] = {}
-    depth, cur, parts = 0, "", []
-    for ch in body:
-        if ch in "{[":
-            depth += 1
-        elif ch in "}]":
-            depth -= 1
-        if ch == "," and depth == 0:
-            parts.append(cur)
-            cur = ""
-        else:
-            cur += ch
-    parts.append(cur)
-    for part in parts:
-        part = part.strip()
+    for part in split_commas(body):
         if not part:
             continue
         bits = part.split(None, 1)

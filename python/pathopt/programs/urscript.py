@@ -26,7 +26,7 @@ import re
 from typing import Dict, List, Optional, Sequence, Tuple
 
 from pathopt._io import InputError, read_text
-from pathopt.programs import Move, Program, Station, fmt, targets_of
+from pathopt.programs import Move, Program, Station, fmt, split_commas, targets_of
 
 __all__ = ["parse", "read", "write", "SUFFIX"]
 
@@ -52,29 +52,12 @@ def _strip_comment(line: str) -> str:
     return "".join(out)
 
 
-def _split_args(s: str) -> List[str]:
-    parts, depth, cur = [], 0, ""
-    for ch in s:
-        if ch in "([":
-            depth += 1
-        elif ch in ")]":
-            depth -= 1
-        if ch == "," and depth == 0:
-            parts.append(cur.strip())
-            cur = ""
-        else:
-            cur += ch
-    if cur.strip():
-        parts.append(cur.strip())
-    return parts
-
-
 def _joints(expr: str, path: str, line: int, what: str) -> Tuple[float, ...]:
     expr = expr.strip()
     if not (expr.startswith("[") and expr.endswith("]")):
         raise InputError(f"malformed joint position '{expr}' (expected [q1, ..., q6] in radians)", path=path,
                          line=line, field=what)
-    items = _split_args(expr[1:-1])
+    items = split_commas(expr[1:-1])
     if len(items) != 6:
         raise InputError(f"malformed joint position: {len(items)} values, expected 6 (radians)", path=path,
                          line=line, field=what)
@@ -137,7 +120,7 @@ def parse(text: str, path: str = "<urscript>") -> Program:
                     break
         if end is None:
             raise InputError("malformed movej: no closing ')' on the line", path=path, line=n, field="movej")
-        args = _split_args(code[start:end])
+        args = split_commas(code[start:end])
         if not args:
             raise InputError("movej without a joint position", path=path, line=n, field="movej")
         q_expr, rest = args[0], args[1:]
