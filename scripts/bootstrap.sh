@@ -33,7 +33,8 @@ apt_packages=(
   libnlopt-dev       # NLopt 2.7.1 C API (shared library)
   libnlopt-cxx-dev   # NLopt C++ API, CMake target NLopt::nlopt_cxx
   libgtest-dev       # GoogleTest 1.12.1 (never downloaded at configure time)
-  liburdfdom-dev     # urdfdom 3.0: the URDF reader (pulls tinyxml2 and console_bridge)
+  liburdfdom-dev     # urdfdom 3.0: the URDF reader (pulls console_bridge)
+  libtinyxml2-dev    # TinyXML-2 9: pathopt reads the URDF's XML itself first (file:line errors, xacro)
   libkdl-parser-dev  # kdl_parser 1.14: urdfdom's model -> KDL::Tree (treeFromUrdfModel)
   chromium           # headless browser of the test that renders `pathopt view`'s page (tests only)
 )
