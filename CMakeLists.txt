@@ -25,6 +25,7 @@ find_package(PkgConfig REQUIRED)
 # Debian's KDL 1.5.1 CMake config exports variables only; its pkg-config file gives a target.
 pkg_check_modules(KDL REQUIRED IMPORTED_TARGET orocos-kdl)
 find_package(NLopt REQUIRED)
+find_package(Threads REQUIRED)
 # URDF: urdfdom reads the model (pkg-config), kdl_parser turns it into a KDL::Tree (Debian's
 # kdl_parser.pc requires ROS pkg-config files that are not installed, so the library is found directly).
 pkg_check_modules(URDFDOM REQUIRED urdfdom)

@@ -15,7 +15,7 @@ add_library(pathopt::pathopt ALIAS pathopt)
 target_include_directories(pathopt PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(pathopt PUBLIC Eigen3::Eigen PkgConfig::KDL PRIVATE ${PATHOPT_NLOPT_TARGET})
+target_link_libraries(pathopt PUBLIC Eigen3::Eigen PkgConfig::KDL Threads::Threads PRIVATE ${PATHOPT_NLOPT_TARGET})
 # URDF reading stays private; absolute library paths, so that the exported static library needs no
 # imported targets of these in a consumer's find_package(pathopt).
 target_include_directories(pathopt PRIVATE ${PATHOPT_KDL_PARSER_INCLUDE_DIR} ${URDFDOM_INCLUDE_DIRS} ${TINYXML2_INCLUDE_DIRS})

@@ -147,6 +147,8 @@ void bind_problem(py::module_& m) {
         .def_readwrite("ftol_rel", &OptimizerOptions::ftol_rel)
         .def_readwrite("xtol_rel", &OptimizerOptions::xtol_rel)
         .def_readwrite("decompose", &OptimizerOptions::decompose)
+        .def_readwrite("threads", &OptimizerOptions::threads,
+                       "threads for the segments of a decomposed problem (0: one per core); same bits for any")
         .def_readwrite("restarts", &OptimizerOptions::restarts)
         .def_readwrite("restart_sigma", &OptimizerOptions::restart_sigma, "[rad]")
         .def_readwrite("global_starts", &OptimizerOptions::global_starts,

@@ -2,15 +2,20 @@
 // every iteration perturbs every node by a Gaussian of sigma(t) = delta0 + (delta_min - delta0) t / T,
 // Metropolis acceptance against the current point with temperature tau(t) = tau0 (1 - t / T),
 // the best point so far is kept. Iteration 0 is the start itself (the paper's Table 8, row 0).
+#include <algorithm>
 #include <cmath>
 
 #include "pathopt/error.hpp"
 #include "pathopt/optimizer.hpp"
 #include "normal.hpp"
+#include "thread_pool.hpp"
 
 namespace pathopt {
 
 using detail::Normal;
+using detail::ThreadPool;
+using detail::thread_count;
+using detail::Workspace;
 
 OptimizerResult detail::anneal(const Problem& problem, const OptimizerOptions& o, const Eigen::VectorXd& x0,
                                double cubic_length, const ProgressCallback& progress) {
@@ -18,12 +23,16 @@ OptimizerResult detail::anneal(const Problem& problem, const OptimizerOptions& o
     if (!(o.delta_min >= 0.0)) throw Error("delta_min must be >= 0", "delta_min");
     if (!(o.temperature >= 0.0)) throw Error("temperature must be >= 0", "temperature");
     const Eigen::VectorXd lo = problem.lower_bounds(), hi = problem.upper_bounds();
-    auto ws = problem.make_workspace();
+    // Every iteration evaluates the whole path; its segments are evaluated side by side.
+    const int pieces = problem.options().shape == PathShape::PerSegment ? problem.num_segments() : 1;
+    ThreadPool pool(std::min(thread_count(o.threads), pieces));
+    std::vector<std::unique_ptr<Workspace>> ws;
+    for (int w = 0; w < pool.size(); ++w) ws.push_back(problem.make_workspace());
     Eigen::VectorXd none;
     Normal normal(o.seed);
     OptimizerResult out;
     Eigen::VectorXd x = x0, cand(x0.size());
-    Evaluation cur = problem.evaluate(x, none, false, *ws);
+    Evaluation cur = problem.evaluate(x, none, false, ws, pool);
     Evaluation best = cur;
     out.x = x;
     out.evaluations = 1;
@@ -34,7 +43,7 @@ OptimizerResult detail::anneal(const Problem& problem, const OptimizerOptions& o
         const double frac = static_cast<double>(t) / T;
         const double delta = o.delta0 + (o.delta_min - o.delta0) * frac;
         for (Eigen::Index i = 0; i < x.size(); ++i) cand[i] = std::min(hi[i], std::max(lo[i], x[i] + delta * normal()));
-        const Evaluation ev = problem.evaluate(cand, none, false, *ws);
+        const Evaluation ev = problem.evaluate(cand, none, false, ws, pool);
         ++out.evaluations;
         const double tau = o.temperature * (1.0 - frac);
         const double dJ = ev.J - cur.J;

@@ -1,13 +1,16 @@
 // NLopt behind the optimiser interface: any NLopt algorithm by name. The only file that includes nlopt.hpp.
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <mutex>
 
 #include <nlopt.hpp>
 
 #include "pathopt/error.hpp"
 #include "pathopt/optimizer.hpp"
 #include "normal.hpp"
+#include "thread_pool.hpp"
 
 namespace pathopt {
 
@@ -18,23 +21,59 @@ std::vector<std::string> nlopt_algorithm_names() {
 
 namespace {
 
-//! State shared by the objective callbacks of one NLopt run.
+//! What the parts of one optimisation share: the caller's progress callback, the stop flag, and the best
+//! J (and its length) of each part so far, whose sum progress reports show.
+struct Shared {
+    const ProgressCallback* progress = nullptr;
+    bool report_inline = true;  //!< one thread: progress is called by the evaluating thread, every evaluation
+    std::atomic<bool> interrupted{false};
+    std::atomic<long> evaluations{0};
+    std::mutex mutex;
+    std::vector<double> J, L;  //!< per part: best J so far, its length (the start's until a part improves)
+    double sum_J = 0.0, sum_L = 0.0;
+
+    //! Part p saw J (length L); keeps it if it is the part's best. Only part p's thread calls it for p.
+    void offer(int p, double j, double l) {
+        if (!(j < J[p])) return;
+        std::lock_guard<std::mutex> lock(mutex);
+        if (std::isfinite(J[p])) {
+            sum_J += j - J[p];
+            sum_L += l - L[p];
+            J[p] = j; L[p] = l;
+        } else {
+            J[p] = j; L[p] = l;
+            sum_J = sum_L = 0.0;
+            for (std::size_t k = 0; k < J.size(); ++k) { sum_J += J[k]; sum_L += L[k]; }
+        }
+    }
+    //! Calls progress with the whole path's figures; false (and the stop flag) when it asks to stop.
+    bool report() {
+        if (!progress || !*progress) return true;
+        double j, l;
+        {
+            std::lock_guard<std::mutex> lock(mutex);
+            j = sum_J; l = sum_L;
+        }
+        if (!(*progress)(evaluations.load(), j, l)) { interrupted = true; return false; }
+        return true;
+    }
+};
+
+//! State of one NLopt run (one start of one part). History rows hold the part's own figures, numbered
+//! from 1 within the part; nlopt_optimize turns them into whole-path rows once every part is done.
 struct Run {
     const Problem* problem = nullptr;
     int segment = -1;  //!< >= 0: a PerSegment sub-problem
+    int part = 0;      //!< index in Shared's arrays
     detail::Workspace* ws = nullptr;
-    const ProgressCallback* progress = nullptr;
-    double cubic_length = 0.0;
-    long* evaluations = nullptr;
+    Shared* shared = nullptr;
+    long* evaluations = nullptr;  //!< the part's evaluations so far
     std::vector<HistoryEntry>* history = nullptr;
     double best_J = std::numeric_limits<double>::infinity();
     double best_L = 0.0, best_R = 0.0;
     Eigen::VectorXd best_x;
-    bool interrupted = false;
     long limit = 0, count = 0;  //!< this run's evaluation budget (0: none) and its evaluations so far
     bool exhausted = false;     //!< the budget ran out (NLopt may ask for one more evaluation)
-    double offset_J = 0.0, offset_L = 0.0, offset_R = 0.0;  //!< the other segments' part, for reporting
-    double prior_J = std::numeric_limits<double>::infinity(), prior_L = 0.0;  //!< best of earlier starts
     //! Bend search: NLopt's variables are bend amplitudes a, the nodes base + bend(a) (see Bends).
     const struct Bends* bends = nullptr;
     const Eigen::VectorXd* base = nullptr;
@@ -75,8 +114,8 @@ struct Bends {
 
 double objective(unsigned n, const double* x, double* grad, void* data) {
     Run& run = *static_cast<Run*>(data);
-    if (run.interrupted) throw nlopt::forced_stop();  // NLopt may call again before it notices
-    if (run.limit > 0 && run.count >= run.limit) {     // a budget is a hard limit
+    if (run.shared->interrupted) throw nlopt::forced_stop();  // NLopt may call again before it notices
+    if (run.limit > 0 && run.count >= run.limit) {             // a budget is a hard limit
         run.exhausted = true;
         throw nlopt::forced_stop();
     }
@@ -98,20 +137,12 @@ double objective(unsigned n, const double* x, double* grad, void* data) {
                               : run.problem->evaluate(xv, none, false, *run.ws);
     }
     const long it = ++*run.evaluations;
+    ++run.shared->evaluations;
     const bool improved = ev.J < run.best_J;
     if (improved) { run.best_J = ev.J; run.best_L = ev.length; run.best_R = ev.regularization; run.best_x = xv; }
-    if (run.history) {
-        const double L = run.offset_L + ev.length;
-        run.history->push_back({it, 0.0, run.offset_J + ev.J, L, run.offset_R + ev.regularization, improved,
-                                run.cubic_length > 0 && L < run.cubic_length});
-    }
-    const bool prior = run.prior_J < run.best_J;
-    if (run.progress && *run.progress &&
-        !(*run.progress)(it, run.offset_J + (prior ? run.prior_J : run.best_J),
-                         run.offset_L + (prior ? run.prior_L : run.best_L))) {
-        run.interrupted = true;
-        throw nlopt::forced_stop();
-    }
+    if (run.history) run.history->push_back({it, 0.0, ev.J, ev.length, ev.regularization, improved, false});
+    run.shared->offer(run.part, ev.J, ev.length);
+    if (run.shared->report_inline && !run.shared->report()) throw nlopt::forced_stop();
     if (!std::isfinite(ev.J)) return std::numeric_limits<double>::max();
     return ev.J;
 }
@@ -175,7 +206,7 @@ nlopt::result run_one(nlopt::algorithm alg, const OptimizerOptions& o, Run& run,
     } catch (std::runtime_error& e) {
         r = nlopt::FAILURE;
     }
-    if (run.interrupted) r = nlopt::FORCED_STOP;
+    if (run.shared->interrupted) r = nlopt::FORCED_STOP;
     else if (run.exhausted) r = nlopt::MAXEVAL_REACHED;
     return r;
 }
@@ -190,6 +221,29 @@ Eigen::VectorXd random_amplitudes(const Bends& bends, double sigma, detail::Norm
             for (int j = 0; j < bends.dof; ++j) a[(s * bends.modes + m) * bends.dof + j] = sigma * normal() / (m + 1);
     return a.cwiseMax(-kHalfTurn).cwiseMin(kHalfTurn);
 }
+
+}  // namespace
+
+namespace {
+
+//! The seed of part `part` of a decomposed problem: its own stream, whichever thread runs it.
+std::uint64_t part_seed(std::uint64_t seed, int part) {
+    std::uint64_t z = seed + 0x9E3779B97F4A7C15ull * static_cast<std::uint64_t>(part + 1);  // splitmix64
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+}
+
+//! What one part (a segment, or the whole problem) of a search ends with.
+struct PartResult {
+    Eigen::VectorXd x;                   //!< its best nodes
+    double J = std::numeric_limits<double>::infinity(), L = 0.0, R = 0.0;  //!< its best figures
+    long evaluations = 0;
+    std::vector<HistoryEntry> history;   //!< the part's own figures, numbered from 1
+    Status status = Status::Finished;
+    std::string message;
+    bool ran = false;                    //!< false: stopped before it began
+};
 
 }  // namespace
 
@@ -209,65 +263,71 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
                     "maxeval,maxtime,ftol_rel,xtol_rel");
     if (is_global && o.maxeval <= 0 && o.maxtime <= 0)
         throw Error("global method " + o.method + " needs maxeval or maxtime", "maxeval,maxtime");
-    nlopt::srand(static_cast<unsigned long>(o.seed));
+    if (o.threads < 0) throw Error("threads must be >= 0 (0: one per core)", "threads");
 
-    OptimizerResult out;
-    out.x = x0;
     const Eigen::VectorXd lo_all = problem.lower_bounds(), hi_all = problem.upper_bounds();
-    auto ws = problem.make_workspace();
-    detail::Normal normal(o.seed);
-
     const bool decompose = o.decompose && problem.options().shape == PathShape::PerSegment;
     const int parts = decompose ? problem.num_segments() : 1;
     const long part_maxeval = o.maxeval > 0 ? std::max<long>(1, o.maxeval / parts) : 0;
     const int nv = decompose ? problem.variables_per_segment() : problem.num_variables();
+    const int threads = std::min(detail::thread_count(o.threads), parts);
 
-    // Per-part contributions at the start, so that history rows report whole-path figures.
-    Eigen::VectorXd partJ(parts), partL(parts), partR(parts);
-    if (decompose) {
+    // Each thread its own workspace; the figures of every part at the start, for progress and history.
+    std::vector<std::unique_ptr<detail::Workspace>> wss;
+    for (int w = 0; w < threads + (threads > 1 ? 1 : 0); ++w) wss.push_back(problem.make_workspace());
+    Shared shared;
+    shared.progress = &progress;
+    shared.report_inline = threads == 1;
+    shared.J.assign(parts, std::numeric_limits<double>::infinity());
+    shared.L.assign(parts, 0.0);
+    Eigen::VectorXd partJ0(parts), partL0(parts), partR0(parts);
+    {
         Eigen::VectorXd none;
         for (int s = 0; s < parts; ++s) {
-            const Evaluation ev = problem.evaluate_segment(s, x0.segment(s * nv, nv), none, false, *ws);
-            partJ[s] = ev.J; partL[s] = ev.length; partR[s] = ev.regularization;
+            const Evaluation ev = decompose ? problem.evaluate_segment(s, x0.segment(s * nv, nv), none, false, *wss[0])
+                                            : problem.evaluate(x0, none, false, *wss[0]);
+            partJ0[s] = ev.J; partL0[s] = ev.length; partR0[s] = ev.regularization;
+            shared.offer(s, ev.J, ev.length);
         }
     }
-    Status status = Status::Finished;
-    std::string message;
+
     using Clock = std::chrono::steady_clock;
     const auto t_start = Clock::now();
     auto since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
-    for (int s = 0; s < parts; ++s) {
+    std::vector<PartResult> results(parts);
+
+    auto run_part = [&](int s, int worker) {
+        PartResult& res = results[s];
         const long off = static_cast<long>(s) * nv;
-        const Eigen::VectorXd lo = lo_all.segment(off, nv), hi = hi_all.segment(off, nv);
         const Eigen::VectorXd x0s = x0.segment(off, nv);
-        // Time left over by parts that converged early goes to the parts after them.
-        const double part_time = o.maxtime > 0 ? std::max(1e-3, (o.maxtime - since(t_start)) / (parts - s)) : 0.0;
+        res.x = x0s;
+        if (shared.interrupted) return;
+        res.ran = true;
+        const std::uint64_t seed = decompose ? part_seed(o.seed, s) : o.seed;
+        nlopt::srand(static_cast<unsigned long>(seed));  // NLopt's generator is per thread
+        detail::Normal normal(seed);
+        detail::Workspace* ws = wss[worker].get();
+        const Eigen::VectorXd lo = lo_all.segment(off, nv), hi = hi_all.segment(off, nv);
+        // The wall time left, shared among the rounds of parts still to run on the threads: time left over
+        // by parts that converged early goes to the parts after them.
+        const int rounds = (parts - s + threads - 1) / threads;
+        const double part_time = o.maxtime > 0 ? std::max(1e-3, (o.maxtime - since(t_start)) / rounds) : 0.0;
         const auto t_part = Clock::now();
-        const long evals_before = out.evaluations;
+        Status& status = res.status;
+        std::string& message = res.message;
         double best_J = std::numeric_limits<double>::infinity(), best_L = 0, best_R = 0;
         Eigen::VectorXd best_x = x0s;
-        // The best J any run of the part has seen, bend searches included: what progress reports show, so
-        // that the best-so-far they report never goes up from one run to the next.
-        double shown_J = best_J, shown_L = 0;
-        // The state of one run: whole-path figures in the history, the part's best for progress reports.
         auto make_run = [&](const Bends* bends) {
             Run run;
             run.problem = &problem;
             run.segment = decompose ? s : -1;
-            run.ws = ws.get();
-            run.progress = &progress;
-            run.cubic_length = cubic_length;
-            run.evaluations = &out.evaluations;
-            run.history = &out.history;
-            run.prior_J = std::min(best_J, shown_J);
-            run.prior_L = best_J <= shown_J ? best_L : shown_L;
+            run.part = s;
+            run.ws = ws;
+            run.shared = &shared;
+            run.evaluations = &res.evaluations;
+            run.history = &res.history;
             run.bends = bends;
             run.base = &x0s;
-            if (decompose) {
-                run.offset_J = partJ.sum() - partJ[s];
-                run.offset_L = partL.sum() - partL[s];
-                run.offset_R = partR.sum() - partR[s];
-            }
             return run;
         };
         // A box-constrained run's best point becomes the part's best if it beats that.
@@ -284,7 +344,6 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
             const nlopt::result r = bends ? run_one(alg, o, run, -half_turn, half_turn, start, maxeval, maxtime)
                                           : run_one(alg, o, run, lo, hi, start, maxeval, maxtime);
             if (!bends) keep(run);
-            if (run.best_J < shown_J) { shown_J = run.best_J; shown_L = run.best_L; }
             if (r == nlopt::FORCED_STOP) status = Status::Interrupted;
             else if (status != Status::Interrupted) {
                 const Status st = status_of(r);
@@ -351,16 +410,52 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
         }
         // The polish (or the only run): the best point so far with what is left of the part's budget.
         if (!stopped()) {
-            const long left = part_maxeval > 0 ? part_maxeval - (out.evaluations - evals_before) : 0;
+            const long left = part_maxeval > 0 ? part_maxeval - res.evaluations : 0;
             const double t = part_time > 0 ? std::max(1e-3, part_time - since(t_part)) : 0.0;
             const Eigen::VectorXd start = best_x;
             if (part_maxeval == 0 || left > 0) search(start, left, t, nullptr, nullptr);
             else if (status == Status::Finished) status = Status::MaxEval;
         }
-        out.x.segment(off, nv) = best_x;
-        if (decompose && std::isfinite(best_J)) { partJ[s] = best_J; partL[s] = best_L; partR[s] = best_R; }
-        if (status == Status::Interrupted) { message = "interrupted"; break; }
+        res.x = best_x;
+        res.J = best_J; res.L = best_L; res.R = best_R;
+        if (status == Status::Interrupted) message = "interrupted";
+    };
+
+    if (threads == 1) {
+        for (int s = 0; s < parts && !shared.interrupted; ++s) run_part(s, 0);
+    } else {
+        // Workers 1..threads run the parts; the calling thread reports progress (and so sees Ctrl-C).
+        detail::ThreadPool pool(threads + 1);
+        pool.run(parts, [&](int s, int worker) { run_part(s, worker); }, [&] { shared.report(); });
     }
+
+    // The parts' histories as whole-path rows in part order, as if the parts had run one after another:
+    // part s's rows add the other parts' figures (the parts before it done, those after it at the start).
+    OptimizerResult out;
+    out.x = x0;
+    Eigen::VectorXd partJ = partJ0, partL = partL0, partR = partR0;
+    Status status = Status::Finished;
+    std::string message;
+    long total = 0;
+    for (int s = 0; s < parts; ++s) {
+        const PartResult& res = results[s];
+        if (!res.ran) continue;  // stopped before it began: its start stays
+        out.x.segment(static_cast<long>(s) * nv, nv) = res.x;
+        const double offJ = decompose ? partJ.sum() - partJ[s] : 0.0, offL = decompose ? partL.sum() - partL[s] : 0.0,
+                     offR = decompose ? partR.sum() - partR[s] : 0.0;
+        for (const HistoryEntry& h : res.history) {
+            const double L = offL + h.length;
+            out.history.push_back({total + h.iteration, 0.0, offJ + h.J, L, offR + h.regularization, h.accepted,
+                                   cubic_length > 0 && L < cubic_length});
+        }
+        total += res.evaluations;
+        if (decompose && std::isfinite(res.J)) { partJ[s] = res.J; partL[s] = res.L; partR[s] = res.R; }
+        if (res.status == Status::Interrupted || status == Status::Interrupted) status = Status::Interrupted;
+        else if (res.status == Status::Failed || status == Status::Finished) status = res.status;
+        message = res.message;
+    }
+    if (shared.interrupted) { status = Status::Interrupted; message = "interrupted"; }
+    out.evaluations = total;
     out.status = status;
     out.message = message;
     return out;

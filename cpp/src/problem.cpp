@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "pathopt/error.hpp"
+#include "thread_pool.hpp"
 
 namespace pathopt {
 
@@ -507,26 +508,56 @@ Evaluation Problem::evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::
                     std::to_string(num_variables()));
     if (want_grad && grad.size() != num_variables()) throw Error("evaluate: gradient has the wrong size");
     const Eigen::VectorXd xc = x;  // contiguous
-    Evaluation total;
-    total.segments = Eigen::VectorXd::Zero(num_segments());
-    if (has_time_term()) total.segment_durations = Eigen::VectorXd::Zero(num_segments());
+    Evaluation total = empty_total();
     const int pieces = piece_count(options_, num_segments());
     for (int p = 0; p < pieces; ++p) {
         const long off = options_.shape == PathShape::PerSegment ? static_cast<long>(p) * variables_per_segment() : 0;
-        Evaluation ev = evaluate_piece(p, xc.data() + off, want_grad ? grad.data() + off : nullptr, ws);
-        total.J += ev.J; total.length += ev.length; total.regularization += ev.regularization;
-        total.travel += ev.travel; total.smoothness += ev.smoothness; total.limit_penalty += ev.limit_penalty;
-        total.max_violation = std::max(total.max_violation, ev.max_violation);
-        total.time_penalty += ev.time_penalty; total.duration += ev.duration;
-        if (options_.shape == PathShape::PerSegment) {
-            total.segments[p] = ev.segments[0];
-            if (has_time_term()) total.segment_durations[p] = ev.segment_durations[0];
-        } else {
-            total.segments = ev.segments;
-            total.segment_durations = ev.segment_durations;
-        }
+        accumulate(total, evaluate_piece(p, xc.data() + off, want_grad ? grad.data() + off : nullptr, ws), p);
     }
     return total;
+}
+
+Evaluation Problem::evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> grad,
+                             bool want_grad, std::vector<std::unique_ptr<detail::Workspace>>& ws,
+                             detail::ThreadPool& pool) const {
+    const int pieces = piece_count(options_, num_segments());
+    if (pieces == 1 || pool.size() == 1) return evaluate(x, grad, want_grad, *ws.at(0));
+    if (x.size() != num_variables())
+        throw Error("evaluate: " + std::to_string(x.size()) + " variables given, the problem has " +
+                    std::to_string(num_variables()));
+    if (want_grad && grad.size() != num_variables()) throw Error("evaluate: gradient has the wrong size");
+    if (static_cast<int>(ws.size()) < pool.size()) throw Error("evaluate: one workspace per thread is needed");
+    const Eigen::VectorXd xc = x;  // contiguous
+    std::vector<Evaluation> part(pieces);
+    const long nv = variables_per_segment();
+    pool.run(pieces, [&](int p, int worker) {
+        part[p] = evaluate_piece(p, xc.data() + p * nv, want_grad ? grad.data() + p * nv : nullptr, *ws[worker]);
+    });
+    // Summed in piece order, as the one-thread evaluation does: the same bits.
+    Evaluation total = empty_total();
+    for (int p = 0; p < pieces; ++p) accumulate(total, part[p], p);
+    return total;
+}
+
+Evaluation Problem::empty_total() const {
+    Evaluation total;
+    total.segments = Eigen::VectorXd::Zero(num_segments());
+    if (has_time_term()) total.segment_durations = Eigen::VectorXd::Zero(num_segments());
+    return total;
+}
+
+void Problem::accumulate(Evaluation& total, const Evaluation& ev, int p) const {
+    total.J += ev.J; total.length += ev.length; total.regularization += ev.regularization;
+    total.travel += ev.travel; total.smoothness += ev.smoothness; total.limit_penalty += ev.limit_penalty;
+    total.max_violation = std::max(total.max_violation, ev.max_violation);
+    total.time_penalty += ev.time_penalty; total.duration += ev.duration;
+    if (options_.shape == PathShape::PerSegment) {
+        total.segments[p] = ev.segments[0];
+        if (has_time_term()) total.segment_durations[p] = ev.segment_durations[0];
+    } else {
+        total.segments = ev.segments;
+        total.segment_durations = ev.segment_durations;
+    }
 }
 
 Evaluation Problem::evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::VectorXd* grad) const {

@@ -29,7 +29,8 @@ _PROBLEM_KEYS = ("nodes", "density", "creg", "w_travel", "w_smooth", "w_limits",
                  "time_margin", "time_density", "vel_scale", "acc_scale")
 _OPTIMIZER_KEYS = ("iterations", "delta0_deg", "delta_min_deg", "temperature", "seed", "maxeval", "maxtime",
                    "ftol_rel", "xtol_rel", "restarts", "restart_sigma_deg", "decompose", "coarse_density",
-                   "coarse_share", "global_starts", "bend_modes", "bend_evals", "screen_evals", "vector_storage")
+                   "coarse_share", "global_starts", "bend_modes", "bend_evals", "screen_evals", "vector_storage",
+                   "threads")
 
 
 def _field(key: str) -> str:
@@ -70,7 +71,7 @@ MINIMUM: Dict[str, float] = dict(
     time_margin=0, time_density=1,
     iterations=0, delta0_deg=0, delta_min_deg=0, temperature=0, maxeval=0, maxtime=0,
     ftol_rel=0, xtol_rel=0, restarts=0, restart_sigma_deg=0, coarse_density=0, coarse_share=0,
-    global_starts=0, bend_modes=1, bend_evals=1, screen_evals=1, vector_storage=0,
+    global_starts=0, bend_modes=1, bend_evals=1, screen_evals=1, vector_storage=0, threads=0,
 )
 
 #: Largest allowed value of the options that have one.

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <random>
+#include <thread>
 #include <utility>
 
 #include "pathopt/pathopt.hpp"
@@ -34,6 +35,15 @@ Problem set1_problem(int nodes, int density) {
     po.nodes = nodes;
     po.density = density;
     return Problem(Robot::irb140_paper(), set1_targets_rad(), po);
+}
+
+//! The same with the time term: every segment in MoveJ's time (irb140's speeds, assumed accelerations).
+Problem set1_timed_problem(int nodes, int density) {
+    ProblemOptions po = recommended_problem_options();
+    po.nodes = nodes;
+    po.density = density;
+    po.segment_times = 1.005 * movej_times(set1_targets_rad(), axis_limits(Robot::irb140()));
+    return Problem(Robot::irb140(), set1_targets_rad(), po);
 }
 
 double max_rel_fd_error(const Problem& p, const Eigen::VectorXd& x) {
@@ -306,11 +316,76 @@ TEST(Nlopt, ProgressCallbackStopsAndKeepsTheBest) {
     OptimizerOptions o;
     o.method = "nlopt:LD_LBFGS";
     o.maxeval = 100000;
+    o.threads = 1;  // one thread: progress is called at every evaluation
     long calls = 0;
     const OptimizerResult r = optimize(p, o, {}, 0.0, [&](long, double, double) { return ++calls < 40; });
     EXPECT_EQ(r.status, Status::Interrupted);
     EXPECT_LE(r.evaluations, 41);
     EXPECT_LE(r.best.J, r.initial.J);
+}
+
+TEST(Nlopt, ProgressCallbackStopsEveryThreadFromTheCallingThread) {
+    const Problem p = set1_problem(10, 64);
+    OptimizerOptions o;
+    o.method = "nlopt:LD_LBFGS";
+    o.maxeval = 10000000;
+    o.threads = 3;
+    const std::thread::id caller = std::this_thread::get_id();
+    long calls = 0;
+    bool elsewhere = false;
+    const OptimizerResult r = optimize(p, o, {}, 0.0, [&](long, double, double) {
+        elsewhere = elsewhere || std::this_thread::get_id() != caller;
+        return ++calls < 1;  // stop at the first report
+    });
+    EXPECT_EQ(r.status, Status::Interrupted);
+    EXPECT_FALSE(elsewhere);
+    EXPECT_LT(r.evaluations, o.maxeval);
+    EXPECT_LE(r.best.J, r.initial.J);
+}
+
+TEST(Nlopt, SameBitsForAnyThreadCount) {
+    // Segments are optimised side by side, each with its own seeded stream: the thread count changes
+    // nothing under an evaluation budget (bend search, screening, restarts and coarse-to-fine included).
+    const Problem p = set1_problem(3, 8);
+    for (const bool timed : {false, true}) {
+        OptimizerOptions o = recommended_optimizer_options();
+        o.maxeval = 4000;
+        o.restarts = 2;
+        std::vector<OptimizerResult> runs;
+        const Problem tp = timed ? set1_timed_problem(3, 8) : set1_problem(3, 8);
+        for (int threads : {1, 2, 3, 8}) {
+            o.threads = threads;
+            runs.push_back(optimize(timed ? tp : p, o));
+        }
+        for (std::size_t k = 1; k < runs.size(); ++k) {
+            EXPECT_EQ(runs[k].evaluations, runs[0].evaluations);
+            ASSERT_EQ(runs[k].x.size(), runs[0].x.size());
+            EXPECT_EQ(0, std::memcmp(runs[k].x.data(), runs[0].x.data(), sizeof(double) * runs[0].x.size()));
+            ASSERT_EQ(runs[k].history.size(), runs[0].history.size());
+            for (std::size_t i = 0; i < runs[0].history.size(); ++i) {
+                EXPECT_EQ(runs[k].history[i].iteration, runs[0].history[i].iteration);
+                EXPECT_EQ(runs[k].history[i].J, runs[0].history[i].J);
+                EXPECT_EQ(runs[k].history[i].accepted, runs[0].history[i].accepted);
+            }
+            EXPECT_EQ(runs[k].best.J, runs[0].best.J);
+        }
+    }
+}
+
+TEST(Anneal, SameBitsForAnyThreadCount) {
+    const Problem p = set1_problem(5, 20);
+    OptimizerOptions o;
+    o.method = "anneal";
+    o.iterations = 30;
+    o.threads = 1;
+    const OptimizerResult one = optimize(p, o);
+    for (int threads : {2, 4}) {
+        o.threads = threads;
+        const OptimizerResult r = optimize(p, o);
+        EXPECT_EQ(0, std::memcmp(r.x.data(), one.x.data(), sizeof(double) * one.x.size()));
+        ASSERT_EQ(r.history.size(), one.history.size());
+        for (std::size_t i = 0; i < one.history.size(); ++i) EXPECT_EQ(r.history[i].J, one.history[i].J);
+    }
 }
 
 TEST(Optimizer, RejectsUnknownNamesAndMissingStoppingRules) {

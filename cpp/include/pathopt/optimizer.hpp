@@ -26,6 +26,10 @@ std::string to_string(Status status);
 struct OptimizerOptions {
     std::string method = "nlopt:LD_LBFGS";  //!< "anneal" or "nlopt:<NLopt algorithm name>"
     std::uint64_t seed = 1;                 //!< RNG seed (annealing moves, bend starts, restarts, nlopt::srand) [-]
+    //! Threads: the segments of a decomposed PerSegment problem are optimised side by side, annealing
+    //! evaluates them side by side; 0 = one per core. Results do not depend on it (with a time budget
+    //! each part gets its share of the wall time, so more threads give each part more time) [-].
+    int threads = 0;
     // annealing (the paper's method)
     int iterations = 100;          //!< annealing iterations T [-]
     double delta0 = 5.0 * kRadPerDeg;     //!< initial perturbation sigma delta_0 [rad]

@@ -81,6 +81,7 @@ struct Evaluation {
 
 namespace detail {
 struct Workspace;
+class ThreadPool;
 }
 
 //! Immutable problem over fixed targets. Variables x: the nodes, segment-major, then node, then joint:
@@ -121,6 +122,11 @@ public:
     Evaluation evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> grad,
                         bool want_grad, detail::Workspace& ws) const;
 
+    //! The same evaluation with the pieces (segments of a PerSegment problem) spread over the threads of
+    //! `pool`, `ws` holding one workspace per thread (pool size): the same bits for any thread count.
+    Evaluation evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> grad, bool want_grad,
+                        std::vector<std::unique_ptr<detail::Workspace>>& ws, detail::ThreadPool& pool) const;
+
     //! Every station (targets and nodes) in path order, with the segment each starts [rad].
     RowMatrixXd stations(const Eigen::Ref<const Eigen::VectorXd>& x) const;
     //! The sampled path the length is measured on, segment by segment; each segment's first and last
@@ -134,6 +140,9 @@ public:
 private:
     void init_time_term();
     Evaluation evaluate_piece(int piece, const double* x, double* grad, detail::Workspace& ws) const;
+    //! The sum of no piece; piece p's evaluation added to a sum (in piece order, for the same bits).
+    Evaluation empty_total() const;
+    void accumulate(Evaluation& total, const Evaluation& piece, int p) const;
 
     const Robot robot_;
     RowMatrixXd targets_;
