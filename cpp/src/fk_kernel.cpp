@@ -5,8 +5,9 @@
 // each joint's axis is turned onto z by a rotation folded into the fixed transforms around it, and
 // consecutive fixed segments (fixed joints, DH rows, the tool) are composed once at load. A G_j
 // whose rotation is a signed permutation (quarter turns: every DH twist of 0/+-90/180 deg, every
-// URDF rpy of quarter turns) costs a relabelling of the state's columns and sign flips; only a
-// general one costs a 3x3 product.
+// URDF rpy of quarter turns) costs a relabelling and sign flips; only a general one costs a 3x3
+// product. Positions are carried from the tip inwards (a point, no rotation); the Jacobian adds the
+// rotations from the base outwards.
 //
 // Samples are processed in blocks of kBlock, structure-of-arrays, so that the compiler vectorises
 // every inner loop (sincos included). The kernels are compiled twice, for baseline x86-64 and for
@@ -103,174 +104,193 @@ PATHOPT_INLINE void sincos_block(const double* x, double* s, double* c, int n) {
     }
 }
 
-struct Jac { double *zx, *zy, *zz, *ox, *oy, *oz; };
+// Positions run from the tip inwards: v_n = tip, v_{j-1} = G_j Rz(q_j) v_j, TCP = v_0, where v_j
+// is the TCP seen from the frame after joint j. Only a point is carried, never a rotation: a
+// quarter-turn G_j costs three additions (and exact sign flips), a general one a 3x3 product.
+// (In the code joints count from 0: joint j of the comments is index j - 1.)
 
-//! The state of a block: the rotation's columns X, Y, Z (component r of column c at C[c][r]) and
-//! the position p. Columns are pointers so that a signed permutation relabels them.
-struct State {
-    double* C[3][3];
-    double *px, *py, *pz;
-};
-
-// One joint whose fixed transform's rotation is a signed permutation (kSign) or the identity: the
-// columns are already relabelled, column c is scaled by sg[c]; then p += R' t, Rz(q).
-template <bool kSign, bool kJacobian>
-PATHOPT_INLINE void pass_permuted(const State& S, const Jac& J, const double* sn, const double* cs, int m,
-                                  const double* sg, const double* t) {
-    double *X0 = S.C[0][0], *X1 = S.C[0][1], *X2 = S.C[0][2];
-    double *Y0 = S.C[1][0], *Y1 = S.C[1][1], *Y2 = S.C[1][2];
-    double *Z0 = S.C[2][0], *Z1 = S.C[2][1], *Z2 = S.C[2][2];
-    const double sx = sg[0], sy = sg[1], sz = sg[2], tx = t[0], ty = t[1], tz = t[2];
-#pragma omp simd
-    for (int i = 0; i < m; ++i) {
-        double x0 = X0[i], x1 = X1[i], x2 = X2[i];
-        double y0 = Y0[i], y1 = Y1[i], y2 = Y2[i];
-        double z0 = Z0[i], z1 = Z1[i], z2 = Z2[i];
-        if constexpr (kSign) {
-            x0 *= sx; x1 *= sx; x2 *= sx;
-            y0 *= sy; y1 *= sy; y2 *= sy;
-            z0 *= sz; z1 *= sz; z2 *= sz;
-        }
-        const double px = S.px[i] + (x0 * tx + y0 * ty + z0 * tz);
-        const double py = S.py[i] + (x1 * tx + y1 * ty + z1 * tz);
-        const double pz = S.pz[i] + (x2 * tx + y2 * ty + z2 * tz);
-        if constexpr (kJacobian) {
-            J.zx[i] = z0; J.zy[i] = z1; J.zz[i] = z2;
-            J.ox[i] = px; J.oy[i] = py; J.oz[i] = pz;
-        }
-        const double c = cs[i], s = sn[i];
-        X0[i] = c * x0 + s * y0; X1[i] = c * x1 + s * y1; X2[i] = c * x2 + s * y2;
-        Y0[i] = c * y0 - s * x0; Y1[i] = c * y1 - s * x1; Y2[i] = c * y2 - s * x2;
-        if constexpr (kSign) { Z0[i] = z0; Z1[i] = z1; Z2[i] = z2; }
-        S.px[i] = px; S.py[i] = py; S.pz[i] = pz;
+//! out = G_j Rz(q_j) in (without kRot: out = G_j in); in and out may be the same arrays.
+//! kKind as Robot::kind_: 0 G_R = 1, out = g_p + w; 1 a signed permutation, out = G_R (t + w) with
+//! t = G_R^T g_p; 2 general, out = g_p + G_R w; w = Rz(q_j) in.
+template <int kKind, bool kRot>
+PATHOPT_INLINE void back_pass(double* const in[3], double* const out[3], const double* sn, const double* cs,
+                              int m, const double* g) {
+    const double *X = in[0], *Y = in[1], *Z = in[2];
+    double *O0 = out[0], *O1 = out[1], *O2 = out[2];
+    if constexpr (kKind == 1) {  // component c lands in out[perm_c], times sign_c
+        O0 = out[static_cast<int>(g[0])];
+        O1 = out[static_cast<int>(g[1])];
+        O2 = out[static_cast<int>(g[2])];
     }
-}
-
-// One joint with a general fixed transform: p += R g_p, R = R g_R, then Rz(q).
-template <bool kJacobian>
-PATHOPT_INLINE void pass_general(const State& S, const Jac& J, const double* sn, const double* cs, int m,
-                                 const double* g) {
-    double *X0 = S.C[0][0], *X1 = S.C[0][1], *X2 = S.C[0][2];
-    double *Y0 = S.C[1][0], *Y1 = S.C[1][1], *Y2 = S.C[1][2];
-    double *Z0 = S.C[2][0], *Z1 = S.C[2][1], *Z2 = S.C[2][2];
     const double g00 = g[0], g01 = g[1], g02 = g[2], g10 = g[3], g11 = g[4], g12 = g[5], g20 = g[6],
                  g21 = g[7], g22 = g[8], tx = g[9], ty = g[10], tz = g[11];
 #pragma omp simd
     for (int i = 0; i < m; ++i) {
-        const double x0 = X0[i], x1 = X1[i], x2 = X2[i];
-        const double y0 = Y0[i], y1 = Y1[i], y2 = Y2[i];
-        const double z0 = Z0[i], z1 = Z1[i], z2 = Z2[i];
-        const double px = S.px[i] + (x0 * tx + y0 * ty + z0 * tz);
-        const double py = S.py[i] + (x1 * tx + y1 * ty + z1 * tz);
-        const double pz = S.pz[i] + (x2 * tx + y2 * ty + z2 * tz);
-        const double a0 = x0 * g00 + y0 * g10 + z0 * g20, a1 = x1 * g00 + y1 * g10 + z1 * g20,
-                     a2 = x2 * g00 + y2 * g10 + z2 * g20;
-        const double b0 = x0 * g01 + y0 * g11 + z0 * g21, b1 = x1 * g01 + y1 * g11 + z1 * g21,
-                     b2 = x2 * g01 + y2 * g11 + z2 * g21;
-        const double e0 = x0 * g02 + y0 * g12 + z0 * g22, e1 = x1 * g02 + y1 * g12 + z1 * g22,
-                     e2 = x2 * g02 + y2 * g12 + z2 * g22;
-        if constexpr (kJacobian) {
-            J.zx[i] = e0; J.zy[i] = e1; J.zz[i] = e2;
-            J.ox[i] = px; J.oy[i] = py; J.oz[i] = pz;
+        double w0 = X[i], w1 = Y[i];
+        const double w2 = Z[i];
+        if constexpr (kRot) {
+            const double c = cs[i], s = sn[i];
+            const double r0 = c * w0 - s * w1, r1 = s * w0 + c * w1;
+            w0 = r0; w1 = r1;
         }
-        const double c = cs[i], s = sn[i];
-        X0[i] = c * a0 + s * b0; X1[i] = c * a1 + s * b1; X2[i] = c * a2 + s * b2;
-        Y0[i] = c * b0 - s * a0; Y1[i] = c * b1 - s * a1; Y2[i] = c * b2 - s * a2;
-        Z0[i] = e0; Z1[i] = e1; Z2[i] = e2;
-        S.px[i] = px; S.py[i] = py; S.pz[i] = pz;
+        if constexpr (kKind == 0) {
+            O0[i] = tx + w0; O1[i] = ty + w1; O2[i] = tz + w2;
+        } else if constexpr (kKind == 1) {
+            const double a0 = g[3] * (tx + w0), a1 = g[4] * (ty + w1), a2 = g[5] * (tz + w2);
+            O0[i] = a0; O1[i] = a1; O2[i] = a2;
+        } else {
+            const double a0 = tx + (g00 * w0 + g01 * w1 + g02 * w2);
+            const double a1 = ty + (g10 * w0 + g11 * w1 + g12 * w2);
+            const double a2 = tz + (g20 * w0 + g21 * w1 + g22 * w2);
+            O0[i] = a0; O1[i] = a1; O2[i] = a2;
+        }
     }
 }
 
-// One block of m <= kBlock samples. Q points at the first sample's row (stride ldq).
-// With J != nullptr also writes the position Jacobian rows (stride ldj, 3 * n entries each).
-template <bool kJacobian>
-PATHOPT_INLINE void fk_block(const KernelParams& k, const double* Q, long ldq, int m, double* P, double* J,
-                             long ldj) {
-    alignas(64) double R[9][kBlock];
-    alignas(64) double p[3][kBlock];
-    alignas(64) double ang[kBlock], sn[kBlock], cs[kBlock];
-    alignas(64) double zx[kJacobian ? kMaxDof : 1][kBlock], zy[kJacobian ? kMaxDof : 1][kBlock],
-        zz[kJacobian ? kMaxDof : 1][kBlock];
-    alignas(64) double ox[kJacobian ? kMaxDof : 1][kBlock], oy[kJacobian ? kMaxDof : 1][kBlock],
-        oz[kJacobian ? kMaxDof : 1][kBlock];
+PATHOPT_INLINE void back_pass(int kind, bool rot, double* const in[3], double* const out[3], const double* sn,
+                              const double* cs, int m, const double* g) {
+    switch (kind + 3 * rot) {
+        case 0: back_pass<0, false>(in, out, sn, cs, m, g); break;
+        case 1: back_pass<1, false>(in, out, sn, cs, m, g); break;
+        case 2: back_pass<2, false>(in, out, sn, cs, m, g); break;
+        case 3: back_pass<0, true>(in, out, sn, cs, m, g); break;
+        case 4: back_pass<1, true>(in, out, sn, cs, m, g); break;
+        default: back_pass<2, true>(in, out, sn, cs, m, g); break;
+    }
+}
 
-    State st{{{R[0], R[1], R[2]}, {R[3], R[4], R[5]}, {R[6], R[7], R[8]}}, p[0], p[1], p[2]};
-    for (int j = 0; j < k.n; ++j) {
-        if (j < k.rot) {
-            for (int i = 0; i < m; ++i) ang[i] = Q[i * ldq + j];
-            sincos_block(ang, sn, cs, m);
-        } else {
-            for (int i = 0; i < m; ++i) { sn[i] = 0.0; cs[i] = 1.0; }
+//! sin and cos of the rotating joints of m samples (rows of Q, stride ldq): index j at [j * m, (j + 1) * m).
+PATHOPT_INLINE void block_sincos(const KernelParams& k, const double* Q, long ldq, int m, double* ang, double* sn,
+                                 double* cs) {
+    for (int i = 0; i < m; ++i)
+        for (int j = 0; j < k.rot; ++j) ang[j * m + i] = Q[i * ldq + j];
+    sincos_block(ang, sn, cs, k.rot * m);
+}
+
+//! TCP positions of one block of m <= kBlock samples; with V, also v_1 .. v_n (v_{j+1} at V + 3 j kBlock:
+//! rows x, y, z).
+PATHOPT_INLINE void block_positions(const KernelParams& k, int m, const double* sn, const double* cs, double* P,
+                                    double* V) {
+    alignas(64) double v[3][kBlock];
+    double* cur[3] = {v[0], v[1], v[2]};
+    if (V) { cur[0] = V + 3 * (k.n - 1) * kBlock; cur[1] = cur[0] + kBlock; cur[2] = cur[1] + kBlock; }
+    for (int i = 0; i < m; ++i) { cur[0][i] = k.tip[0]; cur[1][i] = k.tip[1]; cur[2][i] = k.tip[2]; }
+    for (int j = k.n - 1; j > 0; --j) {
+        double* next[3] = {cur[0], cur[1], cur[2]};
+        if (V) { next[0] = V + 3 * (j - 1) * kBlock; next[1] = next[0] + kBlock; next[2] = next[1] + kBlock; }
+        back_pass(k.kind[j], j < k.rot, cur, next, sn + j * m, cs + j * m, m, k.fixed + 12 * j);
+        std::memcpy(cur, next, sizeof cur);
+    }
+    double* out[3] = {v[0], v[1], v[2]};
+    back_pass(k.kind[0], 0 < k.rot, cur, out, sn, cs, m, k.fixed);
+    for (int i = 0; i < m; ++i) { P[3 * i + 0] = v[0][i]; P[3 * i + 1] = v[1][i]; P[3 * i + 2] = v[2][i]; }
+}
+
+// The Jacobian: dTCP/dq_j = R_j (e_z x v_j) = v_j,x Y_j - v_j,y X_j, with X_j, Y_j the first two
+// columns of the rotation of the frame after joint j, carried from the base outwards. The
+// positions are those of block_positions, bit for bit.
+
+//! The rotation's columns X, Y, Z of a block (component r of column c at C[c][r]); pointers, so
+//! that a signed permutation relabels them.
+struct Columns { double* C[3][3]; };
+
+//! R = R G_R Rz(q_j), then Jacobian column j from v_j (V: rows x, y, z of kBlock) into the rows of J.
+//! kKind 0 or 1: the columns are already relabelled, column c is scaled by sg[c] (kind 1).
+template <int kKind>
+PATHOPT_INLINE void fwd_pass(const Columns& S, const double* sn, const double* cs, int m, const double* g,
+                             const double* V, double* J, long ldj, int n, int j) {
+    double *X0 = S.C[0][0], *X1 = S.C[0][1], *X2 = S.C[0][2];
+    double *Y0 = S.C[1][0], *Y1 = S.C[1][1], *Y2 = S.C[1][2];
+    double *Z0 = S.C[2][0], *Z1 = S.C[2][1], *Z2 = S.C[2][2];
+    const double sx = g[3], sy = g[4], sz = g[5];
+    const double g00 = g[0], g01 = g[1], g02 = g[2], g10 = g[3], g11 = g[4], g12 = g[5], g20 = g[6],
+                 g21 = g[7], g22 = g[8];
+    const double *vx = V, *vy = V + kBlock;
+#pragma omp simd
+    for (int i = 0; i < m; ++i) {
+        double a0 = X0[i], a1 = X1[i], a2 = X2[i];
+        double b0 = Y0[i], b1 = Y1[i], b2 = Y2[i];
+        double e0 = Z0[i], e1 = Z1[i], e2 = Z2[i];
+        if constexpr (kKind == 1) {
+            a0 *= sx; a1 *= sx; a2 *= sx;
+            b0 *= sy; b1 *= sy; b2 *= sy;
+            e0 *= sz; e1 *= sz; e2 *= sz;
+        } else if constexpr (kKind == 2) {
+            const double x0 = a0, x1 = a1, x2 = a2, y0 = b0, y1 = b1, y2 = b2, z0 = e0, z1 = e1, z2 = e2;
+            a0 = x0 * g00 + y0 * g10 + z0 * g20; a1 = x1 * g00 + y1 * g10 + z1 * g20;
+            a2 = x2 * g00 + y2 * g10 + z2 * g20;
+            b0 = x0 * g01 + y0 * g11 + z0 * g21; b1 = x1 * g01 + y1 * g11 + z1 * g21;
+            b2 = x2 * g01 + y2 * g11 + z2 * g21;
+            e0 = x0 * g02 + y0 * g12 + z0 * g22; e1 = x1 * g02 + y1 * g12 + z1 * g22;
+            e2 = x2 * g02 + y2 * g12 + z2 * g22;
         }
+        const double c = cs[i], s = sn[i];
+        const double x0 = c * a0 + s * b0, x1 = c * a1 + s * b1, x2 = c * a2 + s * b2;
+        const double y0 = c * b0 - s * a0, y1 = c * b1 - s * a1, y2 = c * b2 - s * a2;
+        X0[i] = x0; X1[i] = x1; X2[i] = x2;
+        Y0[i] = y0; Y1[i] = y1; Y2[i] = y2;
+        if constexpr (kKind != 0) { Z0[i] = e0; Z1[i] = e1; Z2[i] = e2; }
+        const double ux = vx[i], uy = vy[i];
+        double* row = J + i * ldj + j;
+        row[0] = ux * y0 - uy * x0;
+        row[n] = ux * y1 - uy * x1;
+        row[2 * n] = ux * y2 - uy * x2;
+    }
+}
+
+//! Positions and position Jacobians of one block of m <= kBlock samples (rows of J, stride ldj).
+PATHOPT_INLINE void block_jacobians(const KernelParams& k, int m, const double* sn, const double* cs, double* P,
+                                    double* J, long ldj) {
+    alignas(64) double V[kMaxDof * 3 * kBlock];
+    block_positions(k, m, sn, cs, P, V);
+    alignas(64) double R[9][kBlock];
+    Columns st{{{R[0], R[1], R[2]}, {R[3], R[4], R[5]}, {R[6], R[7], R[8]}}};
+    const int n = k.n;
+    // The rotation starts at the identity.
+    for (int c = 0; c < 3; ++c)
+        for (int r = 0; r < 3; ++r)
+            for (int i = 0; i < m; ++i) st.C[c][r][i] = c == r ? 1.0 : 0.0;
+    for (int j = 0; j < k.rot; ++j) {
         const double* g = k.fixed + 12 * j;
-        const int jj = kJacobian ? j : 0;  // without the Jacobian the arrays have one row
-        Jac jac{zx[jj], zy[jj], zz[jj], ox[jj], oy[jj], oz[jj]};
-        if (j == 0) {
-            // The first joint acts on the identity: R = g_R Rz(q), p = g_p, in closed form.
-            for (int i = 0; i < m; ++i) {
-                const double c = cs[i], s = sn[i];
-                for (int r = 0; r < 3; ++r) {
-                    st.C[0][r][i] = c * g[3 * r] + s * g[3 * r + 1];
-                    st.C[1][r][i] = c * g[3 * r + 1] - s * g[3 * r];
-                    st.C[2][r][i] = g[3 * r + 2];
-                    p[r][i] = g[9 + r];
-                }
-                if constexpr (kJacobian) {
-                    jac.zx[i] = g[2]; jac.zy[i] = g[5]; jac.zz[i] = g[8];
-                    jac.ox[i] = g[9]; jac.oy[i] = g[10]; jac.oz[i] = g[11];
-                }
-            }
-            continue;
-        }
+        const double* Vj = V + 3 * j * kBlock;
         switch (k.kind[j]) {
-            case 0: pass_permuted<false, kJacobian>(st, jac, sn, cs, m, g, g + 9); break;
+            case 0: fwd_pass<0>(st, sn + j * m, cs + j * m, m, g, Vj, J, ldj, n, j); break;
             case 1: {
                 // new column c = sign_c * old column perm_c (g: perm[3], sign[3], unused[3], t[3])
                 double* old[3][3];
                 std::memcpy(old, st.C, sizeof old);
                 for (int c = 0; c < 3; ++c)
                     for (int r = 0; r < 3; ++r) st.C[c][r] = old[static_cast<int>(g[c])][r];
-                pass_permuted<true, kJacobian>(st, jac, sn, cs, m, g + 3, g + 9);
+                fwd_pass<1>(st, sn + j * m, cs + j * m, m, g, Vj, J, ldj, n, j);
                 break;
             }
-            default: pass_general<kJacobian>(st, jac, sn, cs, m, g); break;
+            default: fwd_pass<2>(st, sn + j * m, cs + j * m, m, g, Vj, J, ldj, n, j); break;
         }
     }
-    const double tx = k.tip[0], ty = k.tip[1], tz = k.tip[2];
-    for (int i = 0; i < m; ++i) {
-        for (int r = 0; r < 3; ++r)
-            p[r][i] += st.C[0][r][i] * tx + st.C[1][r][i] * ty + st.C[2][r][i] * tz;
-        P[3 * i + 0] = p[0][i]; P[3 * i + 1] = p[1][i]; P[3 * i + 2] = p[2][i];
-    }
-    if constexpr (kJacobian) {
-        const int n = k.n;
-        for (int j = 0; j < n; ++j) {
-            // column j = z_j x (p - o_j)
-            for (int i = 0; i < m; ++i) {
-                const double dx = p[0][i] - ox[j][i], dy = p[1][i] - oy[j][i], dz = p[2][i] - oz[j][i];
-                double* row = J + i * ldj;
-                row[j] = zy[j][i] * dz - zz[j][i] * dy;
-                row[n + j] = zz[j][i] * dx - zx[j][i] * dz;
-                row[2 * n + j] = zx[j][i] * dy - zy[j][i] * dx;
-            }
-        }
-    }
+    // A trailing joint with the TCP on its axis does not move it: its column is zero.
+    for (int j = k.rot; j < n; ++j)
+        for (int i = 0; i < m; ++i)
+            for (int a = 0; a < 3; ++a) J[i * ldj + a * n + j] = 0.0;
 }
 
 PATHOPT_DISPATCH
 void fk_positions(const KernelParams& k, const double* Q, long ldq, long count, double* P) {
+    alignas(64) double ang[kMaxDof * kBlock], sn[kMaxDof * kBlock], cs[kMaxDof * kBlock];
     for (long b = 0; b < count; b += kBlock) {
         const int m = static_cast<int>(std::min<long>(kBlock, count - b));
-        fk_block<false>(k, Q + b * ldq, ldq, m, P + 3 * b, nullptr, 0);
+        block_sincos(k, Q + b * ldq, ldq, m, ang, sn, cs);
+        block_positions(k, m, sn, cs, P + 3 * b, nullptr);
     }
 }
 
 PATHOPT_DISPATCH
 void fk_jacobians(const KernelParams& k, const double* Q, long ldq, long count, double* P, double* J,
                   long ldj) {
+    alignas(64) double ang[kMaxDof * kBlock], sn[kMaxDof * kBlock], cs[kMaxDof * kBlock];
     for (long b = 0; b < count; b += kBlock) {
         const int m = static_cast<int>(std::min<long>(kBlock, count - b));
-        fk_block<true>(k, Q + b * ldq, ldq, m, P + 3 * b, J + b * ldj, ldj);
+        block_sincos(k, Q + b * ldq, ldq, m, ang, sn, cs);
+        block_jacobians(k, m, sn, cs, P + 3 * b, J + b * ldj, ldj);
     }
 }
 
