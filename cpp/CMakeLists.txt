@@ -27,8 +27,8 @@ if(PATHOPT_SANITIZE)
 else()
   target_compile_options(pathopt PRIVATE -O3)
 endif()
-# The FK kernel is vectorised by the compiler and dispatched at run time (target_clones);
-# contraction stays off so that every dispatch path gives bit-identical results.
+# The FK kernel is vectorised by the compiler, compiled per instruction set (baseline, AVX2, AVX-512)
+# and dispatched at run time; contraction stays off so that every set gives bit-identical results.
 set_source_files_properties(src/fk_kernel.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-fno-math-errno;-fopenmp-simd")
 # The time term's sample loops are omp simd reductions (vectorised, in a fixed order: same bits every run).
 set_source_files_properties(src/problem.cpp PROPERTIES COMPILE_OPTIONS "-fopenmp-simd")

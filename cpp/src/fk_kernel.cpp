@@ -10,10 +10,12 @@
 // rotations from the base outwards.
 //
 // Samples are processed in blocks of kBlock, structure-of-arrays, so that the compiler vectorises
-// every inner loop (sincos included). The kernels are compiled twice, for baseline x86-64 and for
-// AVX2, and chosen at load time (target_clones); floating-point contraction is off for this file,
-// so both paths compute bit-identical results. No heap allocation in the kernels.
+// every inner loop (sincos included). The kernels are compiled for baseline x86-64, AVX2 and
+// AVX-512 (x86-64-v4) and chosen at run time by the CPU, never with -march=native; floating-point
+// contraction is off for this file, so every set computes bit-identical results (test_fk checks
+// it). No heap allocation in the kernels.
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -23,11 +25,11 @@
 #include "pathopt/error.hpp"
 #include "pathopt/robot.hpp"
 
-#if defined(__x86_64__) && defined(__linux__) && defined(__GNUC__)
-#define PATHOPT_DISPATCH __attribute__((target_clones("default", "avx2")))
+#if defined(__x86_64__) && defined(__GNUC__)
+#define PATHOPT_X86_SETS 1
 #define PATHOPT_INLINE __attribute__((always_inline)) inline
 #else
-#define PATHOPT_DISPATCH
+#define PATHOPT_X86_SETS 0
 #define PATHOPT_INLINE inline
 #endif
 
@@ -61,7 +63,8 @@ inline double from_bits(std::uint64_t u) {
 // The rounding error of the reduction is kept as r + rl (TwoSum) and fed to the polynomials as in
 // fdlibm's __kernel_sin/__kernel_cos, and 1 - z/2 is compensated: under 1 ulp (|x| < 1e5, measured
 // 8.8e-17 worst absolute); without both the error reached 1.55 ulp (1.7e-16, 2.2e-16 from std::sin).
-PATHOPT_INLINE void sincos_block(const double* x, double* s, double* c, int n) {
+// x[i * stride], i < n: the angles of one joint straight from the rows of Q.
+PATHOPT_INLINE void sincos_block(const double* x, long stride, double* s, double* c, int n) {
     constexpr double kTwoOverPi = 0.63661977236758134308;
     constexpr double kMagic = 6755399441055744.0;  // 1.5 * 2^52
     constexpr double kP1 = 1.57079625129699707031e+00;
@@ -75,7 +78,7 @@ PATHOPT_INLINE void sincos_block(const double* x, double* s, double* c, int n) {
                      c4 = -1.38888888888730564116e-3, c5 = 4.16666666666665929218e-2;
 #pragma omp simd
     for (int i = 0; i < n; ++i) {
-        const double xi = x[i];
+        const double xi = x[i * stride];
         const double t = xi * kTwoOverPi + kMagic;
         const double k = t - kMagic;
         const std::uint64_t q = bits(t);
@@ -160,11 +163,8 @@ PATHOPT_INLINE void back_pass(int kind, bool rot, double* const in[3], double* c
 }
 
 //! sin and cos of the rotating joints of m samples (rows of Q, stride ldq): index j at [j * m, (j + 1) * m).
-PATHOPT_INLINE void block_sincos(const KernelParams& k, const double* Q, long ldq, int m, double* ang, double* sn,
-                                 double* cs) {
-    for (int i = 0; i < m; ++i)
-        for (int j = 0; j < k.rot; ++j) ang[j * m + i] = Q[i * ldq + j];
-    sincos_block(ang, sn, cs, k.rot * m);
+PATHOPT_INLINE void block_sincos(const KernelParams& k, const double* Q, long ldq, int m, double* sn, double* cs) {
+    for (int j = 0; j < k.rot; ++j) sincos_block(Q + j, ldq, sn + j * m, cs + j * m, m);
 }
 
 //! TCP positions of one block of m <= kBlock samples; with V, also v_1 .. v_n (v_{j+1} at V + 3 j kBlock:
@@ -273,33 +273,140 @@ PATHOPT_INLINE void block_jacobians(const KernelParams& k, int m, const double* 
             for (int a = 0; a < 3; ++a) J[i * ldj + a * n + j] = 0.0;
 }
 
-PATHOPT_DISPATCH
-void fk_positions(const KernelParams& k, const double* Q, long ldq, long count, double* P) {
-    alignas(64) double ang[kMaxDof * kBlock], sn[kMaxDof * kBlock], cs[kMaxDof * kBlock];
+//! Cache lines of the next block (rows of Q, P and J), asked for a slice at a time while this block
+//! is computed: a block's loads and stores come in bursts too short for the hardware prefetchers, and
+//! a batch larger than the caches would otherwise wait for memory (a third longer at 100000 samples).
+struct Prefetch {
+    const char* q = nullptr;  //!< rows of Q (read)
+    char *p = nullptr, *j = nullptr;  //!< rows of P and J (written)
+    long nq = 0, np = 0, nj = 0;  //!< cache lines of each
+    Prefetch(const KernelParams& k, const double* Q, long ldq, long count, long b, double* P, double* J, long ldj) {
+        const long next = b + kBlock, rows = std::min<long>(kBlock, count - next);
+        if (rows <= 0) return;
+        q = reinterpret_cast<const char*>(Q + next * ldq);
+        nq = ((rows - 1) * ldq + k.n) * 8 / 64 + 1;
+        p = reinterpret_cast<char*>(P + 3 * next);
+        np = rows * 3 * 8 / 64 + 1;
+        if (J) {
+            j = reinterpret_cast<char*>(J + next * ldj);
+            nj = ((rows - 1) * ldj + 3 * k.n) * 8 / 64 + 1;
+        }
+    }
+    PATHOPT_INLINE void slice(int part, int parts) const {
+        for (long l = nq * part / parts; l < nq * (part + 1) / parts; ++l) __builtin_prefetch(q + 64 * l, 0, 3);
+        for (long l = np * part / parts; l < np * (part + 1) / parts; ++l) __builtin_prefetch(p + 64 * l, 1, 3);
+        for (long l = nj * part / parts; l < nj * (part + 1) / parts; ++l) __builtin_prefetch(j + 64 * l, 1, 3);
+    }
+};
+
+//! sin and cos of the rotating joints of m samples (rows of Q, stride ldq): index j at [j * m, (j + 1) * m).
+PATHOPT_INLINE void block_sincos(const KernelParams& k, const double* Q, long ldq, int m, double* sn, double* cs,
+                                 const Prefetch& pf) {
+    for (int j = 0; j < k.rot; ++j) {
+        pf.slice(j, k.rot);
+        sincos_block(Q + j, ldq, sn + j * m, cs + j * m, m);
+    }
+}
+
+PATHOPT_INLINE void fk_positions(const KernelParams& k, const double* Q, long ldq, long count, double* P) {
+    alignas(64) double sn[kMaxDof * kBlock], cs[kMaxDof * kBlock];
     for (long b = 0; b < count; b += kBlock) {
         const int m = static_cast<int>(std::min<long>(kBlock, count - b));
-        block_sincos(k, Q + b * ldq, ldq, m, ang, sn, cs);
+        block_sincos(k, Q + b * ldq, ldq, m, sn, cs, Prefetch(k, Q, ldq, count, b, P, nullptr, 0));
         block_positions(k, m, sn, cs, P + 3 * b, nullptr);
     }
 }
 
-PATHOPT_DISPATCH
-void fk_jacobians(const KernelParams& k, const double* Q, long ldq, long count, double* P, double* J,
-                  long ldj) {
-    alignas(64) double ang[kMaxDof * kBlock], sn[kMaxDof * kBlock], cs[kMaxDof * kBlock];
+PATHOPT_INLINE void fk_jacobians(const KernelParams& k, const double* Q, long ldq, long count, double* P,
+                                 double* J, long ldj) {
+    alignas(64) double sn[kMaxDof * kBlock], cs[kMaxDof * kBlock];
     for (long b = 0; b < count; b += kBlock) {
         const int m = static_cast<int>(std::min<long>(kBlock, count - b));
-        block_sincos(k, Q + b * ldq, ldq, m, ang, sn, cs);
+        block_sincos(k, Q + b * ldq, ldq, m, sn, cs, Prefetch(k, Q, ldq, count, b, P, J, ldj));
         block_jacobians(k, m, sn, cs, P + 3 * b, J + b * ldj, ldj);
     }
 }
 
-PATHOPT_DISPATCH
-void sincos_dispatch(const double* x, double* s, double* c, int n) { sincos_block(x, s, c, n); }
+// The kernels compiled once per instruction set, chosen at run time by the CPU (or by
+// detail::use_fk_kernels). Contraction is off for this file and nothing is reassociated, so every
+// set computes the same bits; test_fk checks it on the sets the CPU has.
+struct Kernels {
+    const char* name;
+    void (*positions)(const KernelParams&, const double*, long, long, double*);
+    void (*jacobians)(const KernelParams&, const double*, long, long, double*, double*, long);
+    void (*sincos)(const double*, double*, double*, int);
+};
+
+#define PATHOPT_KERNELS(set, attr)                                                                          \
+    attr void positions_##set(const KernelParams& k, const double* Q, long ldq, long count, double* P) {   \
+        fk_positions(k, Q, ldq, count, P);                                                                  \
+    }                                                                                                       \
+    attr void jacobians_##set(const KernelParams& k, const double* Q, long ldq, long count, double* P,     \
+                              double* J, long ldj) {                                                        \
+        fk_jacobians(k, Q, ldq, count, P, J, ldj);                                                          \
+    }                                                                                                       \
+    attr void sincos_##set(const double* x, double* s, double* c, int n) { sincos_block(x, 1, s, c, n); }  \
+    constexpr Kernels k_##set{#set, positions_##set, jacobians_##set, sincos_##set};
+
+PATHOPT_KERNELS(baseline, )
+#if PATHOPT_X86_SETS
+PATHOPT_KERNELS(avx2, __attribute__((target("avx2"))))
+PATHOPT_KERNELS(avx512, __attribute__((target("arch=x86-64-v4"))))
+#endif
+#undef PATHOPT_KERNELS
+
+//! The sets this CPU runs, baseline first, the widest last.
+std::vector<const Kernels*> available_kernels() {
+    std::vector<const Kernels*> out{&k_baseline};
+#if PATHOPT_X86_SETS
+    __builtin_cpu_init();
+    if (__builtin_cpu_supports("avx2")) out.push_back(&k_avx2);
+    if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+        __builtin_cpu_supports("avx512cd") && __builtin_cpu_supports("avx512dq") &&
+        __builtin_cpu_supports("avx512vl"))
+        out.push_back(&k_avx512);  // x86-64-v4
+#endif
+    return out;
+}
+
+const std::vector<const Kernels*>& kernel_sets() {
+    static const std::vector<const Kernels*> sets = available_kernels();
+    return sets;
+}
+
+std::atomic<const Kernels*> g_chosen{nullptr};  //!< nullptr: the widest set of this CPU
+
+const Kernels& kernels() {
+    const Kernels* k = g_chosen.load(std::memory_order_relaxed);
+    return k ? *k : *kernel_sets().back();
+}
 
 }  // namespace
 
-void detail::sincos_batch(const double* x, double* s, double* c, int n) { sincos_dispatch(x, s, c, n); }
+void detail::sincos_batch(const double* x, double* s, double* c, int n) { kernels().sincos(x, s, c, n); }
+
+std::vector<std::string> detail::fk_kernel_sets() {
+    std::vector<std::string> out;
+    for (const Kernels* k : kernel_sets()) out.emplace_back(k->name);
+    return out;
+}
+
+std::string detail::fk_kernel_set() { return kernels().name; }
+
+void detail::use_fk_kernels(const std::string& name) {
+    if (name.empty()) {
+        g_chosen.store(nullptr);
+        return;
+    }
+    for (const Kernels* k : kernel_sets())
+        if (name == k->name) {
+            g_chosen.store(k);
+            return;
+        }
+    std::string known;
+    for (const std::string& n : fk_kernel_sets()) known += (known.empty() ? "" : ", ") + n;
+    throw Error("use_fk_kernels: no kernel set '" + name + "' on this CPU (it runs " + known + ")");
+}
 
 void Robot::tcp_positions(const Eigen::Ref<const RowMatrixXd>& Q, Eigen::Ref<RowMatrixX3d> P) const {
     check_dof(Q.cols(), "tcp_positions");
@@ -308,7 +415,7 @@ void Robot::tcp_positions(const Eigen::Ref<const RowMatrixXd>& Q, Eigen::Ref<Row
                     std::to_string(Q.rows()));
     if (P.outerStride() != 3) throw Error("tcp_positions: output rows must be contiguous");
     const KernelParams k{dof(), rot_joints_, fixed_.data(), kind_.data(), tip_};
-    fk_positions(k, Q.data(), Q.outerStride(), Q.rows(), P.data());
+    kernels().positions(k, Q.data(), Q.outerStride(), Q.rows(), P.data());
 }
 
 void Robot::position_jacobians(const Eigen::Ref<const RowMatrixXd>& Q, Eigen::Ref<RowMatrixX3d> P,
@@ -318,7 +425,7 @@ void Robot::position_jacobians(const Eigen::Ref<const RowMatrixXd>& Q, Eigen::Re
         throw Error("position_jacobians: outputs must be N x 3 and N x 3*dof");
     if (P.outerStride() != 3) throw Error("position_jacobians: output rows must be contiguous");
     const KernelParams k{dof(), rot_joints_, fixed_.data(), kind_.data(), tip_};
-    fk_jacobians(k, Q.data(), Q.outerStride(), Q.rows(), P.data(), J.data(), J.outerStride());
+    kernels().jacobians(k, Q.data(), Q.outerStride(), Q.rows(), P.data(), J.data(), J.outerStride());
 }
 
 }  // namespace pathopt

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstring>
 #include <random>
+#include <string>
 #include <utility>
 
 #include <gtest/gtest.h>
@@ -251,6 +252,68 @@ TEST(BatchFk, StridedInputEqualsContiguousInput) {
     r.position_jacobians(Q, PJ, J);
     EXPECT_EQ(max_abs(Jwide.leftCols(18) - J), 0.0);
     EXPECT_EQ(max_abs(Jwide.rightCols(22)), 0.0);  // nothing written beyond the view
+}
+
+// ---------------------------------------------------------------------------------------------
+// The kernels' instruction sets: the same bits from each set this CPU runs.
+
+//! Runs a scope with one kernel set, back to the automatic choice after it.
+struct KernelSet {
+    explicit KernelSet(const std::string& name) { detail::use_fk_kernels(name); }
+    ~KernelSet() { detail::use_fk_kernels(""); }
+};
+
+struct KernelOutputs {
+    RowMatrixX3d P, PJ;
+    RowMatrixXd J;
+    std::vector<double> s, c;
+};
+
+KernelOutputs run_kernels(const std::string& set, const Robot& r, const RowMatrixXd& Q, const std::vector<double>& x) {
+    const KernelSet use(set);
+    EXPECT_EQ(detail::fk_kernel_set(), set);
+    KernelOutputs out{RowMatrixX3d(Q.rows(), 3), RowMatrixX3d(Q.rows(), 3), RowMatrixXd(Q.rows(), 3 * r.dof()),
+                      std::vector<double>(x.size()), std::vector<double>(x.size())};
+    r.tcp_positions(Q, out.P);
+    r.position_jacobians(Q, out.PJ, out.J);
+    detail::sincos_batch(x.data(), out.s.data(), out.c.data(), static_cast<int>(x.size()));
+    return out;
+}
+
+bool same_bits(const double* a, const double* b, Eigen::Index n) { return std::memcmp(a, b, sizeof(double) * n) == 0; }
+
+TEST(KernelSets, BaselineFirstAndUnknownSetRefused) {
+    const std::vector<std::string> sets = detail::fk_kernel_sets();
+    ASSERT_FALSE(sets.empty());
+    EXPECT_EQ(sets.front(), "baseline");
+    EXPECT_EQ(detail::fk_kernel_set(), sets.back());
+    EXPECT_THROW(detail::use_fk_kernels("avx9000"), Error);
+    EXPECT_EQ(detail::fk_kernel_set(), sets.back());
+}
+
+TEST(KernelSets, EverySetOfThisCpuGivesTheSameBits) {
+    const std::vector<std::string> sets = detail::fk_kernel_sets();
+    if (sets.size() < 2) GTEST_SKIP() << "this CPU runs only the baseline kernels";
+    std::mt19937_64 rng(50);
+    std::vector<Robot> robots{Robot::irb140(), Robot::irb140_paper(), Robot::ur5e(), planar_2r_modified()};
+    for (int t = 0; t < 6; ++t) robots.push_back(test::random_robot(rng, t % 2 ? DhConvention::Modified : DhConvention::Standard));
+    std::uniform_real_distribution<double> u(-50.0, 50.0);
+    std::vector<double> x(1003);
+    for (double& v : x) v = u(rng);
+    for (const Robot& r : robots) {
+        const RowMatrixXd Q = test::random_configurations(r, 1001, 3.0, 51);  // a tail block of 41
+        const KernelOutputs base = run_kernels(sets.front(), r, Q, x);
+        for (std::size_t k = 1; k < sets.size(); ++k) {
+            const KernelOutputs o = run_kernels(sets[k], r, Q, x);
+            EXPECT_TRUE(same_bits(o.P.data(), base.P.data(), base.P.size())) << sets[k] << " " << r.name();
+            EXPECT_TRUE(same_bits(o.PJ.data(), base.PJ.data(), base.PJ.size())) << sets[k] << " " << r.name();
+            EXPECT_TRUE(same_bits(o.J.data(), base.J.data(), base.J.size())) << sets[k] << " " << r.name();
+            EXPECT_TRUE(same_bits(o.s.data(), base.s.data(), base.s.size())) << sets[k];
+            EXPECT_TRUE(same_bits(o.c.data(), base.c.data(), base.c.size())) << sets[k];
+        }
+        EXPECT_LT(max_abs(base.P - [&] { RowMatrixX3d K(Q.rows(), 3); r.tcp_positions_kdl(Q, K); return K; }()), kTol)
+            << r.name();
+    }
 }
 
 // ---------------------------------------------------------------------------------------------

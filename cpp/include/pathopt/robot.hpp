@@ -172,6 +172,14 @@ private:
 namespace detail {
 //! sin and cos of n angles, vectorised and accurate to about 1 ulp for |x| < 1e5.
 void sincos_batch(const double* x, double* s, double* c, int n);
+//! The instruction sets the FK kernels (and sincos_batch) are compiled for that this CPU runs:
+//! "baseline" (x86-64) first, then "avx2", "avx512" (x86-64-v4) where present. All give the same bits.
+std::vector<std::string> fk_kernel_sets();
+//! The set in use: the widest unless use_fk_kernels chose another.
+std::string fk_kernel_set();
+//! Runs the FK kernels with the set `name` of fk_kernel_sets() from now on, process-wide ("": back
+//! to the widest); for tests and benchmarks. Throws Error for a set this CPU does not run.
+void use_fk_kernels(const std::string& name);
 }  // namespace detail
 
 }  // namespace pathopt
