@@ -162,11 +162,6 @@ PATHOPT_INLINE void back_pass(int kind, bool rot, double* const in[3], double* c
     }
 }
 
-//! sin and cos of the rotating joints of m samples (rows of Q, stride ldq): index j at [j * m, (j + 1) * m).
-PATHOPT_INLINE void block_sincos(const KernelParams& k, const double* Q, long ldq, int m, double* sn, double* cs) {
-    for (int j = 0; j < k.rot; ++j) sincos_block(Q + j, ldq, sn + j * m, cs + j * m, m);
-}
-
 //! TCP positions of one block of m <= kBlock samples; with V, also v_1 .. v_n (v_{j+1} at V + 3 j kBlock:
 //! rows x, y, z).
 PATHOPT_INLINE void block_positions(const KernelParams& k, int m, const double* sn, const double* cs, double* P,
@@ -195,7 +190,7 @@ PATHOPT_INLINE void block_positions(const KernelParams& k, int m, const double* 
 struct Columns { double* C[3][3]; };
 
 //! R = R G_R Rz(q_j), then Jacobian column j from v_j (V: rows x, y, z of kBlock) into the rows of J.
-//! kKind 0 or 1: the columns are already relabelled, column c is scaled by sg[c] (kind 1).
+//! kKind as Robot::kind_; for 1 the columns are already relabelled and column c is scaled by sign_c.
 template <int kKind>
 PATHOPT_INLINE void fwd_pass(const Columns& S, const double* sn, const double* cs, int m, const double* g,
                              const double* V, double* J, long ldj, int n, int j) {
