@@ -212,6 +212,8 @@ nlopt::result run_one(nlopt::algorithm alg, const OptimizerOptions& o, Run& run,
 }
 
 constexpr double kHalfTurn = kPi;  //!< bound of the bend amplitudes [rad]
+constexpr int kMinBendStarts = 4;  //!< fewest bend-search starts worth their budget [-]
+constexpr double kGradientCost = 2.0;  //!< an evaluation with its gradient, in evaluations without [-]
 
 //! Seeded bend amplitudes: a ~ N(0, sigma^2) / (m + 1) for mode m, inside +-kHalfTurn.
 Eigen::VectorXd random_amplitudes(const Bends& bends, double sigma, detail::Normal& normal) {
@@ -281,7 +283,11 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
     shared.J.assign(parts, std::numeric_limits<double>::infinity());
     shared.L.assign(parts, 0.0);
     Eigen::VectorXd partJ0(parts), partL0(parts), partR0(parts);
+    using Clock = std::chrono::steady_clock;
+    auto since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
+    double eval_cost = 0.0;  // of one part's evaluation with its gradient, estimated from these [s]
     {
+        const auto t_eval = Clock::now();
         Eigen::VectorXd none;
         for (int s = 0; s < parts; ++s) {
             const Evaluation ev = decompose ? problem.evaluate_segment(s, x0.segment(s * nv, nv), none, false, *wss[0])
@@ -289,11 +295,10 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
             partJ0[s] = ev.J; partL0[s] = ev.length; partR0[s] = ev.regularization;
             shared.offer(s, ev.J, ev.length);
         }
+        eval_cost = kGradientCost * since(t_eval) / parts;
     }
 
-    using Clock = std::chrono::steady_clock;
     const auto t_start = Clock::now();
-    auto since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
     std::vector<PartResult> results(parts);
 
     auto run_part = [&](int s, int worker) {
@@ -311,7 +316,7 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
         // The wall time left, shared among the rounds of parts still to run on the threads: time left over
         // by parts that converged early goes to the parts after them.
         const int rounds = (parts - s + threads - 1) / threads;
-        const double part_time = o.maxtime > 0 ? std::max(1e-3, (o.maxtime - since(t_start)) / rounds) : 0.0;
+        const double part_time = o.maxtime > 0 ? std::max(1e-4, (o.maxtime - since(t_start)) / rounds) : 0.0;
         const auto t_part = Clock::now();
         Status& status = res.status;
         std::string& message = res.message;
@@ -354,7 +359,20 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
             return run.best_x.size() ? run.best_x : x0s;
         };
         auto stopped = [&] { return status == Status::Interrupted; };
-        const int candidates = 1 + (o.global_starts > 0 ? 1 : 0) + o.restarts;
+        // The time a run may take: its share, within what is left of the part's time (<= 0: none left).
+        auto time_for = [&](double share) { return std::min(share, part_time - since(t_part)); };
+        // The part's budget in evaluations: the evaluation budget, or the time budget at the estimated cost
+        // of an evaluation. The bend search runs where a quarter of it holds kMinBendStarts starts of
+        // bend_evals evaluations each (fewer when fewer are asked for), with as many starts as it holds up
+        // to global_starts: below that, its starts would be too short to find a better basin, and the budget
+        // they take would be missed by the polish of the straight start.
+        double budget = std::numeric_limits<double>::infinity();
+        if (part_maxeval > 0) budget = static_cast<double>(part_maxeval);
+        if (part_time > 0 && eval_cost > 0) budget = std::min(budget, part_time / eval_cost);
+        const double room = std::floor(budget / 4 / o.bend_evals);
+        int bend_starts = is_global ? 0 : static_cast<int>(std::min<double>(o.global_starts, room));
+        if (bend_starts < std::min(kMinBendStarts, o.global_starts)) bend_starts = 0;
+        const int candidates = 1 + (bend_starts > 0 ? 1 : 0) + o.restarts;
         const Status before = status;  // screening runs end at their small budget by design
         const int bend_segments = decompose ? 1 : problem.num_segments();
         if (o.global_starts > 0 && is_global) {
@@ -382,36 +400,40 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
             const int n = candidates;
             const long screen = part_maxeval > 0 ? std::min<long>(o.screen_evals, part_maxeval / (4 * n)) : o.screen_evals;
             const double screen_time = part_time > 0 ? 0.25 * part_time / n : 0.0;
-            search(x0s, screen, screen_time, nullptr, nullptr);
-            if (o.global_starts > 0 && !stopped()) {
+            // A screening run within the part's time (none once it is spent).
+            auto screen_from = [&](const Eigen::VectorXd& start) {
+                const double t = part_time > 0 ? time_for(screen_time) : 0.0;
+                if (part_time <= 0 || t > 0) search(start, screen, t, nullptr, nullptr);
+            };
+            screen_from(x0s);
+            if (bend_starts > 0 && !stopped()) {
                 const Bends bends(bend_segments, problem.options().nodes, o.bend_modes, problem.dof());
-                const long pool = part_maxeval / 4;
-                const int starts = part_maxeval > 0 ? static_cast<int>(std::min<long>(o.global_starts, pool)) : o.global_starts;
-                const long evals = part_maxeval > 0 ? std::min<long>(o.bend_evals, pool / starts) : o.bend_evals;
                 const auto t_bend = Clock::now();
                 double bend_J = std::numeric_limits<double>::infinity();
                 Eigen::VectorXd bend_x;
-                for (int g = 0; g < starts && !stopped(); ++g) {
-                    const double t = part_time > 0 ? std::max(1e-3, (0.25 * part_time - since(t_bend)) / (starts - g)) : 0.0;
+                for (int g = 0; g < bend_starts && !stopped(); ++g) {
+                    const double t = part_time > 0 ? time_for((0.25 * part_time - since(t_bend)) / (bend_starts - g)) : 0.0;
+                    if (part_time > 0 && t <= 0) break;
                     double J = 0.0;
-                    const Eigen::VectorXd x = search(random_amplitudes(bends, o.restart_sigma, normal), evals, t, &bends, &J);
+                    const Eigen::VectorXd x = search(random_amplitudes(bends, o.restart_sigma, normal), o.bend_evals, t, &bends, &J);
                     if (J < bend_J) { bend_J = J; bend_x = x; }
                 }
-                if (bend_x.size() && !stopped()) search(bend_x.cwiseMax(lo).cwiseMin(hi), screen, screen_time, nullptr, nullptr);
+                if (bend_x.size() && !stopped()) screen_from(bend_x.cwiseMax(lo).cwiseMin(hi));
             }
             // Restarts come in mirrored pairs (x0 + d, x0 - d): a basin on either side of the start is found.
             const Bends three(bend_segments, problem.options().nodes, 3, problem.dof());
             Eigen::VectorXd d;
             for (int k = 1; k <= o.restarts && !stopped(); ++k) {
                 if (k % 2 == 1) three.apply(random_amplitudes(three, o.restart_sigma, normal).data(), Eigen::VectorXd::Zero(nv), d);
-                search((x0s + (k % 2 == 1 ? 1.0 : -1.0) * d).cwiseMax(lo).cwiseMin(hi), screen, screen_time, nullptr, nullptr);
+                screen_from((x0s + (k % 2 == 1 ? 1.0 : -1.0) * d).cwiseMax(lo).cwiseMin(hi));
             }
             if (!stopped()) status = before;
         }
         // The polish (or the only run): the best point so far with what is left of the part's budget.
         if (!stopped()) {
             const long left = part_maxeval > 0 ? part_maxeval - res.evaluations : 0;
-            const double t = part_time > 0 ? std::max(1e-3, part_time - since(t_part)) : 0.0;
+            // Without time left the part still gets one evaluation's worth, so that every part is searched.
+            const double t = part_time > 0 ? std::max({time_for(part_time), std::min(part_time, eval_cost), 1e-6}) : 0.0;
             const Eigen::VectorXd start = best_x;
             if (part_maxeval == 0 || left > 0) search(start, left, t, nullptr, nullptr);
             else if (status == Status::Finished) status = Status::MaxEval;

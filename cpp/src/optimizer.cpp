@@ -45,6 +45,17 @@ OptimizerOptions share_of(const OptimizerOptions& o, double share, bool first) {
     return out;
 }
 
+//! Stage two's budget: what is left of the evaluations, and of the time since `t0` (what stage one took
+//! beyond its share comes off stage two's, down to a token of it, so that the whole stays in budget).
+OptimizerOptions rest_of(const OptimizerOptions& o, double share, std::chrono::steady_clock::time_point t0) {
+    OptimizerOptions out = share_of(o, share, false);
+    if (o.maxtime > 0) {
+        const double used = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        out.maxtime = std::max(0.01 * out.maxtime, o.maxtime - used);
+    }
+    return out;
+}
+
 //! An NLopt method, coarse-to-fine when options.coarse_density asks for it.
 OptimizerResult nlopt_coarse_to_fine(const Problem& problem, const OptimizerOptions& options, const Eigen::VectorXd& x0,
                                      double cubic_length, const ProgressCallback& progress) {
@@ -55,11 +66,12 @@ OptimizerResult nlopt_coarse_to_fine(const Problem& problem, const OptimizerOpti
     // chord error); stage 2: polish at the requested density.
     ProblemOptions po = problem.options();
     po.density = coarse;
+    const auto t0 = std::chrono::steady_clock::now();
     const Problem rough(problem.robot(), problem.targets(), po);
     OptimizerResult first = detail::nlopt_optimize(rough, share_of(options, options.coarse_share, true), x0,
                                                    cubic_length, progress);
     if (first.status == Status::Interrupted) return first;
-    OptimizerResult second = detail::nlopt_optimize(problem, share_of(options, options.coarse_share, false), first.x,
+    OptimizerResult second = detail::nlopt_optimize(problem, rest_of(options, options.coarse_share, t0), first.x,
                                                     cubic_length, progress);
     return chain(std::move(first), std::move(second), "coarse (density " + std::to_string(coarse) + ")", "fine");
 }
@@ -71,7 +83,7 @@ OptimizerOptions recommended_optimizer_options() {
     o.method = "nlopt:LD_LBFGS";
     o.global_starts = 16;
     o.bend_modes = 1;
-    o.bend_evals = 100;
+    o.bend_evals = 50;
     o.screen_evals = 300;
     o.restart_sigma = 30.0 * kRadPerDeg;
     o.coarse_density = 24;
@@ -114,12 +126,13 @@ OptimizerResult optimize(const Problem& problem, const OptimizerOptions& options
             ProblemOptions po = problem.options();
             po.shape = PathShape::PerSegment;
             const Problem segments(problem.robot(), problem.targets(), po);
+            const auto t_warm = std::chrono::steady_clock::now();
             OptimizerResult first = nlopt_coarse_to_fine(segments, share_of(options, kWarmStartShare, true), x0,
                                                          cubic_length, progress);
             if (first.status == Status::Interrupted) {
                 out = std::move(first);
             } else {
-                OptimizerResult second = nlopt_coarse_to_fine(problem, share_of(options, kWarmStartShare, false),
+                OptimizerResult second = nlopt_coarse_to_fine(problem, rest_of(options, kWarmStartShare, t_warm),
                                                               first.x, cubic_length, progress);
                 out = chain(std::move(first), std::move(second), "per-segment warm start", "global");
             }

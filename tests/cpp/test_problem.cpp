@@ -438,10 +438,12 @@ Problem segment9_problem() {
 }
 
 //! L-BFGS on p at a fixed budget from the straight start only, and with the bend search.
-std::pair<OptimizerResult, OptimizerResult> without_and_with_bends(const Problem& p, long maxeval, int global_starts) {
+std::pair<OptimizerResult, OptimizerResult> without_and_with_bends(const Problem& p, long maxeval, int global_starts,
+                                                                   int bend_evals = 100) {
     OptimizerOptions o;
     o.method = "nlopt:LD_LBFGS";
     o.maxeval = maxeval;
+    o.bend_evals = bend_evals;
     o.vector_storage = 120;
     OptimizerResult plain = optimize(p, o);
     o.global_starts = global_starts;
@@ -541,7 +543,8 @@ TEST(Nlopt, GlobalMethodsSearchTheBendSpace) {
 
 TEST(Nlopt, GlobalShapeStartsFromThePerSegmentBendSearch) {
     // The global shape couples every node; with the bend search on, the per-segment problem is solved
-    // first and its nodes start the global one: 8.811 against 8.825 m at this budget.
+    // first and its nodes start the global one: 8.811 against 8.825 m at this budget (the warm start's 40 %
+    // leaves each segment room for four bend starts of 25 evaluations).
     ProblemOptions po;
     po.shape = PathShape::Global;
     po.nodes = 6;
@@ -549,11 +552,11 @@ TEST(Nlopt, GlobalShapeStartsFromThePerSegmentBendSearch) {
     po.w_limits = 1e4;
     po.limit_margin = 0.02 * kRadPerDeg;
     const Problem p(Robot::irb140_paper(), set1_targets_rad(), po);
-    const auto [plain, warm] = without_and_with_bends(p, 6000, 8);
+    const auto [plain, warm] = without_and_with_bends(p, 9000, 4, 25);
     EXPECT_LT(warm.best.length, plain.best.length - 0.005);
     EXPECT_EQ(warm.message.rfind("per-segment warm start", 0), 0u) << warm.message;
     EXPECT_LE(warm.best.max_violation, 1e-9);
-    EXPECT_LE(warm.evaluations, 6000);
+    EXPECT_LE(warm.evaluations, 9000);
     // Its result is the global problem's: J at x on the global shape.
     EXPECT_NEAR(warm.best.J, p.evaluate(warm.x).J, 1e-12);
 }

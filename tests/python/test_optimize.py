@@ -44,6 +44,30 @@ def test_the_bend_search_reaches_the_issue_figure_at_a_fixed_budget():
     assert bent["segments"][8] < straight["segments"][8] - 0.01
 
 
+def test_never_worse_than_the_straight_start_at_any_budget():
+    # Seeded random sets of six targets inside the limits, the CLI's search against L-BFGS from the
+    # straight start alone under the same evaluation budget. At 1000 evaluations the bend search has no
+    # room (four starts of 50 evaluations in a quarter of a segment's budget) and steps aside: the same
+    # search, the same bits. Above, it may misjudge a basin in the screening, by at most 0.5 % here.
+    # Before the bend search was sized by the budget, sets 3 and 7 came out 5.4 % and 1.6 % longer at
+    # 1000 evaluations, one set of eight 115 mm longer at 6000.
+    arm = pathopt.robot("irb140")
+    lo, hi = np.asarray(arm.lower), np.asarray(arm.upper)
+    worst = 0.0
+    for k in range(8):
+        q = lo + (hi - lo) * (0.1 + 0.8 * np.random.default_rng(100 + k).random((6, arm.dof)))
+        for budget in (1000, 6000):
+            full = optimize_path(arm, q, maxeval=budget, time_budget="none", density=48, baselines=())
+            straight = optimize_path(arm, q, maxeval=budget, time_budget="none", density=48, global_starts=0,
+                                     baselines=())
+            J, J0 = full.result.best.J, straight.result.best.J
+            if budget == 1000:
+                assert full.result.x.tobytes() == straight.result.x.tobytes(), k
+            assert J <= J0 * 1.005, (k, budget, J, J0)
+            worst = max(worst, J / J0 - 1)
+    assert worst < 0.005
+
+
 def test_the_global_shape_starts_from_the_per_segment_bend_search():
     arm = pathopt.robot("irb140-paper")
     q = np.asarray(pathopt.default_targets())

@@ -49,11 +49,14 @@ struct OptimizerOptions {
     // screen_evals evaluations (a quarter of the part's time for all of them): the initial nodes first,
     // the best point of the bend search (which may use another quarter), the restarts. Then only the best
     // point found is polished with the rest of the part's budget.
-    //! Bend search: this many seeded starts of a local search over smooth bends of the initial nodes,
+    //! Bend search: up to this many seeded starts of a local search over smooth bends of the initial nodes,
     //! zero at the targets: node k moves, in joint j, by sum_{m=1..bend_modes} a_mj sin(m pi u_k),
     //! u_k = (k + 1) / (nodes + 1), start a_mj ~ N(0, restart_sigma^2) / m; a search of bend_modes * dof
     //! variables per segment, amplitudes within +-180 deg, run by the method itself; 0 = off. A global
-    //! (GN_*) method instead searches the bend space once with half of the budget, then the node box [-].
+    //! (GN_*) method instead searches the bend space once with half of the budget, then the node box.
+    //! A part's bend search gets a quarter of its budget (evaluations, or its time at the measured cost of
+    //! an evaluation), as many starts of bend_evals as that holds up to global_starts, and none when that is
+    //! fewer than four (or than global_starts): a small budget goes to the straight start [-].
     int global_starts = 0;
     int bend_modes = 1;            //!< sine modes of the bend search [-]
     int bend_evals = 100;          //!< evaluations of each bend-search start [-]
@@ -94,9 +97,9 @@ struct OptimizerResult {
 //! Called from the optimising thread.
 using ProgressCallback = std::function<bool(long iteration, double J, double length)>;
 
-//! What the CLI and Python use: L-BFGS with the bend search (16 starts, 1 mode, sigma 30 deg, 100
+//! What the CLI and Python use: L-BFGS with the bend search (up to 16 starts, 1 mode, sigma 30 deg, 50
 //! evaluations each, 300 to screen), coarse-to-fine (density 24, 85 % of the budget), 120 gradients
-//! kept. The plain defaults of OptimizerOptions are a single local search.
+//! kept, one thread per core. The plain defaults of OptimizerOptions are a single local search.
 OptimizerOptions recommended_optimizer_options();
 
 //! The NLopt algorithm names pathopt accepts after "nlopt:".
