@@ -182,6 +182,8 @@ void bind_problem(py::module_& m) {
         .def_readonly("history", &OptimizerResult::history);
 
     m.def("nlopt_algorithm_names", &nlopt_algorithm_names);
+    m.def("thread_count", &thread_count, py::arg("requested") = 0,
+          "the threads options.threads asks for (0: one per core)");
     m.def("recommended_optimizer_options", &recommended_optimizer_options,
           "the CLI's optimiser: L-BFGS with the bend search, coarse-to-fine, 120 gradients kept");
     m.def(

@@ -14,7 +14,6 @@ namespace pathopt {
 
 using detail::Normal;
 using detail::ThreadPool;
-using detail::thread_count;
 using detail::Workspace;
 
 OptimizerResult detail::anneal(const Problem& problem, const OptimizerOptions& o, const Eigen::VectorXd& x0,
@@ -25,7 +24,7 @@ OptimizerResult detail::anneal(const Problem& problem, const OptimizerOptions& o
     const Eigen::VectorXd lo = problem.lower_bounds(), hi = problem.upper_bounds();
     // Every iteration evaluates the whole path; its segments are evaluated side by side.
     const int pieces = problem.options().shape == PathShape::PerSegment ? problem.num_segments() : 1;
-    ThreadPool pool(std::min(thread_count(o.threads), pieces));
+    ThreadPool pool(std::min(detail::thread_count(o.threads), pieces));
     std::vector<std::unique_ptr<Workspace>> ws;
     for (int w = 0; w < pool.size(); ++w) ws.push_back(problem.make_workspace());
     Eigen::VectorXd none;

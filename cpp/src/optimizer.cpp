@@ -4,6 +4,7 @@
 #include <chrono>
 
 #include "pathopt/error.hpp"
+#include "thread_pool.hpp"
 
 namespace pathopt {
 
@@ -78,6 +79,8 @@ OptimizerResult nlopt_coarse_to_fine(const Problem& problem, const OptimizerOpti
 
 }  // namespace
 
+int thread_count(int requested) { return detail::thread_count(requested); }
+
 OptimizerOptions recommended_optimizer_options() {
     OptimizerOptions o;
     o.method = "nlopt:LD_LBFGS";
@@ -144,8 +147,17 @@ OptimizerResult optimize(const Problem& problem, const OptimizerOptions& options
                     "method");
     }
     out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    out.best = problem.evaluate(out.x);
-    out.initial = problem.evaluate(x0);
+    // Every term at the result and at the start (reports), the segments side by side.
+    const int pieces = problem.options().shape == PathShape::PerSegment ? problem.num_segments() : 1;
+    detail::ThreadPool pool(std::min(detail::thread_count(options.threads), pieces));
+    std::vector<std::unique_ptr<detail::Workspace>> ws;
+    for (int w = 0; w < pool.size(); ++w) {
+        ws.push_back(problem.make_workspace());
+        ws.back()->report_all = true;
+    }
+    Eigen::VectorXd none;
+    out.best = problem.evaluate(out.x, none, false, ws, pool);
+    out.initial = problem.evaluate(x0, none, false, ws, pool);
     return out;
 }
 

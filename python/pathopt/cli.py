@@ -459,8 +459,52 @@ def _cmd_bench_objective(args: argparse.Namespace) -> int:
               f"   ratio {r['time_eval_ratio']:6.2f}  (every sample over the limits)")
         print(f"  and dJ/dx          pathopt {r['time_grad_ms']:9.2f} ms   without it          {r['grad_ms']:9.2f} ms"
               f"   ratio {r['time_grad_ratio']:6.2f}")
-    print(f"  annealing, {r['anneal_evaluations'] - 1} iterations: pathopt {r['anneal_s']:.3f} s   "
+    print(f"  annealing, {r['anneal_evaluations'] - 1} iterations: pathopt {r['anneal_s']:.3f} s on "
+          f"{r['anneal_threads']} threads ({r['anneal_one_thread_s']:.3f} s on one)   "
           f"through KDL about {r['kdl_anneal_s_estimate']:.2f} s   (the paper: 36.7 min)")
+    return 0
+
+
+def _cmd_bench_search(args: argparse.Namespace) -> int:
+    from pathopt.bench import bench_search
+    import numpy as np
+
+    arm = _robot(args.robot)
+    targets = default_targets() if args.targets is None else read_targets(args.targets, robot=arm)
+    if not args.budget > 0 or not args.long > 0:
+        raise InputError("must be > 0", field="--budget" if not args.budget > 0 else "--long")
+    r = bench_search(arm, np.asarray(targets), args.budget, args.long)
+    if args.json:
+        print(json.dumps(r, indent=2))
+        return 0
+    e, o, g = r["every_core"], r["one_thread"], r["one_thread_long"]
+    print(f"Pure length (--time-budget none) of {r['targets']} targets on {arm.name}, pathopt optimize's search")
+    print(f"  {r['budget_s']:g} s on {e['threads'] or r['cores']} threads  {e['length_m']:.5f} m   "
+          f"{e['evaluations']:>8} evaluations   limit violation {e['max_violation_deg']:.3g} deg")
+    print(f"  {r['budget_s']:g} s on one thread  {o['length_m']:.5f} m   {o['evaluations']:>8} evaluations")
+    print(f"  {r['long_s']:g} s on one thread  {g['length_m']:.5f} m   {g['evaluations']:>8} evaluations")
+    print(f"  ratio evaluations every core / one thread  {e['evaluations'] / max(1, o['evaluations']):.2f}")
+    return 0
+
+
+def _cmd_bench_scaling(args: argparse.Namespace) -> int:
+    from pathopt.bench import bench_scaling
+
+    if args.evaluations < 100:
+        raise InputError(f"must be at least 100, got {args.evaluations}", field="--evaluations")
+    if args.big_targets < 10:
+        raise InputError(f"must be at least 10, got {args.big_targets}", field="--big-targets")
+    r = bench_scaling(args.robot, args.evaluations, big_passes=-(-(args.big_targets - 1) // 9))
+    if args.json:
+        print(json.dumps(r, indent=2))
+        return 0
+    s, l, b = r["small"], r["long"], r["big"]
+    print(f"Cost against program size on {r['robot']}, pure length, one thread, same evaluations per segment")
+    print(f"  set 1, 10 targets, {s['evaluations']} evaluations        {s['seconds']:8.2f} s")
+    print(f"  set 1 there and back, 91 targets, {l['evaluations']} evaluations   {l['seconds']:8.2f} s")
+    print(f"  ratio 91 / 10 targets at 10 x the evaluations  {r['time_ratio']:.2f}")
+    print(f"  {b['targets']} targets, {b['evaluations']} evaluations: {b['seconds']:.2f} s, peak memory "
+          f"{b['peak_rss_mb']:.0f} MB ({b['rss_before_mb']:.0f} MB before the search)")
     return 0
 
 # --------------------------------------------------------------------------------------------
@@ -531,6 +575,26 @@ def build_parser() -> argparse.ArgumentParser:
                     help="time budget of every method (default: pathopt optimize's, movej)")
     oz.add_argument("--json", action="store_true", help="print one JSON object")
     oz.set_defaults(func=_cmd_bench_optimizers)
+    se = bsub.add_parser("search", help="the search on every core against one thread and a longer budget",
+                         description="Pure length (--time-budget none) with pathopt optimize's search under "
+                                     "--budget seconds on every core and on one thread, and on one thread "
+                                     "under --long seconds, in the same process.")
+    se.add_argument("--robot", default="irb140-paper", help=f"preset ({robots}), YAML or URDF robot file")
+    se.add_argument("--targets", default=None, help="CSV of targets (default: the paper's set 1)")
+    se.add_argument("--budget", type=float, default=1.0, help="seconds (default 1)")
+    se.add_argument("--long", type=float, default=5.0, help="seconds of the one-thread reference (default 5)")
+    se.add_argument("--json", action="store_true", help="print one JSON object")
+    se.set_defaults(func=_cmd_bench_search)
+    sc = bsub.add_parser("scaling", help="cost against program size: 10, 91 and 1000 targets",
+                         description="Set 1 (10 targets) against set 1 there and back (91 targets) at 10 x "
+                                     "the evaluations, one thread, in the same process; and 1000 targets at "
+                                     "200 evaluations per segment in a fresh interpreter, for its peak memory.")
+    sc.add_argument("--robot", default="irb140-paper", help=f"preset ({robots})")
+    sc.add_argument("--evaluations", type=int, default=20000, help="evaluations of the 10-target run (default 20000)")
+    sc.add_argument("--big-targets", type=int, default=1000,
+                    help="targets of the memory run, rounded up to whole passes of set 1 (default 1000)")
+    sc.add_argument("--json", action="store_true", help="print one JSON object")
+    sc.set_defaults(func=_cmd_bench_scaling)
     b.set_defaults(func=None, subparser=b)
 
     o = sub.add_parser("optimize", help="move the internal nodes to shorten the TCP path",

@@ -433,12 +433,15 @@ def bench_optimize(robot: _core.Robot, targets_rad, repeats: int = 3) -> Dict[st
     po = _core.ProblemOptions()
     problem = _core.Problem(robot, q, po)
     ob = _core.bench_objective(problem, repeats)
-    oo = _core.OptimizerOptions()
-    oo.method = "anneal"
-    best = None
-    for _ in range(repeats):
-        r = _core.optimize(problem, oo)
-        best = r.seconds if best is None else min(best, r.seconds)
+    def anneal(threads: int):
+        oo = _core.OptimizerOptions()
+        oo.method = "anneal"
+        oo.threads = threads
+        runs = [_core.optimize(problem, oo) for _ in range(repeats)]
+        return min(r.seconds for r in runs), runs[-1]
+
+    best, r = anneal(0)  # every core: the segments are evaluated side by side
+    one, _ = anneal(1)
     timed = {}
     if robot.max_velocity.size:
         # The same problem with the time term, every sample over the limits (segments in half MoveJ's time):
@@ -453,7 +456,8 @@ def bench_optimize(robot: _core.Robot, targets_rad, repeats: int = 3) -> Dict[st
         "samples": ob.samples, "J": ob.J,
         "eval_ms": ob.eval_ms, "kdl_eval_ms": ob.kdl_eval_ms,
         "grad_ms": ob.grad_ms, "kdl_grad_ms": ob.kdl_grad_ms, **timed,
-        "anneal_s": best, "anneal_evaluations": r.evaluations,
+        "anneal_s": best, "anneal_one_thread_s": one, "anneal_threads": min(_core.thread_count(), problem.num_segments),
+        "anneal_evaluations": r.evaluations,
         "kdl_anneal_s_estimate": ob.kdl_eval_ms * r.evaluations / 1e3,
     }
 

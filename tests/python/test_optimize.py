@@ -239,6 +239,30 @@ def test_bench_commands_print_their_ratios():
     assert "--global-starts 0" in r.stdout and "| `nlopt:LD_LBFGS` |" in r.stdout
 
 
+def test_bench_search_and_scaling_print_their_baselines():
+    r = _cli("bench", "search", "--budget", "0.2", "--long", "0.4", "--json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["every_core"]["threads"] == 0 and d["one_thread"]["threads"] == 1
+    for run in ("every_core", "one_thread", "one_thread_long"):
+        assert d[run]["max_violation_deg"] == 0.0 and d[run]["length_m"] < 8.9 and d[run]["status"] == "MaxTime"
+    r = _cli("bench", "scaling", "--evaluations", "300", "--big-targets", "40")
+    assert r.returncode == 0, r.stderr
+    assert "ratio 91 / 10 targets at 10 x the evaluations" in r.stdout
+    assert "46 targets, " in r.stdout and "peak memory" in r.stdout  # 40 rounded up to 5 passes of set 1
+    r = _cli("bench", "scaling", "--evaluations", "10")
+    assert r.returncode == 2 and "--evaluations" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_there_and_back_repeats_the_set_s_own_segments():
+    from pathopt.bench import there_and_back
+
+    q = np.asarray(pathopt.default_targets())
+    long = there_and_back(q, 10)
+    assert long.shape == (91, 6)
+    assert (long[:10] == q).all() and (long[9:19] == q[::-1]).all() and (long[18:28] == q).all()
+
+
 
 @pytest.mark.parametrize("problem, optimizer, option", [
     (dict(nodes=0), {}, "nodes"),

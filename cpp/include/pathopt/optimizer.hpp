@@ -102,6 +102,9 @@ using ProgressCallback = std::function<bool(long iteration, double J, double len
 //! kept, one thread per core. The plain defaults of OptimizerOptions are a single local search.
 OptimizerOptions recommended_optimizer_options();
 
+//! The threads OptimizerOptions::threads asks for: itself, or for 0 one per core [-].
+int thread_count(int requested = 0);
+
 //! The NLopt algorithm names pathopt accepts after "nlopt:".
 std::vector<std::string> nlopt_algorithm_names();
 

@@ -1,0 +1,94 @@
+"""Benchmarks of the search itself (``pathopt bench search``, ``pathopt bench scaling``).
+
+Each prints its figures beside a baseline run in the same process: the search on every core against
+one thread and against a longer budget, a long program against the paper's set under proportionally
+more evaluations. Speed is measured here, never asserted by a test.
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+from typing import Any, Dict
+
+import numpy as np
+
+from pathopt import _core
+
+
+def _optimize(robot: _core.Robot, q: np.ndarray, **options: Any) -> Dict[str, Any]:
+    """The C++ search alone (no baselines, no timing) with pathopt optimize's defaults and ``options``."""
+    from pathopt.optimize import _problem
+
+    _, problem, oo, _, _, _ = _problem(robot, q, options)
+    t0 = time.perf_counter()
+    r = _core.optimize(problem, oo)
+    return {"length_m": r.best.length, "J": r.best.J, "evaluations": r.evaluations,
+            "seconds": time.perf_counter() - t0, "search_seconds": r.seconds,
+            "max_violation_deg": float(np.degrees(r.best.max_violation)), "status": r.status.name,
+            "threads": oo.threads}
+
+
+def there_and_back(q: np.ndarray, passes: int) -> np.ndarray:
+    """The targets run forwards, backwards, forwards ... ``passes`` times: a program of
+    passes * (len(q) - 1) + 1 targets whose segments are the set's own (set 1, 10 passes: 91 targets)."""
+    rows = [q]
+    for k in range(1, passes):
+        rows.append((q[::-1] if k % 2 else q)[1:])
+    return np.vstack(rows)
+
+
+def bench_search(robot: _core.Robot, q: np.ndarray, budget_s: float = 1.0, long_s: float = 5.0) -> Dict[str, Any]:
+    """Pure length (time budget none) under ``budget_s`` on every core and on one thread, and on one
+    thread under ``long_s`` (the budget the figure used to need)."""
+    cores = _core.thread_count()
+    every = _optimize(robot, q, time_budget="none", maxtime=budget_s)
+    one = _optimize(robot, q, time_budget="none", maxtime=budget_s, threads=1)
+    long = _optimize(robot, q, time_budget="none", maxtime=long_s, threads=1)
+    return {"robot": robot.name, "targets": len(q), "cores": cores, "budget_s": budget_s, "long_s": long_s,
+            "every_core": every, "one_thread": one, "one_thread_long": long}
+
+
+_CHILD = """
+import json, resource, sys, time
+import numpy as np
+import pathopt
+from pathopt.bench import _optimize, there_and_back
+q = there_and_back(np.asarray(pathopt.default_targets()), {passes})
+before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+r = _optimize(pathopt.robot({robot!r}), q, time_budget="none", maxeval={maxeval}, threads=1)
+r["targets"] = len(q)
+r["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+r["rss_before_mb"] = before / 1024.0
+print(json.dumps(r))
+"""
+
+
+def _in_child(robot: str, passes: int, maxeval: int) -> Dict[str, Any]:
+    """One search in a fresh interpreter, for its own peak memory."""
+    code = _CHILD.format(robot=robot, passes=passes, maxeval=maxeval)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False,
+                         env={**os.environ, "PYTHONHASHSEED": "0"})
+    if out.returncode != 0:
+        raise _core.Error(f"bench scaling: the child search failed: {out.stderr.strip().splitlines()[-1:]}")
+    return json.loads(out.stdout)
+
+
+def bench_scaling(robot_name: str, evaluations: int = 20000, passes: int = 10, big_passes: int = 111,
+                  big_per_segment: int = 200) -> Dict[str, Any]:
+    """The paper's set 1 (10 targets) under ``evaluations`` against the same set there and back
+    ``passes`` times (91 targets) under ``passes`` x the evaluations, one thread each, in this process;
+    then ``big_passes`` passes (1000 targets at 111) under ``big_per_segment`` evaluations per segment
+    in a fresh interpreter, for its peak memory."""
+    import pathopt
+    from pathopt.targets import default_targets
+
+    robot = pathopt.robot(robot_name)
+    q = np.asarray(default_targets())
+    small = _optimize(robot, q, time_budget="none", maxeval=evaluations, threads=1)
+    long = _optimize(robot, there_and_back(q, passes), time_budget="none", maxeval=passes * evaluations, threads=1)
+    big = _in_child(robot_name, big_passes, big_per_segment * big_passes * (len(q) - 1))
+    return {"robot": robot_name, "evaluations": evaluations, "small": small, "passes": passes, "long": long,
+            "time_ratio": long["seconds"] / small["seconds"], "big": big}
