@@ -204,4 +204,6 @@ void bind_model(py::module_& m) {
     m.def("bench_fk", &bench_fk, py::arg("robot"), py::arg("samples") = 100000, py::arg("repeats") = 5,
           py::arg("seed") = 1, py::call_guard<py::gil_scoped_release>(),
           "batch TCP positions: fast path against KDL's ChainFkSolverPos_recursive, same inputs, same run");
+    m.def("fk_kernel_set", &detail::fk_kernel_set, "the instruction set the FK kernels run with on this CPU");
+    m.def("fk_kernel_sets", &detail::fk_kernel_sets, "the instruction sets of the FK kernels this CPU runs");
 }

@@ -213,12 +213,15 @@ def _cmd_bench_fk(args: argparse.Namespace) -> int:
     repeats = _positive(args.repeats, "--repeats")
     arm = _robot(args.robot)
     r = bench_fk(arm, samples, repeats)
+    from pathopt._core import fk_kernel_set
+    kernels = fk_kernel_set()
     if args.json:
         print(json.dumps({"robot": arm.name, "samples": samples, "repeats": repeats, "fast_ns": r.fast_ns,
-                          "kdl_ns": r.baseline_ns, "ratio": r.ratio, "max_abs_diff_m": r.max_abs_diff},
-                         indent=2))
+                          "kdl_ns": r.baseline_ns, "ratio": r.ratio, "max_abs_diff_m": r.max_abs_diff,
+                          "kernels": kernels}, indent=2))
         return 0
-    print(f"FK of {samples} random configurations inside the limits of {arm.name}, best of {repeats}")
+    print(f"FK of {samples} random configurations inside the limits of {arm.name}, best of {repeats}, "
+          f"{kernels} kernels")
     print(f"  fast path (pathopt)      {r.fast_ns:10.1f} ns per TCP position")
     print(f"  KDL ChainFkSolverPos     {r.baseline_ns:10.1f} ns per TCP position")
     print(f"  ratio KDL / fast         {r.ratio:10.2f}")

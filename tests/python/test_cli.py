@@ -210,6 +210,8 @@ def test_bench_fk(run_cli):
     data = json.loads(run_cli("bench", "fk", "--samples", "1000", "--repeats", "1", "--json").stdout)
     assert data["samples"] == 1000 and data["max_abs_diff_m"] < 1e-12
     assert data["ratio"] == pytest.approx(data["kdl_ns"] / data["fast_ns"])
+    from pathopt._core import fk_kernel_sets
+    assert data["kernels"] == fk_kernel_sets()[-1] and f"{data['kernels']} kernels" in proc.stdout
 
 
 def test_demo_prints_both_presets_beside_table4(run_cli, reference):
