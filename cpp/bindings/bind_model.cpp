@@ -206,4 +206,6 @@ void bind_model(py::module_& m) {
           "batch TCP positions: fast path against KDL's ChainFkSolverPos_recursive, same inputs, same run");
     m.def("fk_kernel_set", &detail::fk_kernel_set, "the instruction set the FK kernels run with on this CPU");
     m.def("fk_kernel_sets", &detail::fk_kernel_sets, "the instruction sets of the FK kernels this CPU runs");
+    m.def("use_fk_kernels", &detail::use_fk_kernels, py::arg("name"),
+          "run the FK kernels with this set of fk_kernel_sets() from now on, process-wide ('': the widest)");
 }

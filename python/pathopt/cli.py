@@ -212,8 +212,12 @@ def _cmd_bench_fk(args: argparse.Namespace) -> int:
     samples = _positive(args.samples, "--samples")
     repeats = _positive(args.repeats, "--repeats")
     arm = _robot(args.robot)
+    from pathopt._core import fk_kernel_set, fk_kernel_sets, use_fk_kernels
+    if args.kernels is not None:
+        if args.kernels not in fk_kernel_sets():
+            raise InputError(f"this CPU runs {', '.join(fk_kernel_sets())}, not {args.kernels!r}", field="--kernels")
+        use_fk_kernels(args.kernels)
     r = bench_fk(arm, samples, repeats)
-    from pathopt._core import fk_kernel_set
     kernels = fk_kernel_set()
     if args.json:
         print(json.dumps({"robot": arm.name, "samples": samples, "repeats": repeats, "fast_ns": r.fast_ns,
@@ -553,6 +557,9 @@ def build_parser() -> argparse.ArgumentParser:
     fk.add_argument("--repeats", type=int, default=5, help="repeats, the best is reported (default 5)")
     fk.add_argument("--robot", default="irb140", help=f"preset ({robots}), YAML or URDF robot file")
     _add_robot_options(fk)
+    fk.add_argument("--kernels", default=None, metavar="SET",
+                    help="the instruction set of the fast path: baseline, avx2 or avx512, as this CPU runs "
+                         "them (default: the widest; all give the same bits)")
     fk.add_argument("--json", action="store_true", help="print one JSON object")
     fk.set_defaults(func=_cmd_bench_fk)
     ob = bsub.add_parser("objective", help="J, dJ/dx and the paper's annealing run against KDL",

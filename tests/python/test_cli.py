@@ -212,6 +212,10 @@ def test_bench_fk(run_cli):
     assert data["ratio"] == pytest.approx(data["kdl_ns"] / data["fast_ns"])
     from pathopt._core import fk_kernel_sets
     assert data["kernels"] == fk_kernel_sets()[-1] and f"{data['kernels']} kernels" in proc.stdout
+    base = json.loads(run_cli("bench", "fk", "--samples", "1000", "--repeats", "1", "--kernels", "baseline",
+                              "--json").stdout)
+    assert base["kernels"] == "baseline" and base["max_abs_diff_m"] < 1e-12
+    assert_one_line_error(run_cli("bench", "fk", "--kernels", "sse9"), "--kernels: this CPU runs baseline")
 
 
 def test_demo_prints_both_presets_beside_table4(run_cli, reference):
