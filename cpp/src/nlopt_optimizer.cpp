@@ -1,6 +1,8 @@
 // NLopt behind the optimiser interface: any NLopt algorithm by name. The only file that includes nlopt.hpp.
 #include <atomic>
 #include <chrono>
+#include <functional>
+#include <memory>
 #include <cmath>
 #include <limits>
 #include <mutex>
@@ -54,6 +56,7 @@ struct Shared {
             std::lock_guard<std::mutex> lock(mutex);
             j = sum_J; l = sum_L;
         }
+        if (!std::isfinite(j)) return true;  // a part not evaluated yet
         if (!(*progress)(evaluations.load(), j, l)) { interrupted = true; return false; }
         return true;
     }
@@ -212,6 +215,7 @@ nlopt::result run_one(nlopt::algorithm alg, const OptimizerOptions& o, Run& run,
 }
 
 constexpr double kHalfTurn = kPi;  //!< bound of the bend amplitudes [rad]
+constexpr double kMinRunEvals = 3.0;  //!< fewest evaluations (with gradient) a time budget must hold for a search [-]
 constexpr int kMinBendStarts = 4;  //!< fewest bend-search starts worth their budget [-]
 constexpr double kGradientCost = 2.0;  //!< an evaluation with its gradient, in evaluations without [-]
 
@@ -285,20 +289,39 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
     Eigen::VectorXd partJ0(parts), partL0(parts), partR0(parts);
     using Clock = std::chrono::steady_clock;
     auto since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
+    // The time budget counts from here: the start's evaluation is part of the search.
+    const auto t_start = Clock::now();
+    // Workers 1..threads run the parts; the calling thread reports progress (and so sees Ctrl-C).
+    std::unique_ptr<detail::ThreadPool> pool;
+    if (threads > 1) pool = std::make_unique<detail::ThreadPool>(threads + 1);
+    auto for_parts = [&](const std::function<void(int, int)>& fn) {
+        if (!pool) {
+            for (int s = 0; s < parts && !shared.interrupted; ++s) fn(s, 0);
+        } else {
+            pool->run(parts, fn, [&] { shared.report(); });
+        }
+    };
     double eval_cost = 0.0;  // of one part's evaluation with its gradient, estimated from these [s]
     {
-        const auto t_eval = Clock::now();
-        Eigen::VectorXd none;
-        for (int s = 0; s < parts; ++s) {
-            const Evaluation ev = decompose ? problem.evaluate_segment(s, x0.segment(s * nv, nv), none, false, *wss[0])
-                                            : problem.evaluate(x0, none, false, *wss[0]);
+        std::vector<double> seconds(parts, 0.0);
+        for_parts([&](int s, int worker) {
+            const auto t = Clock::now();
+            Eigen::VectorXd none;
+            const Evaluation ev = decompose ? problem.evaluate_segment(s, x0.segment(s * nv, nv), none, false, *wss[worker])
+                                            : problem.evaluate(x0, none, false, *wss[worker]);
             partJ0[s] = ev.J; partL0[s] = ev.length; partR0[s] = ev.regularization;
-            shared.offer(s, ev.J, ev.length);
+            seconds[s] = since(t);
+        });
+        double sum = 0.0;
+        for (double t : seconds) sum += t;
+        eval_cost = kGradientCost * sum / parts;
+        std::lock_guard<std::mutex> lock(shared.mutex);
+        for (int s = 0; s < parts; ++s) {
+            shared.J[s] = partJ0[s]; shared.L[s] = partL0[s];
+            shared.sum_J += partJ0[s]; shared.sum_L += partL0[s];
         }
-        eval_cost = kGradientCost * since(t_eval) / parts;
     }
 
-    const auto t_start = Clock::now();
     std::vector<PartResult> results(parts);
 
     auto run_part = [&](int s, int worker) {
@@ -369,6 +392,14 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
         double budget = std::numeric_limits<double>::infinity();
         if (part_maxeval > 0) budget = static_cast<double>(part_maxeval);
         if (part_time > 0 && eval_cost > 0) budget = std::min(budget, part_time / eval_cost);
+        if (part_maxeval == 0 && budget < kMinRunEvals) {
+            // Not time for a search that could move the nodes (many segments, a small budget): the part
+            // keeps its start, and its time goes to the parts after it.
+            res.J = partJ0[s]; res.L = partL0[s]; res.R = partR0[s];
+            res.status = Status::MaxTime;
+            res.message = "maxtime reached";
+            return;
+        }
         const double room = std::floor(budget / 4 / o.bend_evals);
         int bend_starts = is_global ? 0 : static_cast<int>(std::min<double>(o.global_starts, room));
         if (bend_starts < std::min(kMinBendStarts, o.global_starts)) bend_starts = 0;
@@ -443,13 +474,7 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
         if (status == Status::Interrupted) message = "interrupted";
     };
 
-    if (threads == 1) {
-        for (int s = 0; s < parts && !shared.interrupted; ++s) run_part(s, 0);
-    } else {
-        // Workers 1..threads run the parts; the calling thread reports progress (and so sees Ctrl-C).
-        detail::ThreadPool pool(threads + 1);
-        pool.run(parts, [&](int s, int worker) { run_part(s, worker); }, [&] { shared.report(); });
-    }
+    for_parts(run_part);
 
     // The parts' histories as whole-path rows in part order, as if the parts had run one after another:
     // part s's rows add the other parts' figures (the parts before it done, those after it at the start).

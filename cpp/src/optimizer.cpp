@@ -72,9 +72,15 @@ OptimizerResult nlopt_coarse_to_fine(const Problem& problem, const OptimizerOpti
     OptimizerResult first = detail::nlopt_optimize(rough, share_of(options, options.coarse_share, true), x0,
                                                    cubic_length, progress);
     if (first.status == Status::Interrupted) return first;
-    OptimizerResult second = detail::nlopt_optimize(problem, rest_of(options, options.coarse_share, t0), first.x,
-                                                    cubic_length, progress);
-    return chain(std::move(first), std::move(second), "coarse (density " + std::to_string(coarse) + ")", "fine");
+    const std::string stage = "coarse (density " + std::to_string(coarse) + ")";
+    const OptimizerOptions rest = rest_of(options, options.coarse_share, t0);
+    if (options.maxtime > 0 && rest.maxtime <= 0.01 * (options.maxtime - options.maxtime * options.coarse_share)) {
+        // Stage one took the whole time (very many segments): its nodes are the result.
+        first.message = stage + ": " + first.message + "; fine: skipped, no time left";
+        return first;
+    }
+    OptimizerResult second = detail::nlopt_optimize(problem, rest, first.x, cubic_length, progress);
+    return chain(std::move(first), std::move(second), stage, "fine");
 }
 
 }  // namespace
