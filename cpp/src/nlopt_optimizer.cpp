@@ -216,7 +216,7 @@ nlopt::result run_one(nlopt::algorithm alg, const OptimizerOptions& o, Run& run,
 
 constexpr double kHalfTurn = kPi;  //!< bound of the bend amplitudes [rad]
 constexpr double kMinRunEvals = 3.0;  //!< fewest evaluations (with gradient) a time budget must hold for a search [-]
-constexpr int kMinBendStarts = 4;  //!< fewest bend-search starts worth their budget [-]
+constexpr int kMinBendStarts = 2;  //!< fewest bend-search starts worth their budget [-]
 constexpr double kGradientCost = 2.0;  //!< an evaluation with its gradient, in evaluations without [-]
 
 //! Seeded bend amplitudes: a ~ N(0, sigma^2) / (m + 1) for mode m, inside +-kHalfTurn.

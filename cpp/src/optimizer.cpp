@@ -92,7 +92,7 @@ OptimizerOptions recommended_optimizer_options() {
     o.method = "nlopt:LD_LBFGS";
     o.global_starts = 16;
     o.bend_modes = 1;
-    o.bend_evals = 50;
+    o.bend_evals = 100;
     o.screen_evals = 300;
     o.restart_sigma = 30.0 * kRadPerDeg;
     o.coarse_density = 24;

@@ -47,7 +47,7 @@ def test_the_bend_search_reaches_the_issue_figure_at_a_fixed_budget():
 def test_never_worse_than_the_straight_start_at_any_budget():
     # Seeded random sets of six targets inside the limits, the CLI's search against L-BFGS from the
     # straight start alone under the same evaluation budget. At 1000 evaluations the bend search has no
-    # room (four starts of 50 evaluations in a quarter of a segment's budget) and steps aside: the same
+    # room (two starts of 100 evaluations in a quarter of a segment's budget) and steps aside: the same
     # search, the same bits. Above, it may misjudge a basin in the screening, by at most 0.5 % here.
     # Before the bend search was sized by the budget, sets 3 and 7 came out 5.4 % and 1.6 % longer at
     # 1000 evaluations, one set of eight 115 mm longer at 6000.

@@ -56,7 +56,7 @@ struct OptimizerOptions {
     //! (GN_*) method instead searches the bend space once with half of the budget, then the node box.
     //! A part's bend search gets a quarter of its budget (evaluations, or its time at the measured cost of
     //! an evaluation), as many starts of bend_evals as that holds up to global_starts, and none when that is
-    //! fewer than four (or than global_starts): a small budget goes to the straight start [-].
+    //! fewer than two: a small budget goes to the straight start [-].
     int global_starts = 0;
     int bend_modes = 1;            //!< sine modes of the bend search [-]
     int bend_evals = 100;          //!< evaluations of each bend-search start [-]
@@ -97,7 +97,7 @@ struct OptimizerResult {
 //! Called from the optimising thread.
 using ProgressCallback = std::function<bool(long iteration, double J, double length)>;
 
-//! What the CLI and Python use: L-BFGS with the bend search (up to 16 starts, 1 mode, sigma 30 deg, 50
+//! What the CLI and Python use: L-BFGS with the bend search (up to 16 starts, 1 mode, sigma 30 deg, 100
 //! evaluations each, 300 to screen), coarse-to-fine (density 24, 85 % of the budget), 120 gradients
 //! kept, one thread per core. The plain defaults of OptimizerOptions are a single local search.
 OptimizerOptions recommended_optimizer_options();
