@@ -309,8 +309,7 @@ def _check_out_dir(out: str) -> None:
 
 
 def _cmd_optimize(args: argparse.Namespace) -> int:
-    from pathopt.optimize import BASELINES, check_options, optimize_path, write_results
-    import numpy as np
+    from pathopt.optimize import check_options
 
     tool_name = tool_from_program(args)
     arm = _robot(args.robot)
@@ -332,11 +331,21 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
                 restarts=args.restarts, restart_sigma_deg=args.restart_sigma, decompose=not args.no_decompose,
                 coarse_density=args.coarse_density, global_starts=args.global_starts, bend_modes=args.bend_modes,
                 screen_evals=args.screen_evals, vel_scale=args.vel_scale, acc_scale=args.acc_scale,
-                w_time=args.w_time)
+                w_time=args.w_time, samples=args.samples)
     if args.time_budget is not None:
         opts["time_budget"] = args.time_budget
     check_options(opts, {k: _flag(k) for k in opts})
     _check_out_dir(args.out)
+    from pathopt.result_folder import check_replaceable, folder_lock
+    check_replaceable(args.out)
+    with folder_lock(args.out):  # one process per output folder, from the search to the swap
+        return _optimize_locked(args, arm, targets, opts, tool_name)
+
+
+def _optimize_locked(args: argparse.Namespace, arm, targets, opts: dict, tool_name) -> int:
+    from pathopt.optimize import BASELINES, optimize_path, sample_count, write_results
+    from pathopt.result_folder import AUTO_SAMPLES_LIMIT
+    import numpy as np
     if args.method.startswith("nlopt:") and not (args.maxeval or args.maxtime or args.ftol_rel or args.xtol_rel):
         opts["maxtime"] = 5.0  # a budget when none is given
     show = sys.stderr.isatty() and not args.quiet
@@ -361,9 +370,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
         raise InputError(str(e), field=", ".join(_flag(name) for name in e.option.split(","))) from None
     if show:
         print(file=sys.stderr)
-    from pathopt.export import remove_exports
     from pathopt.programs import gain_line, provenance
-    remove_exports(args.out)  # the programs exported from the result this one replaces
     write_results(run, args.out, extra={**provenance(args.targets, **program_options(args)),
                                         **robot_record(args.robot),
                                         **({"tool_name": tool_name} if tool_name else {})})
@@ -380,8 +387,9 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     if s["cycle_time_s"] is not None:
         budget = "" if s["time_budget"] == "none" else f", budget {s['time_budget_s']:.4f} s ({s['time_budget']})"
         assumed = f" (accelerations {_ASSUMED})" if s["acceleration_assumed"] else ""
+        cubic = s["baselines"]["cubic"].get("cycle_time_s")
         print(f"  cycle time {s['cycle_time_s']:.4f} s{budget}; MoveJ {s['movej_time_s']:.4f} s, "
-              f"cubic {s['baselines']['cubic']['cycle_time_s']:.4f} s{assumed}")
+              f"cubic {'not timed' if cubic is None else f'{cubic:.4f} s'}{assumed}")
         if s["length_vs_movej"] is not None and s["cycle_time_vs_movej"] is not None:
             print(f"  against MoveJ: length {100 * s['length_vs_movej']:.2f} %, cycle time "
                   f"{100 * s['cycle_time_vs_movej']:.2f} %")
@@ -390,8 +398,13 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     v = s["max_limit_violation_deg"]
     print(f"  largest sampled joint-limit violation: {v:.4f} deg"
           + ("" if s["within_limits"] else "  -- THIS PATH LEAVES THE JOINT LIMITS"))
-    written = "summary.json, stations.csv, samples.csv, history.csv" + (
-        ", trajectory.csv" if s["cycle_time_s"] is not None else "")
+    mode = s["samples"]
+    written = "summary.json, stations.csv, " + {"full": "samples.csv", "stations": "samples.csv (at the stations)",
+                                               "none": "no samples.csv"}[mode] + ", history.csv" + (
+        ", trajectory.csv" if s["cycle_time_s"] is not None else "") + ", manifest.json"
+    if mode != "full" and args.samples == "auto":
+        _warn(f"{sample_count(run.problem):,} samples: samples.csv holds the stations only (--samples auto writes "
+              f"every sample up to {AUTO_SAMPLES_LIMIT:,}; --samples full to write them all)")
     print(f"  results in {args.out}/ ({written})")
     return 130 if run.result.status.name == "Interrupted" else 0
 
@@ -591,7 +604,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="NLopt: search at this density first, then polish at --density; 0 = off (default 24)")
     o.add_argument("--no-decompose", action="store_true",
                    help="per_segment: optimise all segments as one problem instead of one by one")
-    o.add_argument("--out", required=True, help="result folder")
+    o.add_argument("--out", required=True,
+                   help="result folder: new, empty, or a previous result (replaced whole when the new one is complete)")
+    o.add_argument("--samples", default="auto", choices=("auto", "full", "stations", "none"),
+                   help="samples.csv: full (every sample of the optimised path), stations (one row per station), "
+                        "none; auto (default): full up to 1,000,000 samples, else stations")
     o.add_argument("--quiet", action="store_true", help="no progress line")
     o.add_argument("--allow-out-of-limits", action="store_true",
                    help="warn instead of failing when a target is outside the joint limits")

@@ -41,12 +41,12 @@ import json
 import math
 import os
 import re
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Tuple, Union
 
 import numpy as np
 
+from pathopt import result_folder as _result_folder
 from pathopt._io import InputError, atomic_write
 
 __all__ = ["FORMATS", "Result", "export", "read_result", "rapid_module", "program_text", "samples_csv", "path_json",
@@ -71,28 +71,8 @@ _RESERVED = {w.lower() for w in (
 _IDENT = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,31}\Z")
 
 
-@dataclass(frozen=True)
-class Result:
-    """A result folder read back. Angles in DEGREES, as in its files.
-
-    ``stations``: M x n; ``kinds``: "target" or "node" per station; ``station_segments``: the
-    segment column of stations.csv; ``samples``: K x n with ``sample_segments`` and ``u``;
-    ``summary``: summary.json; ``names``: the joint names; ``path``: the folder.
-    """
-    path: str
-    names: Tuple[str, ...]
-    stations: np.ndarray
-    kinds: Tuple[str, ...]
-    station_segments: Tuple[int, ...]
-    samples: np.ndarray
-    sample_segments: Tuple[int, ...]
-    u: np.ndarray
-    summary: Dict[str, Any]
-
-    @property
-    def targets(self) -> np.ndarray:
-        """The stations of kind ``target`` (the original targets) [deg]."""
-        return self.stations[[k == "target" for k in self.kinds]]
+#: A result folder read back and checked (:class:`pathopt.result_folder.Result`).
+Result = _result_folder.Result
 
 
 def _read_table(path: Path, lead: Tuple[str, ...]) -> Tuple[Tuple[str, ...], List[Tuple[int, List[str]]]]:
@@ -135,58 +115,10 @@ def _integer(cell: str, path: Path, line: int, field: str) -> int:
 
 
 def read_result(result_dir: Union[str, os.PathLike]) -> Result:
-    """Read and check a result folder written by :func:`pathopt.optimize.write_results`.
-
-    Raises :class:`pathopt.InputError` for a missing folder or file, an empty or malformed file,
-    fewer than two target stations, or files that disagree on the joints."""
-    folder = Path(result_dir)
-    if not folder.is_dir():
-        raise InputError("not a result folder (no such directory)" if not folder.exists()
-                         else "not a result folder (not a directory)", path=str(folder))
-    st_path, sm_path, su_path = folder / "stations.csv", folder / "samples.csv", folder / "summary.json"
-    header, body = _read_table(st_path, ("segment", "station", "kind"))
-    names = header[3:]
-    stations, kinds, segs = [], [], []
-    for n, r in body:
-        segs.append(_integer(r[0], st_path, n, "segment"))
-        index = _integer(r[1], st_path, n, "station")
-        if index != len(stations):
-            raise InputError(f"station {index}, expected {len(stations)} (stations are numbered 0, 1, ... in order)",
-                             path=str(st_path), line=n, field="station")
-        kind = r[2].strip()
-        if kind not in ("target", "node"):
-            raise InputError(f"kind '{kind}', expected 'target' or 'node'", path=str(st_path), line=n, field="kind")
-        kinds.append(kind)
-        stations.append([_number(c, st_path, n, name) for c, name in zip(r[3:], names)])
-    if kinds.count("target") < 2 or kinds[0] != "target" or kinds[-1] != "target":
-        raise InputError(f"{kinds.count('target')} target stations; a path starts and ends at a target and has "
-                         f"at least two", path=str(st_path), line=body[-1][0] if body else 1)
-    sm_header, sm_body = _read_table(sm_path, ("segment", "u"))
-    if sm_header[2:] != names:
-        raise InputError(f"joints {','.join(sm_header[2:])}, stations.csv has {','.join(names)}",
-                         path=str(sm_path), line=1, field="header")
-    if len(sm_body) < 2:
-        raise InputError(f"{len(sm_body)} samples (an incomplete result folder)", path=str(sm_path))
-    samples, sample_segs, u = [], [], []
-    for n, r in sm_body:
-        sample_segs.append(_integer(r[0], sm_path, n, "segment"))
-        u.append(_number(r[1], sm_path, n, "u"))
-        samples.append([_number(c, sm_path, n, name) for c, name in zip(r[2:], names)])
-    try:
-        summary = json.loads(su_path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"missing: {folder} is not a complete pathopt result folder "
-                         f"(stations.csv, samples.csv, summary.json)", path=str(su_path)) from None
-    except json.JSONDecodeError as e:
-        raise InputError(f"invalid JSON: {e.msg}", path=str(su_path), line=e.lineno) from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise InputError(f"cannot read: {getattr(e, 'strerror', None) or e}", path=str(su_path)) from None
-    if not isinstance(summary, dict):
-        raise InputError("expected a JSON object", path=str(su_path))
-    st = np.array(stations, dtype=float)
-    sm = np.array(samples, dtype=float)
-    return Result(str(folder), names, st, tuple(kinds), tuple(segs), sm, tuple(sample_segs),
-                  np.array(u, dtype=float), summary)
+    """Read a result folder written by :func:`pathopt.optimize.write_results` and check that it holds
+    together (:func:`pathopt.result_folder.read_result`: the manifest, counts, segments, targets, the
+    recorded length, the joint limits); :class:`pathopt.InputError` naming the file otherwise."""
+    return _result_folder.read_result(result_dir)
 
 
 def check_rapid_name(name: str, what: str) -> str:
@@ -500,6 +432,11 @@ def export(result_dir: Union[str, os.PathLike], format: str = "rapid", out: Opti
     result = read_result(result_dir)
     check_gain(result, force)
     files: Dict[str, str]
+    if format == "csv" and result.samples_mode != "full":
+        raise InputError(f"samples.csv holds {'the stations only' if result.samples_mode == 'stations' else 'nothing'} "
+                         f"(written with --samples {result.samples_mode}): the sampled path is not in this folder "
+                         "(optimize again with --samples full)", path=str(Path(result_dir) / "samples.csv"),
+                         field="--format")
     if format in ("csv", "json"):
         text = samples_csv(result) if format == "csv" else path_json(result)
         target = Path(out) if out is not None else Path(result_dir) / FORMATS[format]

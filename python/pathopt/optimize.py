@@ -5,14 +5,13 @@ radians inside (``targets_rad``, the C++ problem). Lengths in metres, times in s
 """
 from __future__ import annotations
 
-import csv
 import io
 import json
 import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, Iterator, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -60,7 +59,8 @@ _P, _O = _core.recommended_problem_options(), _core.recommended_optimizer_option
 #: sampled-limit penalty, L-BFGS with the bend search and coarse-to-fine), in degrees where named so.
 DEFAULTS: Dict[str, Any] = dict(
     method=_O.method, shape="per_segment" if _P.shape == _core.PathShape.PerSegment else "global",
-    time_budget="movej", **_from_core(_P, _PROBLEM_KEYS), **_from_core(_O, _OPTIMIZER_KEYS))
+    time_budget="movej", **_from_core(_P, _PROBLEM_KEYS), **_from_core(_O, _OPTIMIZER_KEYS),
+    samples="auto")
 del _P, _O
 
 
@@ -120,6 +120,11 @@ def check_options(options: Dict[str, Any], names: Optional[Dict[str, str]] = Non
         raise InputError(f"must be < 1, got {margin!r}", field=names.get("time_margin", "time_margin"))
     if "time_budget" in options:
         parse_time_budget(options["time_budget"], field=names.get("time_budget", "time_budget"))
+    if "samples" in options:
+        from pathopt.result_folder import SAMPLES_MODES
+        if options["samples"] not in SAMPLES_MODES:
+            raise InputError(f"expected {', '.join(SAMPLES_MODES[:-1])} or {SAMPLES_MODES[-1]}, got "
+                             f"{options['samples']!r}", field=names.get("samples", "samples"))
 
 
 #: A ``movej`` budget is MoveJ's time plus this stated tolerance (MoveJ is the lower bound of a path that
@@ -274,6 +279,10 @@ def path_pieces(problem: _core.Problem, x: np.ndarray):
     return [(_core.JointSpline(_core.Interpolation.Cubic, st), 0.0, float(len(st) - 1))]
 
 
+#: Above this many segments the baselines are not timed by toppra (minutes for thousands of pieces):
+#: linear gets MoveJ's closed-form time (the same motion, stopping at every target), cubic and quintic none.
+TIMED_BASELINES_MAX_SEGMENTS = 200
+
 #: Baselines measured by default (cubic is always measured: the optimisers compare against it).
 BASELINES = ("linear", "cubic", "quintic")
 
@@ -289,7 +298,17 @@ def _baselines(robot: _core.Robot, q: np.ndarray, density: int, kinds: Sequence[
             "segments_m": [float(v) for v in pl.segments],
             "max_limit_violation_deg": float(np.degrees(_core.max_limit_violation(robot, spline, density))),
         }
-        if limits is not None:
+        if limits is not None and len(q) - 1 > TIMED_BASELINES_MAX_SEGMENTS:
+            # toppra on thousands of pieces takes minutes: MoveJ's closed form for linear, no time for the others
+            if kind == "linear":
+                out[kind]["cycle_time_s"] = float(np.sum(_core.movej_times(q, limits)))
+                out[kind]["timing"] = ("stopping at every target (MoveJ's closed form: more than "
+                                       f"{TIMED_BASELINES_MAX_SEGMENTS} segments)")
+            else:
+                out[kind]["cycle_time_s"] = None
+                out[kind]["timing"] = (f"not timed: {len(q) - 1} segments, more than {TIMED_BASELINES_MAX_SEGMENTS} "
+                                       "(the baselines' time-optimal timing would take minutes)")
+        elif limits is not None:
             # MoveJ stops at every target (fine points); a spline through the targets flies through them.
             from pathopt.timing import interpolation_pieces, time_path
             timing = time_path(interpolation_pieces(spline), limits)
@@ -344,6 +363,7 @@ def _problem(robot: _core.Robot, targets_rad, options: Dict[str, Any]):
     if budget is not None:
         po.segment_times = budget
     problem = _core.Problem(robot, q, po)
+    s["samples"] = samples_mode(problem, s["samples"])
     oo = _to_core(_core.OptimizerOptions(), _OPTIMIZER_KEYS, s)
     oo.method = str(s["method"])
     return s, problem, oo, limits, movej, budget
@@ -356,71 +376,151 @@ def check_problem(robot: _core.Robot, targets_rad, **options: Any) -> None:
     _problem(robot, targets_rad, options)
 
 
-def _csv(header, rows) -> str:
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(header)
-    w.writerows(rows)
-    return buf.getvalue()
+#: Rows formatted per chunk of a streamed CSV (bounded memory for any program size).
+_CHUNK_ROWS = 20_000
 
 
-def result_files(run: OptimizationRun, extra: Optional[Dict[str, Any]] = None) -> Dict[str, str]:
-    """The text of every file of a result folder, by name: stations.csv, samples.csv, history.csv,
-    (for a timed run) trajectory.csv — degrees in the CSVs — and summary.json, last (see
-    :meth:`OptimizationRun.summary`; ``extra`` is merged into it). Formatted in memory, written by
-    the caller: :func:`write_results`, or a client that received them from a remote worker."""
+def sample_count(problem: _core.Problem) -> int:
+    """The samples of the optimised path a full samples.csv holds: (nodes + 1) x density + 1 per segment."""
+    o = problem.options
+    return problem.num_segments * ((o.nodes + 1) * o.density + 1)
+
+
+def samples_mode(problem: _core.Problem, samples: str) -> str:
+    """``samples`` (see :data:`pathopt.result_folder.SAMPLES_MODES`) resolved for ``problem``:
+    ``auto`` is ``full`` up to :data:`pathopt.result_folder.AUTO_SAMPLES_LIMIT` samples, else ``stations``."""
+    from pathopt.result_folder import AUTO_SAMPLES_LIMIT
+    if samples == "auto":
+        return "full" if sample_count(problem) <= AUTO_SAMPLES_LIMIT else "stations"
+    return samples
+
+
+def _lines(seg: Sequence[int], values: np.ndarray, lead: Sequence[str] = ()) -> Iterator[List[str]]:
+    """CSV lines ``seg,(lead,)v1,...`` of the rows of ``values`` (repr floats), in chunks."""
+    for a in range(0, len(values), _CHUNK_ROWS):
+        rows = values[a:a + _CHUNK_ROWS].tolist()
+        s = seg[a:a + _CHUNK_ROWS]
+        if lead:
+            yield [f"{k},{t},{','.join(map(repr, r))}" for k, t, r in zip(s, lead[a:a + _CHUNK_ROWS], rows)]
+        else:
+            yield [f"{k},{','.join(map(repr, r))}" for k, r in zip(s, rows)]
+
+
+def _produce(run: OptimizationRun, extra: Optional[Dict[str, Any]], samples: Optional[str]):
+    """The writer of a result folder's files (:func:`pathopt.result_folder.write_folder`'s ``produce``):
+    trajectory.csv (timed runs), stations.csv, samples.csv (unless ``none``), history.csv, summary.json,
+    each streamed in chunks."""
     p = run.problem
-    x = run.result.x
-    n = p.robot.dof
-    names = [f"q{j + 1}" for j in range(n)]
-    z = p.options.nodes
-    st = np.degrees(p.stations(x))
-    st_rows = []
-    for i, row in enumerate(st):
-        seg = min(i // (z + 1), p.num_segments - 1)
-        kind = "target" if i % (z + 1) == 0 else "node"
-        st_rows.append([seg, i, kind, *[repr(float(v)) for v in row]])
-    Q, seg, u = p.samples(x)
-    Qd = np.degrees(Q)
-    sm_rows = [[s, repr(float(uu)), *[repr(float(v)) for v in row]] for s, uu, row in zip(seg, u, Qd)]
-    hist = [[h.iteration, repr(float(np.degrees(h.delta))), repr(h.J), repr(h.length), repr(h.regularization),
-             int(h.accepted), int(h.shorter)] for h in run.result.history]
-    files = {}
-    if run.timing is not None:
-        from pathopt.timing import write_trajectory_csv
-        files["trajectory.csv"] = write_trajectory_csv(run.timing, "trajectory.csv", names)
-    files.update({
-        "stations.csv": _csv(["segment", "station", "kind", *names], st_rows),
-        "samples.csv": _csv(["segment", "u", *names], sm_rows),
-        "history.csv": _csv(["iteration", "delta_deg", "J", "length_m", "R", "accepted", "shorter_than_cubic"], hist),
-        "summary.json": json.dumps(run.summary(extra), indent=2) + "\n",
-    })
-    return files
+    mode = samples_mode(p, samples or run.settings.get("samples", "auto"))
+
+    def produce(w) -> None:
+        x = run.result.x
+        n = p.robot.dof
+        names = [f"q{j + 1}" for j in range(n)]
+        z = p.options.nodes
+        st = np.degrees(p.stations(x))
+        idx = np.arange(len(st))
+        st_seg = np.minimum(idx // (z + 1), p.num_segments - 1).tolist()
+        kinds = ["target" if i % (z + 1) == 0 else "node" for i in range(len(st))]
+        if run.timing is not None:
+            from pathopt.timing import trajectory_csv_chunks
+            header, chunks = trajectory_csv_chunks(run.timing, "trajectory.csv", names)
+            w.rows("trajectory.csv", header, chunks)
+        w.rows("stations.csv", ["segment", "station", "kind", *names],
+               _lines(st_seg, st, [f"{i},{k}" for i, k in zip(idx.tolist(), kinds)]))
+        if mode == "full":
+            Q, seg, u = p.samples(x)
+            seg, u = np.asarray(seg), np.asarray(u, dtype=float)
+
+            def sample_lines():
+                for a in range(0, len(u), _CHUNK_ROWS):
+                    b = a + _CHUNK_ROWS
+                    yield [f"{k},{t!r},{','.join(map(repr, r))}" for k, t, r in
+                           zip(seg[a:b].tolist(), u[a:b].tolist(), np.degrees(Q[a:b]).tolist())]
+            w.rows("samples.csv", ["segment", "u", *names], sample_lines())
+            del Q, seg, u
+        elif mode == "stations":
+            target_idx = [i for i, k in enumerate(kinds) if k == "target"]
+            from pathopt.result_folder import _station_u
+            su = _station_u(target_idx, len(st))
+            w.rows("samples.csv", ["segment", "u", *names], _lines(st_seg, np.column_stack([su, st])))
+        hist = run.result.history
+
+        def hist_lines():
+            for a in range(0, len(hist), _CHUNK_ROWS):
+                yield [f"{h.iteration},{float(np.degrees(h.delta))!r},{h.J!r},{h.length!r},{h.regularization!r},"
+                       f"{int(h.accepted)},{int(h.shorter)}" for h in hist[a:a + _CHUNK_ROWS]]
+        w.rows("history.csv", ["iteration", "delta_deg", "J", "length_m", "R", "accepted", "shorter_than_cubic"],
+               hist_lines())
+        w.text("summary.json", json.dumps({**run.summary(extra), "samples": mode}, indent=2) + "\n")
+    return produce
+
+
+class _MemoryWriter:
+    """The writer API of :class:`pathopt.result_folder.FolderWriter`, collecting the files as text."""
+
+    def __init__(self):
+        self.files: Dict[str, str] = {}
+
+    def rows(self, name, header, chunks) -> None:
+        buf = io.StringIO()
+        buf.write(",".join(header) + "\n")
+        for chunk in chunks:
+            if chunk:
+                buf.write("\n".join(chunk) + "\n")
+        self.files[name] = buf.getvalue()
+
+    def text(self, name, text) -> None:
+        self.files[name] = text
+
+
+def result_files(run: OptimizationRun, extra: Optional[Dict[str, Any]] = None,
+                 samples: Optional[str] = None) -> Dict[str, str]:
+    """The text of every file of a result folder, by name (see :func:`write_results`), formatted in
+    memory: for a client that receives them from a remote worker (:mod:`pathopt.cluster`)."""
+    w = _MemoryWriter()
+    _produce(run, extra, samples)(w)
+    return w.files
 
 
 def write_files(files: Dict[str, str], out_dir: Union[str, os.PathLike]) -> Path:
-    """Write ``files`` (name -> text, as :func:`result_files` gives them) into ``out_dir``, each to a
-    temporary name renamed when complete, in their order (summary.json last)."""
-    out = Path(out_dir)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise _core.Error(f"{out}: cannot create the output folder: {e.strerror or e}") from None
-    if not os.access(out, os.W_OK):
-        raise _core.Error(f"{out}: the output folder is not writable")
-    for name, text in files.items():
-        atomic_write(out / name, text)
-    return out
+    """Write ``files`` (name -> text, as :func:`result_files` gives them) as the result folder
+    ``out_dir``, one unit (:func:`pathopt.result_folder.write_folder`)."""
+    from pathopt.result_folder import write_folder
+
+    def produce(w) -> None:
+        for name, text in files.items():
+            w.text(name, text)
+    return write_folder(out_dir, produce)
 
 
 def write_results(run: OptimizationRun, out_dir: Union[str, os.PathLike],
-                  extra: Optional[Dict[str, Any]] = None) -> Path:
-    """Write summary.json, stations.csv, samples.csv, history.csv and (for a timed run) trajectory.csv
-    (t, q, qd, qdd of the time-optimal timing) into ``out_dir`` (degrees in the CSVs). Everything is
-    formatted before anything is written (an error leaves no file behind); each file is written to a
-    temporary name and renamed when complete. ``extra`` is merged into summary.json (see
-    :meth:`OptimizationRun.summary`)."""
-    return write_files(result_files(run, extra), out_dir)
+                  extra: Optional[Dict[str, Any]] = None, samples: Optional[str] = None) -> Path:
+    """Write the result folder ``out_dir`` as one unit (:func:`pathopt.result_folder.write_folder`: built
+    beside it, swapped in whole when complete, with manifest.json): summary.json, stations.csv,
+    samples.csv, history.csv and (for a timed run) trajectory.csv (t, q, qd, qdd of the time-optimal
+    timing), degrees in the CSVs, every file streamed. ``samples``: ``auto | full | stations | none``
+    (default: the run's ``samples`` option; see :data:`pathopt.result_folder.SAMPLES_MODES`). ``extra``
+    is merged into summary.json (see :meth:`OptimizationRun.summary`). A file that cannot be written
+    (a full disk) is named, and summary.json and stations.csv are written under $TMPDIR instead."""
+    from pathopt.result_folder import write_folder
+    return write_folder(out_dir, _produce(run, extra, samples), rescue=_rescue(run, extra))
+
+
+def _rescue(run: OptimizationRun, extra: Optional[Dict[str, Any]]):
+    full = _produce(run, extra, "none")
+
+    class _Small:
+        def __init__(self, w):
+            self.w = w
+
+        def rows(self, name, header, chunks):
+            if name == "stations.csv":
+                self.w.rows(name, header, chunks)
+
+        def text(self, name, text):
+            self.w.text(name, text)
+    return lambda w: full(_Small(w))
 
 
 def bench_optimize(robot: _core.Robot, targets_rad, repeats: int = 3) -> Dict[str, Any]:

@@ -24,7 +24,6 @@ from __future__ import annotations
 import csv
 import io
 import os
-import shutil
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -211,29 +210,24 @@ def _figure(rows: Sequence[Dict[str, Any]], title: str):
 def write_front(front: Sequence[ParetoPoint], out: Union[str, os.PathLike], title: str,
                 extra: Optional[Dict[str, Any]] = None) -> Path:
     """Write the front into ``out`` (an existing pareto folder is replaced): the point folders (``extra``
-    merged into each summary.json), pareto.csv, pareto.png and pareto.svg, built under ``.NAME.tmp-PID``
-    beside it and renamed when complete."""
-    from pathopt.optimize import write_results
-    from pathopt.runner import _replace_dir
+    merged into each summary.json, each with its manifest), pareto.csv, pareto.png and pareto.svg: one unit
+    (:func:`pathopt.result_folder.write_folder`, built beside it and swapped in whole)."""
+    from pathopt.optimize import _produce
+    from pathopt.result_folder import write_folder
 
-    final = Path(out)
-    final.parent.mkdir(parents=True, exist_ok=True)
-    tmp = final.with_name(f".{final.name}.tmp-{os.getpid()}")
-    shutil.rmtree(tmp, ignore_errors=True)
-    try:
-        tmp.mkdir()
+    def produce(w) -> None:
         for p in front:
-            write_results(p.run, tmp / "points" / p.folder,
-                          extra={**(extra or {}), "pareto_point": p.point, "budget": p.budget})
+            point = w.sub(f"points/{p.folder}")
+            _produce(p.run, {**(extra or {}), "pareto_point": p.point, "budget": p.budget}, None)(point)
+            point.finish()
         rows = front_rows(front)
-        (tmp / "pareto.csv").write_text(_csv_text(rows), encoding="utf-8")
+        w.text("pareto.csv", _csv_text(rows))
         fig = _figure(rows, title)
-        fig.savefig(tmp / "pareto.png", metadata={"Software": "pathopt"})
-        fig.savefig(tmp / "pareto.svg", metadata={"Date": None})
-        _replace_dir(tmp, final)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+        fig.savefig(w.path / "pareto.png", metadata={"Software": "pathopt"})
+        fig.savefig(w.path / "pareto.svg", metadata={"Date": None})
+        w.adopt("pareto.png")
+        w.adopt("pareto.svg")
+    final = write_folder(out, produce, marker="pareto.csv")
     return final
 
 
@@ -279,44 +273,46 @@ def _cmd_pareto(args) -> int:
                 maxeval=args.maxeval, maxtime=args.maxtime, vel_scale=args.vel_scale, acc_scale=args.acc_scale)
     check_options(opts, {k: _flag(k) for k in opts})
     _check_pareto_out(args.out)
-    if not (args.maxeval or args.maxtime):
-        opts["maxtime"] = 5.0  # per point, as pathopt optimize
-    show = sys.stderr.isatty() and not args.quiet
+    from pathopt.result_folder import folder_lock
+    with folder_lock(args.out, "pathopt pareto"):
+        if not (args.maxeval or args.maxtime):
+            opts["maxtime"] = 5.0  # per point, as pathopt optimize
+        show = sys.stderr.isatty() and not args.quiet
 
-    def on_point(p: ParetoPoint) -> None:
+        def on_point(p: ParetoPoint) -> None:
+            if show:
+                s = p.run.summary()
+                print(f"\r  point {p.point} ({p.budget}): cycle {s['cycle_time_s']:.4f} s, length "
+                      f"{s['length_m']:.4f} m" + " " * 20, file=sys.stderr, flush=True)
+
+        set_name = Path(args.targets).stem
         if show:
-            s = p.run.summary()
-            print(f"\r  point {p.point} ({p.budget}): cycle {s['cycle_time_s']:.4f} s, length "
-                  f"{s['length_m']:.4f} m" + " " * 20, file=sys.stderr, flush=True)
-
-    set_name = Path(args.targets).stem
-    if show:
-        print(f"  {args.points} points, the pure-length optimum first", file=sys.stderr, flush=True)
-    title = f"Length against cycle time: {arm.name}, {set_name} ({len(targets)} targets)"
-    try:
-        front = pareto_front(arm, np.asarray(targets), args.points, on_point=on_point, **opts)
-        from pathopt.cli import robot_record
-        out = write_front(front, args.out, title, extra=robot_record(args.robot))
-    except KeyboardInterrupt:
-        print(f"pathopt: interrupted: {args.out} not written", file=sys.stderr)
-        return 130
-    rows = front_rows(front)
-    r0 = rows[0]
-    print(f"{targets.path}: {len(targets)} targets, robot {arm.name}, {args.shape}, {args.points} points; "
-          f"MoveJ {r0['movej_time_s']:.4f} s, {r0['movej_length_m']:.4f} m; cubic spline "
-          f"{r0['cubic_time_s']:.4f} s, {r0['cubic_length_m']:.4f} m")
-    print(f"{'point':>5}  {'budget':>8}  {'budget [s]':>10}  {'cycle [s]':>9}  {'length [m]':>10}  "
-          f"{'time/MoveJ':>10}  {'length/MoveJ':>12}  dominated")
-    for r in rows:
-        budget_s = "" if r["time_budget_s"] is None else f"{r['time_budget_s']:.4f}"
-        print(f"{r['point']:>5}  {r['time_budget']:>8}  {budget_s:>10}  {r['cycle_time_s']:9.4f}  "
-              f"{r['length_m']:10.4f}  {_pct(r['cycle_time_vs_movej']):>10}  {_pct(r['length_vs_movej']):>12}  "
-              + (f"by {r['dominated_by']}" if r["dominated"] else "-"))
-    if any(r["dominated"] for r in rows):
-        print("  some points are longer than a point with a tighter budget or no longer cycle: local minima "
-              "(a longer --maxtime may fix them)")
-    print(f"files: {out}/pareto.csv, {out}/pareto.png, {out}/pareto.svg, {out}/points/<k>-<budget>/")
-    return 0
+            print(f"  {args.points} points, the pure-length optimum first", file=sys.stderr, flush=True)
+        title = f"Length against cycle time: {arm.name}, {set_name} ({len(targets)} targets)"
+        try:
+            front = pareto_front(arm, np.asarray(targets), args.points, on_point=on_point, **opts)
+            from pathopt.cli import robot_record
+            out = write_front(front, args.out, title, extra=robot_record(args.robot))
+        except KeyboardInterrupt:
+            print(f"pathopt: interrupted: {args.out} not written", file=sys.stderr)
+            return 130
+        rows = front_rows(front)
+        r0 = rows[0]
+        print(f"{targets.path}: {len(targets)} targets, robot {arm.name}, {args.shape}, {args.points} points; "
+              f"MoveJ {r0['movej_time_s']:.4f} s, {r0['movej_length_m']:.4f} m; cubic spline "
+              f"{r0['cubic_time_s']:.4f} s, {r0['cubic_length_m']:.4f} m")
+        print(f"{'point':>5}  {'budget':>8}  {'budget [s]':>10}  {'cycle [s]':>9}  {'length [m]':>10}  "
+              f"{'time/MoveJ':>10}  {'length/MoveJ':>12}  dominated")
+        for r in rows:
+            budget_s = "" if r["time_budget_s"] is None else f"{r['time_budget_s']:.4f}"
+            print(f"{r['point']:>5}  {r['time_budget']:>8}  {budget_s:>10}  {r['cycle_time_s']:9.4f}  "
+                  f"{r['length_m']:10.4f}  {_pct(r['cycle_time_vs_movej']):>10}  {_pct(r['length_vs_movej']):>12}  "
+                  + (f"by {r['dominated_by']}" if r["dominated"] else "-"))
+        if any(r["dominated"] for r in rows):
+            print("  some points are longer than a point with a tighter budget or no longer cycle: local minima "
+                  "(a longer --maxtime may fix them)")
+        print(f"files: {out}/pareto.csv, {out}/pareto.png, {out}/pareto.svg, {out}/points/<k>-<budget>/")
+        return 0
 
 
 def add_parser(sub) -> None:

@@ -41,6 +41,7 @@ import numpy as np
 
 from pathopt import _core
 from pathopt._io import atomic_write
+from pathopt.result_folder import _load_robot  # the robot a result folder records
 
 __all__ = ["Table", "TaskResult", "SetResult", "load_results", "convergence_table", "write_report",
            "markdown_table", "BASELINES"]
@@ -175,6 +176,14 @@ class TaskResult:
     _history: Optional[Tuple[List[str], np.ndarray]] = field(default=None, repr=False)
     _stations: Optional[Tuple[List[str], np.ndarray, List[List[str]]]] = field(default=None, repr=False)
     _trajectory: Optional[Tuple[List[str], np.ndarray]] = field(default=None, repr=False)
+    #: the folder read back and checked (:func:`pathopt.result_folder.read_result`); its arrays are used
+    result: Any = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        r = self.result
+        if r is not None:
+            self._samples = np.column_stack([np.asarray(r.sample_segments, dtype=float), r.u, r.samples])
+            self._trajectory = r.trajectory
 
     @property
     def history(self) -> Tuple[List[str], np.ndarray]:
@@ -198,6 +207,8 @@ class TaskResult:
     @property
     def targets_deg(self) -> Optional[np.ndarray]:
         """The targets (rows of stations.csv of kind "target"), degrees; None if absent."""
+        if self.result is not None:
+            return self.result.targets
         p = self.folder / "stations.csv"
         if not p.exists():
             return None
@@ -291,41 +302,21 @@ class SetResult:
         return _num(src.get("baselines", {}).get(kind, {}).get("cycle_time_s"))
 
 
-def _load_robot(summary: Dict[str, Any], base: Path) -> _core.Robot:
-    """The robot a result was computed on: ``robot_spec`` (a file, relative to ``base`` or absolute, or a
-    preset) with the recorded URDF links and tool, else the ``robot`` name as a preset."""
-    from pathopt.robot_file import robot as load_robot
-    options: Dict[str, Any] = dict(summary.get("robot_options") or {})
-    tool = summary.get("tool")
-    if isinstance(tool, dict) and (any(tool.get("xyz_mm") or []) or any(tool.get("rpy_deg") or [])):
-        options["tool"] = [v / 1000.0 for v in tool["xyz_mm"]] + [math.radians(v) for v in tool["rpy_deg"]]
-    spec = summary.get("robot_spec")
-    if spec:
-        p = Path(str(spec))
-        for cand in (p, base / p):
-            if cand.exists():
-                return load_robot(str(cand), **options)
-        try:
-            return load_robot(str(spec), **options)  # a preset name
-        except (ValueError, OSError):
-            pass
-    return load_robot(str(summary["robot"]), **{k: v for k, v in options.items() if k == "tool"})
-
-
 def load_results(out_dir: Union[str, os.PathLike]) -> List[SetResult]:
-    """Every ``out_dir/results/<set>/<task>/summary.json``, grouped by set (``summary["set"]``
-    or the folder name) and sorted by name; tasks labelled ``summary["label"]`` or the folder."""
+    """Every ``out_dir/results/<set>/<task>/``, each read back and checked
+    (:func:`pathopt.result_folder.read_result`: a damaged folder is refused, naming its file), grouped
+    by set (``summary["set"]`` or the folder name) and sorted by name; tasks labelled
+    ``summary["label"]`` or the folder."""
     out = Path(out_dir)
     root = out / "results"
     groups: Dict[str, List[TaskResult]] = {}
+    from pathopt.result_folder import read_result
     for path in sorted(root.glob("*/*/summary.json")):
-        try:
-            summary = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, ValueError):
-            continue
+        res = read_result(path.parent)  # every task folder checked whole: a damaged one is refused by name
+        summary = res.summary
         set_name = str(summary.get("set") or path.parent.parent.name)
         label = str(summary.get("label") or path.parent.name)
-        groups.setdefault(set_name, []).append(TaskResult(set_name, label, path.parent, summary))
+        groups.setdefault(set_name, []).append(TaskResult(set_name, label, path.parent, summary, result=res))
     sets = []
     for name in sorted(groups, key=_natural_key):
         tasks = sorted(groups[name], key=lambda t: _natural_key(t.label))

@@ -23,16 +23,13 @@ Exit codes: 0 all tasks done, 1 some task failed (the others are kept), 130 inte
 from __future__ import annotations
 
 import concurrent.futures as cf
-import contextlib
 import csv
-import fcntl
 import importlib.util
 import io
 import json
 import multiprocessing
 import os
 import queue as queue_module
-import shutil
 import signal
 import sys
 import time
@@ -44,6 +41,7 @@ from pathlib import Path
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
 
 from pathopt._io import InputError, atomic_write
+from pathopt.result_folder import output_lock, recover
 from pathopt.experiment import Experiment, Task, load_experiment
 
 __all__ = ["RunReport", "SUMMARY_COLUMNS", "run_experiment", "task_is_complete", "write_summary_csv"]
@@ -72,17 +70,6 @@ def _ignore_sigint() -> None:
         ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
     if os.getppid() != parent:  # the parent died before the request was in place
         os._exit(1)
-
-
-def _replace_dir(tmp: Path, final: Path) -> None:
-    """Put the complete folder ``tmp`` at ``final``, replacing an old one."""
-    old = None
-    if final.exists():
-        old = final.with_name(f".{final.name}.old-{os.getpid()}")
-        os.replace(final, old)
-    os.replace(tmp, final)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
 
 
 def compute_task(task: Task, events: Any = None, stop: Any = None) -> Dict[str, Any]:
@@ -118,21 +105,11 @@ def compute_task(task: Task, events: Any = None, stop: Any = None) -> Dict[str, 
 
 
 def write_task_folder(task: Task, results_dir: Union[str, os.PathLike], files: Dict[str, str]) -> Path:
-    """Write a task's files as ``results_dir/<task.folder>``: built under a temporary name beside it and
-    renamed when complete, so the folder is complete or absent."""
+    """Write a task's files as ``results_dir/<task.folder>``, one unit (:func:`pathopt.optimize.write_files`:
+    built beside it with its manifest, swapped in whole), so the folder is complete or absent."""
     from pathopt.optimize import write_files
 
-    final = Path(results_dir) / task.folder
-    final.parent.mkdir(parents=True, exist_ok=True)
-    tmp = final.with_name(f".{final.name}.tmp-{os.getpid()}")
-    shutil.rmtree(tmp, ignore_errors=True)
-    try:
-        write_files(files, tmp)
-        _replace_dir(tmp, final)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    return final
+    return write_files(files, Path(results_dir) / task.folder)
 
 
 def run_task(task: Task, results_dir: str, events: Any = None, stop: Any = None) -> Dict[str, Any]:
@@ -305,31 +282,6 @@ def _run_pool(tasks: Sequence[Task], workers: int, ctx, fn, results_dir: str, ev
     return in_flight, not_started
 
 
-@contextlib.contextmanager
-def output_lock(out: Path):
-    """Hold ``out/.pathopt-run.lock`` (an exclusive ``flock``) for the duration: a second run into the
-    same folder is refused with :class:`pathopt.InputError` instead of sharing it. The kernel drops the
-    lock when the process ends, however it ends."""
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise InputError(f"cannot create the output folder: {e.strerror or e}", path=str(out)) from None
-    path = out / ".pathopt-run.lock"
-    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
-    try:
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            holder = os.pread(fd, 64, 0).decode(errors="replace").strip() or "?"
-            raise InputError(f"another pathopt run (pid {holder}) is writing into this folder; wait for it "
-                             "or choose another --out", path=str(out)) from None
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
-        yield
-    finally:
-        os.close(fd)
-
-
 def run_experiment(exp: Experiment, out: Path, workers: Optional[int] = None, resume: bool = False,
                    task_fn: Callable[..., Dict[str, Any]] = run_task, show_bar: Optional[bool] = None,
                    scheduler: Optional[str] = None) -> RunReport:
@@ -369,9 +321,8 @@ def _run_experiment(exp: Experiment, out: Path, workers: Optional[int], resume: 
         display.close()
         return report
     results.mkdir(parents=True, exist_ok=True)
-    for set_dir in {(results / t.folder).parent for t in todo}:  # leftovers of a killed run
-        for stale in list(set_dir.glob(".*.tmp-*")) + list(set_dir.glob(".*.old-*")):
-            shutil.rmtree(stale, ignore_errors=True)
+    for t in todo:  # leftovers of a killed run (never a live process's): put back or removed
+        recover(results / t.folder)
     if client is not None:
         from pathopt.cluster import run_on_cluster
         try:

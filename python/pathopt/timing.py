@@ -389,6 +389,23 @@ def _movej_time(delta_rad, vmax, amax) -> float:
     return float(np.max(t))
 
 
+def trajectory_csv_chunks(path_timing: PathTiming, path, joint_names: Sequence[str]):
+    """(header, chunks of lines) of :func:`write_trajectory_csv`'s CSV, formatted as they are consumed
+    (a streamed write holds one chunk at a time)."""
+    tr = path_timing.trajectory
+    dof = tr.q.shape[1]
+    if len(joint_names) != dof:
+        raise Error(f"{path}: {len(joint_names)} joint names for a {dof}-joint trajectory")
+    cols = ["t"] + [f"{p}{j}" for p in ("q", "qd", "qdd") for j in range(1, dof + 1)]
+
+    def chunks():
+        for a in range(0, len(tr.t), 20_000):
+            b = a + 20_000
+            data = np.hstack([tr.t[a:b, None], np.degrees(tr.q[a:b]), np.degrees(tr.qd[a:b]), np.degrees(tr.qdd[a:b])])
+            yield [",".join(map(repr, row)) for row in data.tolist()]
+    return cols, chunks()
+
+
 def write_trajectory_csv(path_timing: PathTiming, path, joint_names: Sequence[str]) -> str:
     """The text of a CSV of the timed trajectory: header ``t,q1..qn,qd1..qdn,qdd1..qddn``, then
     one row per sample, time [s], joint positions [deg], speeds [deg/s] and accelerations

@@ -42,38 +42,14 @@ MAX_POINTS = 2000
 def _load_set(result_dir: Union[str, os.PathLike]):
     """The folder as a one-task :class:`pathopt.report.SetResult` with its robot; InputError for a
     missing or incomplete folder, a malformed trajectory.csv or a robot that cannot be loaded."""
-    from pathopt.export import read_result
-    from pathopt.report import SetResult, TaskResult, _load_robot, _read_numeric
-    res = read_result(result_dir)
+    from pathopt.report import SetResult, TaskResult
+    from pathopt.result_folder import read_result
+    res = read_result(result_dir)  # checked whole: manifest, counts, segments, length, limits
     folder = Path(res.path)
     summary = res.summary
-    if "length_m" not in summary:
-        raise InputError("no length_m (an incomplete result folder)", path=str(folder / "summary.json"))
     label = str(summary.get("label") or "optimised")
-    task = TaskResult(str(summary.get("set") or folder.resolve().name), label, folder, summary)
-    task._samples = np.column_stack([np.asarray(res.sample_segments, dtype=float), res.u, res.samples])
-    tp = folder / "trajectory.csv"
-    if tp.exists():
-        try:
-            header, arr = _read_numeric(tp)
-        except (ValueError, OSError) as e:
-            raise InputError(f"unreadable: {' '.join(str(e).split())}", path=str(tp)) from None
-        n = len(res.names)
-        want = ["t"] + [f"{p}{j + 1}" for p in ("q", "qd", "qdd") for j in range(n)]
-        if header != want:
-            raise InputError(f"header {','.join(header)}, expected {','.join(want[:2])},...,qdd{n}",
-                             path=str(tp), line=1, field="header")
-        if len(arr) < 2 or not np.all(np.isfinite(arr)):
-            raise InputError(f"{len(arr)} rows or non-finite values (an incomplete result folder)", path=str(tp))
-        task._trajectory = (header, arr)
-    try:
-        robot = _load_robot(summary, folder)
-    except (ValueError, OSError, KeyError) as e:
-        raise InputError(f"cannot load the robot: {' '.join(str(e).split())}",
-                         path=str(folder / "summary.json"), field="robot") from None
-    if robot.dof != len(res.names):
-        raise InputError(f"robot {robot.name} has {robot.dof} joints, the result {len(res.names)}",
-                         path=str(folder / "summary.json"), field="robot")
+    task = TaskResult(str(summary.get("set") or folder.resolve().name), label, folder, summary, result=res)
+    robot = res.robot
     return SetResult(task.set_name, [task], robot)
 
 

@@ -101,7 +101,7 @@ def test_cluster_run_writes_the_same_files_as_the_local_run(cluster, tmp_path, r
     assert remote.returncode == 0, remote.stderr
     assert f"on the Dask cluster at {cluster.address}" in remote.stdout
     a, b = _files(tmp_path / "local" / "results"), _files(tmp_path / "remote" / "results")
-    assert len(a) == 8 * 5  # 2 sets x 2 methods x 2 seeds, five files each
+    assert len(a) == 8 * 6  # 2 sets x 2 methods x 2 seeds, five files and the manifest each
     assert a.keys() == b.keys()
     for k in a:
         assert a[k] == b[k], k

@@ -123,6 +123,7 @@ def test_rapid_options_prefix_module_proc_zone(result_dir, tmp_path):
     # without a source program: --prefix names, --speed/--tool everywhere
     (result_dir / "summary.json").write_text(json.dumps(
         {k: v for k, v in json.loads((result_dir / "summary.json").read_text()).items() if k != "source"}))
+    (result_dir / "manifest.json").unlink(missing_ok=True)  # an edited (or older) folder: no manifest
     text = export(result_dir, "rapid", tmp_path / "bare.mod", prefix="wp", speed="v500", tool="gripper").read_text()
     assert re.findall(r"MoveAbsJ (\w+)\\", text)[:4] == ["wp1", "wp1_1", "wp1_2", "wp2"]
     assert "    MoveAbsJ wp1_1\\NoEOffs,v500,z10,gripper;" in text
@@ -256,6 +257,7 @@ def test_provenance_and_a_changed_source(result_dir, run_cli, tmp_path):
     changed.write_text(PROGRAM + "! edited\n")
     s["source"] = {**src, "path": str(changed)}
     (result_dir / "summary.json").write_text(json.dumps(s))
+    (result_dir / "manifest.json").unlink(missing_ok=True)  # an edited (or older) folder: no manifest
     r = run_cli("export", result_dir, "--out", tmp_path / "o.mod")
     assert r.returncode == 0
     assert "warning: the source program" in r.stderr and "changed since the optimisation" in r.stderr
@@ -373,6 +375,8 @@ def test_bad_result_folder_is_one_line_exit_2(result_dir, run_cli, tmp_path, dam
             cells[3] = "ninety"
             lines[1] = ",".join(cells)
         (folder / "stations.csv").write_text("\n".join(lines) + "\n")
+    if damage not in ("no_samples", "no_summary"):  # the structural checks: a folder without a manifest
+        (folder / "manifest.json").unlink(missing_ok=True)
     for fmt in ("rapid", "csv", "json"):
         proc = run_cli("export", folder, "--format", fmt, "--out", tmp_path / f"x.{fmt}")
         assert_one_line_error(proc, needle)

@@ -152,8 +152,8 @@ def test_interrupt_keeps_the_best_so_far(tmp_path, signame):
     assert summary["status"] == "interrupted"
     assert summary["length_m"] < summary["linear"]  # the progress made before the interrupt is kept
     assert summary["seconds"] < 60
-    assert sorted(p.name for p in out.iterdir()) == ["history.csv", "samples.csv", "stations.csv", "summary.json",
-                                                      "trajectory.csv"]
+    assert sorted(p.name for p in out.iterdir()) == ["history.csv", "manifest.json", "samples.csv", "stations.csv",
+                                                      "summary.json", "trajectory.csv"]
 
 
 def test_progress_callback_reaches_python_and_can_stop():

@@ -278,6 +278,7 @@ def test_folder_names_when_summary_has_no_set_or_label(results, tmp_path):
     s = json.loads((dst / "summary.json").read_text())
     del s["set"], s["label"]
     (dst / "summary.json").write_text(json.dumps(s))
+    (dst / "manifest.json").unlink(missing_ok=True)  # an edited (or older) folder: no manifest
     sets = load_results(tmp_path)
     assert [x.name for x in sets] == ["folder-set"] and [t.label for t in sets[0].tasks] == ["folder-label"]
     write_report(tmp_path, figures=False)
@@ -319,6 +320,7 @@ def test_old_summaries_without_time_keys_still_report(results, tmp_path):
             b.pop("timing", None)
         path.write_text(json.dumps(s))
         (path.parent / "trajectory.csv").unlink()
+        (path.parent / "manifest.json").unlink(missing_ok=True)  # an edited (or older) folder: no manifest
     write_report(tmp_path)
     assert_untimed_report(tmp_path)
 

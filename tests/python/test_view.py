@@ -141,6 +141,7 @@ def test_untimed_result_draws_along_the_path(result_dir, tmp_path):
     folder = tmp_path / "untimed"
     shutil.copytree(result_dir, folder)
     (folder / "trajectory.csv").unlink()
+    (folder / "manifest.json").unlink()  # an edited (or older) folder: no manifest
     s = _load_set(folder)
     fig = figure_3d(s)
     assert fig.layout.sliders[0].steps[0].label.startswith("u ")
@@ -168,9 +169,9 @@ def test_cli_view_default_and_out(result_dir, run_cli, tmp_path):
     ("no_samples", "samples.csv: missing:"),
     ("no_summary", "summary.json: missing:"),
     ("bad_summary", "summary.json:1: invalid JSON"),
-    ("no_length", "summary.json: no length_m"),
+    ("no_length", "summary.json: length_m: expected a number"),
     ("bad_robot", "summary.json: robot: cannot load the robot"),
-    ("short_trajectory", "trajectory.csv: 1 rows"),
+    ("short_trajectory", "trajectory.csv:2: t: 1 rows ending at t = 0.0 s"),
     ("bad_trajectory_header", "trajectory.csv:1: header"),
 ])
 def test_bad_result_folder_is_one_line_exit_2(result_dir, run_cli, tmp_path, damage, needle):
@@ -197,6 +198,8 @@ def test_bad_result_folder_is_one_line_exit_2(result_dir, run_cli, tmp_path, dam
         (folder / "trajectory.csv").write_text("\n".join(traj[:2]) + "\n")
     else:
         (folder / "trajectory.csv").write_text("\n".join(["time" + traj[0][1:]] + traj[1:]) + "\n")
+    if damage not in ("no_samples", "no_summary"):  # the structural checks: a folder without a manifest
+        (folder / "manifest.json").unlink(missing_ok=True)
     proc = run_cli("view", folder, "--out", tmp_path / "v.html")
     assert_one_line_error(proc, needle)
     assert not (tmp_path / "v.html").exists()
