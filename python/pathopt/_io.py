@@ -13,7 +13,7 @@ from typing import Optional, Union
 
 from pathopt._core import Error
 
-__all__ = ["InputError", "atomic_write", "location", "read_text"]
+__all__ = ["InputError", "atomic_write", "file_problem", "location", "read_text"]
 
 
 def location(path: Optional[str] = None, line: Optional[int] = None, field: Optional[str] = None) -> str:
@@ -48,6 +48,29 @@ def _make_input_error(reason, path, line, field):
     return InputError(reason, path=path, line=line, field=field)
 
 
+def file_problem(path: Union[str, os.PathLike]) -> Optional[str]:
+    """Why ``path`` is not a file to read, in words (``"does not exist"``, ``"is a folder, not a file"``,
+    ``"is a symbolic link loop"``, ...), or None when it is a regular file."""
+    import errno
+    import stat
+    try:
+        st = os.stat(path)
+    except OSError as e:
+        if e.errno == errno.ELOOP:
+            return "is a symbolic link loop (too many levels of symbolic links)"
+        if e.errno == errno.ENOENT:
+            return ("is a broken symbolic link (its target does not exist)" if os.path.islink(path)
+                    else "does not exist")
+        if e.errno == errno.ENOTDIR:
+            return "does not exist (a part of the path is a file, not a folder)"
+        return f"cannot be read ({e.strerror or e})"
+    if stat.S_ISDIR(st.st_mode):
+        return "is a folder, not a file"
+    if not stat.S_ISREG(st.st_mode):
+        return "is not a regular file"
+    return None
+
+
 def _byte_line(data: bytes, offset: int) -> int:
     return data.count(b"\n", 0, offset) + 1
 
@@ -66,7 +89,8 @@ def read_text(path: Union[str, os.PathLike], what: str, *, latin1_fallback: bool
         with open(name, "rb") as f:
             data = f.read()
     except OSError as e:
-        raise InputError(f"cannot read {what}: {e.strerror or e}", path=name) from None
+        why = file_problem(name) or e.strerror or str(e)
+        raise InputError(f"cannot read {what}: {why}", path=name) from None
     nul = data.find(b"\x00")
     if nul >= 0:
         raise InputError(f"cannot read {what}: a binary file, not text (NUL byte at byte {nul})",

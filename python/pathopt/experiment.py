@@ -32,6 +32,7 @@ import io
 import json
 import os
 import re
+from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Dict, List, Literal, Optional, Tuple, Type, Union
@@ -41,7 +42,7 @@ from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictInt, Strict
     field_validator
 
 from pathopt._core import Error, Robot, interpolation_names, nlopt_algorithm_names, parse_path_shape
-from pathopt._io import InputError, read_text
+from pathopt._io import InputError, file_problem, read_text
 from pathopt.optimize import (BASELINES, DEFAULTS, MAXIMUM, MINIMUM, check_options, check_problem, parse_time_budget,
                               python_key)
 from pathopt.robot_file import _describe, _format_loc, _node_line, load_yaml_mapping, validate_located
@@ -147,7 +148,7 @@ class ExperimentFile(BaseModel):
     @field_validator("baselines", "seeds")
     @classmethod
     def _no_repeats(cls, values: List[Any]) -> List[Any]:
-        repeated = sorted({str(v) for v in values if values.count(v) > 1})
+        repeated = sorted(str(v) for v, n in Counter(values).items() if n > 1)  # linear: 20,000 seeds are quick
         if repeated:
             raise ValueError(f"repeated: {', '.join(repeated)}")
         return values
@@ -156,7 +157,7 @@ class ExperimentFile(BaseModel):
     @classmethod
     def _unique_labels(cls, methods: List[Any]) -> List[Any]:
         names = [m.name for m in methods]
-        repeated = sorted({n for n in names if names.count(n) > 1})
+        repeated = sorted(n for n, k in Counter(names).items() if k > 1)
         if repeated:
             raise ValueError(f"method name(s) used twice: {', '.join(repeated)} (each name labels a result folder)")
         return methods
@@ -390,9 +391,10 @@ def load_experiment(path: Union[str, os.PathLike]) -> Experiment:
         robot_spec = spec.robot
     else:
         robot_spec = str(_resolve(base, spec.robot))
-        if not os.path.isfile(robot_spec):
+        why = file_problem(robot_spec)
+        if why is not None:
             raise InputError(f"unknown robot '{spec.robot}' (presets: {', '.join(Robot.preset_names())}; or a "
-                             f"robot YAML file: {robot_spec} does not exist)", **where("robot"))
+                             f"robot YAML file: {robot_spec} {why})", **where("robot"))
     try:
         robot = load_robot_arg(robot_spec)
     except InputError:
@@ -403,8 +405,9 @@ def load_experiment(path: Union[str, os.PathLike]) -> Experiment:
     sets: List[TargetSet] = []
     for i, t in enumerate(spec.targets):
         file = _resolve(base, t)
-        if not file.is_file():
-            raise InputError(f"targets file {str(file)!r} does not exist", **where("targets", i))
+        why = file_problem(file)
+        if why is not None:
+            raise InputError(f"targets file {str(file)!r} {why}", **where("targets", i))
         for s in read_target_sets(file, robot):
             clash = next((o for o in sets if o.id == s.id), None)
             if clash is not None:
