@@ -342,6 +342,16 @@ def recover(final: PathLike) -> List[str]:
     return done
 
 
+def _leftovers(final: Path) -> List[Path]:
+    """The complete leftovers of killed writes of ``final`` (a manifest inside), newest first."""
+    parent = Path(os.path.abspath(final)).parent
+    try:
+        found = [p for p in parent.iterdir() if _leftover_pid(p.name, final.name) and (p / MANIFEST).is_file()]
+    except OSError:
+        return []
+    return sorted(found, key=lambda p: p.stat().st_mtime, reverse=True)
+
+
 def check_replaceable(final: PathLike, marker: str = "summary.json", field: Optional[str] = "--out") -> None:
     """Refuse a ``final`` that is not a folder, or is a non-empty folder holding neither ``marker`` nor a
     manifest: replacing it whole would delete files that are not a pathopt result."""
@@ -613,8 +623,12 @@ def read_result(result_dir: PathLike, *, robot: Any = None) -> Result:
     violation. ``robot``: the robot to check against (default: the one summary.json records)."""
     folder = Path(result_dir)
     if not folder.is_dir():
-        raise InputError("not a result folder (no such directory)" if not folder.exists()
-                         else "not a result folder (not a directory)", path=str(folder))
+        if folder.exists():
+            raise InputError("not a result folder (not a directory)", path=str(folder))
+        left = _leftovers(folder)
+        raise InputError("not a result folder (no such directory)" + (
+            f"; a killed write left {left[0].name} beside it: the next write into it puts it back" if left else ""),
+            path=str(folder))
     files = _manifest(folder)
     su_path, st_path, sm_path = folder / "summary.json", folder / "stations.csv", folder / "samples.csv"
     try:
