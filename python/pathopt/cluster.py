@@ -2,8 +2,8 @@
 
 The tasks are the local run's (:func:`pathopt.runner.compute_task`, each seeded from its own seed),
 submitted through ``dask.distributed.Client``; each returns its result folder's files as text, and
-this client writes them under ``OUT/results`` exactly as the local run does (a folder built under
-a temporary name and renamed when complete) — the workers need no shared disk and write nothing.
+this client writes them under ``OUT/results`` exactly as the local run does (one unit:
+:func:`pathopt.result_folder.write_folder`) — the workers need no shared disk and write nothing.
 Dask runs the task of a worker that dies again on another (the scheduler's ``allowed-failures``,
 default 3); a task that raises fails alone. Ctrl-C cancels the futures, keeps the finished folders
 and exits 130. Before anything is submitted, every worker is asked for its pathopt version: a

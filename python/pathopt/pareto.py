@@ -16,8 +16,8 @@ The output folder::
 
 The references (MoveJ: the linear joint path stopping at every target; the cubic spline flying
 through the targets) are columns of every row of pareto.csv (``movej_*``, ``cubic_*``), so the file
-holds exactly one row per point. DIR is built under a temporary name beside it and renamed when
-complete: it is complete or absent (Ctrl-C leaves none). Metres and seconds throughout.
+holds exactly one row per point. DIR is written as one unit (:mod:`pathopt.result_folder`: built
+beside it, swapped in when complete): it is complete or absent (Ctrl-C leaves none). Metres and seconds throughout.
 """
 from __future__ import annotations
 

@@ -1,9 +1,9 @@
 """``pathopt run``: every (set, method, seed) task of an experiment in worker processes.
 
 Each task writes ``OUT/results/<set>/<method label>[-seed<k>]/`` (the seed suffix when the
-experiment has more than one seed) with :func:`pathopt.optimize.write_results`; the folder is
-built under a temporary name beside it and renamed when complete, so a task folder is either
-complete or absent. ``--resume`` skips tasks whose folder holds a summary.json with the same task
+experiment has more than one seed) as one unit (:func:`pathopt.result_folder.write_folder`: built
+beside it with its manifest, swapped in whole), so a task folder is either complete or absent;
+the leftovers of a killed run are put back or removed when its tasks run again. ``--resume`` skips tasks whose folder holds a summary.json with the same task
 fingerprint (robot, targets, options, baselines). Each task seeds its optimiser from its own seed,
 so the numbers do not depend on the worker count or the order the tasks ran in (methods with a
 time budget, ``maxtime``, stop where the clock says and are the exception).
