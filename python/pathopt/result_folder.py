@@ -548,18 +548,30 @@ def _numbers(path: Path, header: Sequence[str], lines: List[str], first: int = 0
     return out
 
 
-def _fast_numbers(path: Path, header: Sequence[str], lines: List[str]) -> np.ndarray:
-    """:func:`_numbers` for a big all-numeric table: numpy's parser, the slow one to locate a fault."""
-    if not lines:
-        return np.zeros((0, len(header)))
+def _numeric_table(path: Path, folder: Path, lead: Tuple[str, ...]) -> Tuple[Tuple[str, ...], np.ndarray]:
+    """(header, float array) of an all-numeric CSV of the result (samples.csv, trajectory.csv), parsed by
+    numpy straight from the file (a big file is never held as text); where numpy refuses, the file is
+    read again line by line to name the line and the column at fault."""
+    import warnings
     try:
-        import io
-        arr = np.loadtxt(io.StringIO("\n".join(lines)), delimiter=",", ndmin=2)
-        if arr.shape[1] == len(header) and np.isfinite(arr).all():
-            return arr
-    except ValueError:
-        pass
-    return _numbers(path, header, lines)
+        with open(path, encoding="utf-8") as f:
+            first = f.readline()
+            header = tuple(c.strip() for c in first.rstrip("\n").split(","))
+            if header[:len(lead)] == lead and len(header) > len(lead):
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")  # an empty body is checked below
+                    try:
+                        arr = np.loadtxt(f, delimiter=",", ndmin=2, dtype=float)
+                    except ValueError:
+                        arr = None
+                if arr is not None and arr.size == 0:
+                    arr = np.zeros((0, len(header)))
+                if arr is not None and arr.shape[1] == len(header) and np.isfinite(arr).all():
+                    return header, arr
+    except (OSError, UnicodeDecodeError):
+        pass  # named below
+    header, lines = _table(path, folder, lead)
+    return header, _numbers(path, header, lines)
 
 
 def _int_column(path: Path, header: Sequence[str], arr: np.ndarray, j: int, line0: int = 2) -> np.ndarray:
@@ -722,12 +734,10 @@ def read_result(result_dir: PathLike, *, robot: Any = None) -> Result:
     if mode == "none":
         samples, sample_segs, u = stations, segs, _station_u(target_idx, len(kinds))
     else:
-        sm_header, sm_lines = _table(sm_path, folder, ("segment", "u"))
+        sm_header, sm = _numeric_table(sm_path, folder, ("segment", "u"))
         if sm_header[2:] != names:
             raise InputError(f"joints {','.join(sm_header[2:])}, stations.csv has {','.join(names)}",
                              path=str(sm_path), line=1, field="header")
-        sm = _fast_numbers(sm_path, sm_header, sm_lines)
-        del sm_lines
         sample_segs = _int_column(sm_path, sm_header, sm, 0)
         u = sm[:, 1]
         samples = np.ascontiguousarray(sm[:, 2:])
@@ -821,10 +831,9 @@ def _trajectory(folder: Path, names: Sequence[str], summary: Dict[str, Any]):
         return None
     n = len(names)
     want = ("t",) + tuple(f"{p}{j + 1}" for p in ("q", "qd", "qdd") for j in range(n))
-    header, lines = _table(tp, folder, ("t",))
+    header, arr = _numeric_table(tp, folder, ("t",))
     if header != want:
         raise InputError(f"header {','.join(header)}, expected t,q1,...,qdd{n}", path=str(tp), line=1, field="header")
-    arr = _fast_numbers(tp, header, lines)
     if len(arr) < 1:
         raise InputError("no rows (an incomplete result folder)", path=str(tp))
     back = np.flatnonzero(np.diff(arr[:, 0]) < 0)
