@@ -89,7 +89,9 @@ def read_text(path: Union[str, os.PathLike], what: str, *, latin1_fallback: bool
         with open(name, "rb") as f:
             data = f.read()
     except OSError as e:
-        why = file_problem(name) or e.strerror or str(e)
+        why = file_problem(name)
+        if why is None or why == "does not exist":  # the system's words for a plain missing file
+            why = e.strerror or str(e)
         raise InputError(f"cannot read {what}: {why}", path=name) from None
     nul = data.find(b"\x00")
     if nul >= 0:

@@ -88,6 +88,10 @@ def _files(folder: Path):
                 s = json.loads(p.read_text())
                 s.pop("seconds")  # the clock's: the only figure that may differ
                 out[rel] = s
+            elif p.name == "manifest.json":
+                m = json.loads(p.read_text())
+                m["files"].pop("summary.json")  # its hash holds the seconds
+                out[rel] = m
             else:
                 out[rel] = p.read_bytes()
     return out

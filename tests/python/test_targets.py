@@ -118,7 +118,7 @@ def test_joint_count_must_match_the_robot(tmp_path):
 
 
 def test_missing_and_unreadable_files(tmp_path):
-    for path, message in [(tmp_path / "nope.csv", "No such file"), (tmp_path, "Is a directory")]:
+    for path, message in [(tmp_path / "nope.csv", "No such file"), (tmp_path, "is a folder, not a file")]:
         with pytest.raises(pathopt.InputError) as info:
             pathopt.read_targets(path)
         assert str(info.value).startswith(f"{path}: cannot read targets")
