@@ -196,8 +196,9 @@ def _figure(rows: Sequence[Dict[str, Any]], title: str):
     ax.axvline(r0["movej_time_s"], color="#7f7f7f", linestyle="--", linewidth=1, label="MoveJ's time")
     ax.plot([r0["movej_time_s"]], [r0["movej_length_m"]], "s", color="#7f7f7f", markersize=8,
             label="MoveJ (linear joints, stop at each target)")
-    ax.plot([r0["cubic_time_s"]], [r0["cubic_length_m"]], "D", color="#1f77b4", markersize=7,
-            label="cubic spline (flies through the targets)")
+    if r0["cubic_time_s"] is not None:  # not timed for a long program (pathopt.optimize.TIMED_BASELINES_MAX_SEGMENTS)
+        ax.plot([r0["cubic_time_s"]], [r0["cubic_length_m"]], "D", color="#1f77b4", markersize=7,
+                label="cubic spline (flies through the targets)")
     ax.set_xlabel("cycle time [s] (time-optimal under the axis limits)")
     ax.set_ylabel("TCP path length [m]")
     ax.set_title(title)
@@ -300,7 +301,8 @@ def _cmd_pareto(args) -> int:
         r0 = rows[0]
         print(f"{targets.path}: {len(targets)} targets, robot {arm.name}, {args.shape}, {args.points} points; "
               f"MoveJ {r0['movej_time_s']:.4f} s, {r0['movej_length_m']:.4f} m; cubic spline "
-              f"{r0['cubic_time_s']:.4f} s, {r0['cubic_length_m']:.4f} m")
+              + ("not timed" if r0["cubic_time_s"] is None else f"{r0['cubic_time_s']:.4f} s")
+              + f", {r0['cubic_length_m']:.4f} m")
         print(f"{'point':>5}  {'budget':>8}  {'budget [s]':>10}  {'cycle [s]':>9}  {'length [m]':>10}  "
               f"{'time/MoveJ':>10}  {'length/MoveJ':>12}  dominated")
         for r in rows:

@@ -344,3 +344,25 @@ def test_a_repeated_seed_among_twenty_thousand_is_named(tmp_path):
                                      f"seeds: {seeds}\n")
     with pytest.raises(InputError, match="seeds: .*repeated: 12345"):
         load_experiment(tmp_path / "e.yaml")
+
+
+def test_the_baselines_of_a_long_program_are_not_timed_by_toppra(tmp_path, monkeypatch):
+    # above TIMED_BASELINES_MAX_SEGMENTS: linear gets MoveJ's closed form, cubic and quintic no time;
+    # every reader copes
+    import pathopt.optimize as po
+    from pathopt import _core
+    from pathopt.report import write_report
+    from pathopt.view import view_html
+    monkeypatch.setattr(po, "TIMED_BASELINES_MAX_SEGMENTS", 3)
+    arm = pathopt.robot("irb140")
+    q = np.radians(np.loadtxt(TARGETS, delimiter=",", comments="#", skiprows=3))
+    run = optimize_path(arm, q, method="anneal", iterations=2, nodes=2, density=8)
+    b = run.baselines
+    movej = float(np.sum(_core.movej_times(np.ascontiguousarray(q), _core.axis_limits(arm, 1.0, 1.0))))
+    assert b["linear"]["cycle_time_s"] == movej and "closed form" in b["linear"]["timing"]
+    assert b["cubic"]["cycle_time_s"] is None and b["quintic"]["cycle_time_s"] is None
+    assert "not timed: 9 segments" in b["cubic"]["timing"]
+    assert run.timing is not None  # the optimised path is timed as ever
+    folder = write_results(run, tmp_path / "results" / "s" / "t")
+    assert "<html" in view_html(folder)
+    assert write_report(tmp_path).is_file()
