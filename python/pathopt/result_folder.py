@@ -612,10 +612,16 @@ LENGTH_RTOL = 1e-9
 
 def _check_limits(path: Path, header: Sequence[str], q: np.ndarray, lo: np.ndarray, hi: np.ndarray,
                   slack: float, col0: int) -> None:
-    over = np.maximum(lo - slack - q, q - hi - slack)
-    bad = np.argwhere(over > 0)
+    for a in range(0, len(q), 1 << 18):  # in blocks: a few temporaries of a block, not of the whole file
+        b = q[a:a + (1 << 18)]
+        bad = np.argwhere((b < lo - slack) | (b > hi + slack))
+        if bad.size:
+            break
+    else:
+        return
     if bad.size:
         i, j = bad[0]
+        i += a
         raise InputError(f"{float(q[i, j])!r} deg is outside the joint's limits [{lo[j]:g}, {hi[j]:g}] deg"
                          + (f" (by more than the summary's largest violation, {slack - LIMIT_SLACK_DEG:g} deg)"
                             if slack > LIMIT_SLACK_DEG else ""),
@@ -739,9 +745,9 @@ def read_result(result_dir: PathLike, *, robot: Any = None) -> Result:
             raise InputError(f"joints {','.join(sm_header[2:])}, stations.csv has {','.join(names)}",
                              path=str(sm_path), line=1, field="header")
         sample_segs = _int_column(sm_path, sm_header, sm, 0)
-        u = sm[:, 1]
+        u = sm[:, 1].copy()
         samples = np.ascontiguousarray(sm[:, 2:])
-        del sm
+        del sm  # u and samples are copies: the parsed table goes
         _check_samples(sm_path, sm_header, sample_segs, u, n_seg, z, density, mode, len(kinds))
         _check_limits(sm_path, sm_header, samples, lo, hi, slack, 2)
         if mode == "full" and z is not None and density is not None:
