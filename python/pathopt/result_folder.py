@@ -304,7 +304,11 @@ def _swap_in(tmp: Path, final: Path) -> None:
         old = final.with_name(f".{final.name}.old-{os.getpid()}")
         os.replace(final, old)
         _kill_point("aside")
-        os.replace(tmp, final)
+        try:
+            os.replace(tmp, final)
+        except OSError:
+            os.replace(old, final)  # the old result back under its name
+            raise
         _fsync_dir(final.parent)
         _kill_point("moved")
         shutil.rmtree(old, ignore_errors=True)
