@@ -259,7 +259,7 @@ def _check_limits(vmax, amax, dof: int) -> Tuple[np.ndarray, np.ndarray]:
 
 
 def time_piece(spline: JointSpline, u0: float, u1: float, vmax, amax, *,
-               grid: int = DEFAULT_GRID, dt: float = DEFAULT_DT) -> PieceTiming:
+               grid: int = DEFAULT_GRID, dt: float = DEFAULT_DT, use_toppra: bool = True) -> PieceTiming:
     """Time-optimal rest-to-rest timing of ``spline`` over [u0, u1] [u].
 
     ``vmax`` [rad/s] and ``amax`` [rad/s^2]: per-joint limits (length ``spline.dof``); ``grid``:
@@ -284,13 +284,14 @@ def time_piece(spline: JointSpline, u0: float, u1: float, vmax, amax, *,
     path = _SplinePath(spline, u0, u1)
     g = int(grid)
     while True:
-        timing, excess = _time_on_grid(path, np.linspace(u0, u1, g + 1), vmax, amax, dt)
+        timing, excess = _time_on_grid(path, np.linspace(u0, u1, g + 1), vmax, amax, dt, use_toppra)
         if excess <= LIMIT_TOLERANCE or g >= int(grid) << MAX_REFINEMENTS:
             return timing
         g *= 2
 
 
-def _time_on_grid(path: _SplinePath, s: np.ndarray, vmax, amax, dt) -> Tuple[PieceTiming, float]:
+def _time_on_grid(path: _SplinePath, s: np.ndarray, vmax, amax, dt,
+                  use_toppra: bool = True) -> Tuple[PieceTiming, float]:
     """The piece timed on grid s [u], and the used trajectory's largest excess over the limits
     [-] (0 where it keeps them)."""
     q, dq, ddq = path(s, 0), path(s, 1), path(s, 2)
@@ -313,7 +314,7 @@ def _time_on_grid(path: _SplinePath, s: np.ndarray, vmax, amax, dt) -> Tuple[Pie
     ref = _reference_trajectory(path, s, x, ts, _sample_times(t_ref, dt))
     candidates = [(t_ref, excess(ref), "reference", ref)]
 
-    traj = _toppra(path, s, vmax, amax)
+    traj = _toppra(path, s, vmax, amax) if use_toppra else None
     t_top = float(traj.duration) if traj is not None else math.nan
     if traj is not None:
         tt = _sample_times(t_top, dt)
@@ -326,22 +327,39 @@ def _time_on_grid(path: _SplinePath, s: np.ndarray, vmax, amax, dt) -> Tuple[Pie
     return PieceTiming(duration, t_top, t_ref, method, grid, tr), over
 
 
+#: Above this many pieces a path is timed by the reference pass alone, on LONG_PATH_GRID intervals
+#: per piece: both methods on DEFAULT_GRID cost about 28 ms a piece (a minute for 2,000), the
+#: reference pass on 400 intervals about 7 ms and stays conservative (the discrete timing
+#: overestimates; it is checked against the limits between grid points and refined where it breaks
+#: them): set 1's optimised pieces, within MoveJ's time, came out at most 0.016 % longer than on
+#: 6400 intervals (DEFAULT_GRID with toppra: 0.007 %) [-].
+LONG_PATH_PIECES = 200
+LONG_PATH_GRID = 400
+
+
 def time_pieces(pieces: Sequence[Tuple[JointSpline, float, float]], vmax, amax, *,
-                grid: int = DEFAULT_GRID, dt: float = DEFAULT_DT) -> PathTiming:
+                grid: Optional[int] = None, dt: float = DEFAULT_DT,
+                use_toppra: Optional[bool] = None) -> PathTiming:
     """Pieces ``(spline, u0, u1)`` timed in sequence, the robot stopping between them.
 
     Each piece ends where the next starts (within 1e-9 rad, else :class:`pathopt.Error`). The
     concatenated trajectory's time runs on across pieces [s]; the shared rest sample at a joint
     between two pieces appears once. ``vmax`` [rad/s], ``amax`` [rad/s^2], ``grid`` and ``dt``
-    as in :func:`time_piece`."""
+    as in :func:`time_piece`; by default (None) ``grid`` is DEFAULT_GRID and toppra is used, above
+    LONG_PATH_PIECES pieces LONG_PATH_GRID and the reference pass alone."""
     if len(pieces) == 0:
         raise Error("timing: no pieces")
+    long = len(pieces) > LONG_PATH_PIECES
+    if grid is None:
+        grid = LONG_PATH_GRID if long else DEFAULT_GRID
+    if use_toppra is None:
+        use_toppra = not long
     timed: List[PieceTiming] = []
     parts: List[Trajectory] = []
     t0 = 0.0
     prev_end: Optional[np.ndarray] = None
     for k, (spline, u0, u1) in enumerate(pieces):
-        pt = time_piece(spline, u0, u1, vmax, amax, grid=grid, dt=dt)
+        pt = time_piece(spline, u0, u1, vmax, amax, grid=grid, dt=dt, use_toppra=use_toppra)
         start, end = pt.trajectory.q[0], pt.trajectory.q[-1]
         if prev_end is not None and np.max(np.abs(start - prev_end)) > 1e-9:
             gap = float(np.max(np.abs(start - prev_end)))

@@ -198,3 +198,31 @@ def test_bad_arguments_are_errors(set1):
         time_piece(sp, 0, 10, vmax, amax)
     with pytest.raises(pathopt.Error, match="piece 1 starts"):
         time_pieces([(sp, 0, 1), (sp, 2, 3)], vmax, amax)
+
+
+def test_a_long_path_is_timed_by_the_reference_pass_alone(monkeypatch):
+    # Above LONG_PATH_PIECES pieces: the reference pass on LONG_PATH_GRID intervals, toppra not asked
+    # (a minute for 2,000 pieces); conservative and close to the full timing on set 1's optimised path.
+    from pathopt.optimize import optimize_path, path_pieces
+
+    arm = pathopt.robot("irb140")
+    run = optimize_path(arm, np.asarray(pathopt.default_targets()), maxeval=3000, baselines=())
+    pieces = path_pieces(run.problem, run.result.x)
+    v, a = run.limits.velocity, run.limits.acceleration
+    full = time_pieces(pieces, v, a)
+    asked = []
+    real = timing._toppra
+    monkeypatch.setattr(timing, "_toppra", lambda *args: asked.append(1) or real(*args))
+    monkeypatch.setattr(timing, "LONG_PATH_PIECES", len(pieces) - 1)
+    long = time_pieces(pieces, v, a)
+    assert not asked
+    assert {p.method for p in long.pieces} == {"reference"}
+    assert all(p.grid >= timing.LONG_PATH_GRID for p in long.pieces)
+    assert all(math.isnan(p.toppra_duration) for p in long.pieces)
+    for p, f in zip(long.pieces, full.pieces):
+        assert f.duration <= p.duration * (1 + 1e-9) and p.duration <= 1.001 * f.duration
+    rv, ra = long.max_ratios()
+    assert max(rv.max(), ra.max()) <= 1 + timing.LIMIT_TOLERANCE
+    monkeypatch.setattr(timing, "LONG_PATH_PIECES", len(pieces))
+    time_pieces(pieces, v, a)
+    assert asked  # at the threshold itself toppra still runs
