@@ -367,7 +367,25 @@ def _problem(robot: _core.Robot, targets_rad, options: Dict[str, Any]):
     s["samples"] = samples_mode(problem, s["samples"])
     oo = _to_core(_core.OptimizerOptions(), _OPTIMIZER_KEYS, s)
     oo.method = str(s["method"])
+    if "threads" not in options:
+        oo.threads = threads_from_environment()
     return s, problem, oo, limits, movej, budget
+
+
+def threads_from_environment() -> int:
+    """The search's threads where the options do not say: ``PATHOPT_THREADS`` (a whole number >= 0;
+    ``pathopt run`` sets it in each worker to its share of the cores), else 0 (one per core). They
+    change how fast, never what (the same bits under an evaluation budget)."""
+    text = os.environ.get("PATHOPT_THREADS", "").strip()
+    if not text:
+        return 0
+    try:
+        n = int(text)
+    except ValueError:
+        n = -1
+    if n < 0:
+        raise InputError(f"must be a whole number >= 0 (0: one per core), got {text!r}", field="PATHOPT_THREADS")
+    return n
 
 
 def check_problem(robot: _core.Robot, targets_rad, **options: Any) -> None:

@@ -58,6 +58,14 @@ _PROGRESS_EVERY = 0.25
 # --------------------------------------------------------------------------------------------
 # In the worker
 
+def _worker_init(threads: int) -> None:
+    """Initialiser of the local pool's workers: :func:`_ignore_sigint`, and ``threads`` for each task's
+    search (``PATHOPT_THREADS``, unless the environment sets it already; a task's ``threads`` option
+    wins over both; the result does not depend on it)."""
+    os.environ.setdefault("PATHOPT_THREADS", str(threads))
+    _ignore_sigint()
+
+
 def _ignore_sigint() -> None:
     """Initialiser of the worker and manager processes: Ctrl-C is the main process's to handle, and a
     worker dies with its parent (Linux: PR_SET_PDEATHSIG), so a killed ``pathopt run`` leaves no
@@ -219,7 +227,9 @@ def _run_pool(tasks: Sequence[Task], workers: int, ctx, fn, results_dir: str, ev
             elif msg[0] == "progress" and msg[1] in by_key and msg[1] not in report.done:
                 display.progress(msg[1], msg[3])
 
-    ex = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_ignore_sigint)
+    # Each worker's searches get its share of the cores (two workers on two cores: one thread each).
+    share = max(1, (os.cpu_count() or 1) // workers)
+    ex = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init, initargs=(share,))
     futures: Dict[cf.Future, Task] = {}
     finished: set = set()
 

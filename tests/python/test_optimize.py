@@ -310,3 +310,25 @@ def test_cli_python_and_cpp_defaults_are_one_set():
     o = _core.recommended_optimizer_options()
     assert (o.global_starts, o.vector_storage, o.coarse_density) == (16, 120, 24)
     assert DEFAULTS["restart_sigma_deg"] == 30.0 and DEFAULTS["limit_margin_deg"] == 0.02
+
+
+def test_threads_come_from_the_option_then_the_environment(monkeypatch):
+    from pathopt.optimize import _problem
+
+    arm = pathopt.robot("irb140-paper")
+    q = np.asarray(pathopt.default_targets())
+    monkeypatch.delenv("PATHOPT_THREADS", raising=False)
+    assert _problem(arm, q, {})[2].threads == 0
+    monkeypatch.setenv("PATHOPT_THREADS", "1")
+    assert _problem(arm, q, {})[2].threads == 1
+    assert _problem(arm, q, {"threads": 3})[2].threads == 3
+    monkeypatch.setenv("PATHOPT_THREADS", "two")
+    with pytest.raises(pathopt.InputError, match="PATHOPT_THREADS"):
+        _problem(arm, q, {})
+    # pathopt run's workers get their share of the cores, unless the environment says
+    code = "import os; from pathopt import runner; runner._worker_init(1); print(os.environ['PATHOPT_THREADS'])"
+    env = {k: v for k, v in __import__("os").environ.items() if k != "PATHOPT_THREADS"}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert out.stdout.strip() == "1", out.stderr
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env={**env, "PATHOPT_THREADS": "2"})
+    assert out.stdout.strip() == "2", out.stderr
