@@ -536,6 +536,13 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{PROG}: error: {_one_line(self.prog)}: {_one_line(message)} (see {self.prog} --help)\n")
 
 
+def _add_bench_inputs(p: argparse.ArgumentParser, robots: str) -> None:
+    """--robot, --targets and --json of the benchmarks that run a target set."""
+    p.add_argument("--robot", default="irb140-paper", help=f"preset ({robots}), YAML or URDF robot file")
+    p.add_argument("--targets", default=None, help="CSV of targets (default: the paper's set 1)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argparse parser of the ``pathopt`` command."""
     parser = _Parser(
@@ -579,34 +586,28 @@ def build_parser() -> argparse.ArgumentParser:
                          description="Time one evaluation of J and of J with its gradient at the paper's "
                                      "Table 5 settings, and the paper's 100-iteration annealing run, against "
                                      "the same work through KDL's solvers in the same process.")
-    ob.add_argument("--robot", default="irb140-paper", help=f"preset ({robots}) or YAML robot file")
-    ob.add_argument("--targets", default=None, help="CSV of targets (default: the paper's set 1)")
+    _add_bench_inputs(ob, robots)
     ob.add_argument("--repeats", type=int, default=5, help="repeats, the best is reported (default 5)")
-    ob.add_argument("--json", action="store_true", help="print one JSON object")
     ob.set_defaults(func=_cmd_bench_objective)
     oz = bsub.add_parser("optimizers", help="every optimiser on one target set, same time budget",
                          description="Run anneal and every listed NLopt algorithm on the same targets with "
                                      "the same time budget and print a Markdown table: length, largest "
                                      "sampled joint-limit violation, evaluations, seconds.")
-    oz.add_argument("--robot", default="irb140-paper", help=f"preset ({robots}) or YAML robot file")
-    oz.add_argument("--targets", default=None, help="CSV of targets (default: the paper's set 1)")
+    _add_bench_inputs(oz, robots)
     oz.add_argument("--budget", type=float, default=5.0, help="seconds per NLopt method (default 5)")
     oz.add_argument("--methods", default=None, help="comma-separated method names (default: all)")
     oz.add_argument("--global-starts", type=int, default=None,
                     help="bend-search starts per segment for the NLopt methods (default: pathopt optimize's)")
     oz.add_argument("--time-budget", default=None, metavar="movej|none|SECONDS|PCT%",
                     help="time budget of every method (default: pathopt optimize's, movej)")
-    oz.add_argument("--json", action="store_true", help="print one JSON object")
     oz.set_defaults(func=_cmd_bench_optimizers)
     se = bsub.add_parser("search", help="the search on every core against one thread and a longer budget",
                          description="Pure length (--time-budget none) with pathopt optimize's search under "
                                      "--budget seconds on every core and on one thread, and on one thread "
                                      "under --long seconds, in the same process.")
-    se.add_argument("--robot", default="irb140-paper", help=f"preset ({robots}), YAML or URDF robot file")
-    se.add_argument("--targets", default=None, help="CSV of targets (default: the paper's set 1)")
+    _add_bench_inputs(se, robots)
     se.add_argument("--budget", type=float, default=1.0, help="seconds (default 1)")
     se.add_argument("--long", type=float, default=5.0, help="seconds of the one-thread reference (default 5)")
-    se.add_argument("--json", action="store_true", help="print one JSON object")
     se.set_defaults(func=_cmd_bench_search)
     sc = bsub.add_parser("scaling", help="cost against program size: 10, 91 and 1000 targets",
                          description="Set 1 (10 targets) against set 1 there and back (91 targets) at 10 x "
