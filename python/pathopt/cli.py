@@ -338,7 +338,9 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
                 restarts=args.restarts, restart_sigma_deg=args.restart_sigma, decompose=not args.no_decompose,
                 coarse_density=args.coarse_density, global_starts=args.global_starts, bend_modes=args.bend_modes,
                 screen_evals=args.screen_evals, vel_scale=args.vel_scale, acc_scale=args.acc_scale,
-                w_time=args.w_time, threads=args.threads, samples=args.samples)
+                w_time=args.w_time, samples=args.samples)
+    if args.threads is not None:
+        opts["threads"] = args.threads
     if args.time_budget is not None:
         opts["time_budget"] = args.time_budget
     check_options(opts, {k: _flag(k) for k in opts})
@@ -659,9 +661,9 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--delta-min", type=float, default=0.1, help="annealing final sigma [deg] (default 0.1)")
     o.add_argument("--temperature", type=float, default=1e-3, help="annealing initial temperature [m]")
     o.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
-    o.add_argument("--threads", type=int, default=0,
-                   help="threads optimising the segments side by side (default 0: one per core); "
-                        "under --maxeval the result does not depend on it")
+    o.add_argument("--threads", type=int, default=None,
+                   help="threads optimising the segments side by side, 0 = one per core (default: "
+                        "$PATHOPT_THREADS, else 0); under --maxeval the result does not depend on it")
     o.add_argument("--maxeval", type=int, default=0, help="NLopt evaluation budget")
     o.add_argument("--maxtime", type=float, default=0.0, help="NLopt time budget [s] (5 s if no rule is given)")
     o.add_argument("--ftol-rel", type=float, default=0.0, help="NLopt relative tolerance on J")

@@ -305,6 +305,8 @@ def test_cli_python_and_cpp_defaults_are_one_set():
             assert args["no_decompose"] is (not value)
         elif key == "time_budget":  # not passed unless given: movej for a robot with axis speeds, else none
             assert args["time_budget"] is None and value == "movej"
+        elif key == "threads":  # not passed unless given: $PATHOPT_THREADS, else 0 (one per core)
+            assert args["threads"] is None and value == 0
         elif name in args:
             assert args[name] == value, key
     o = _core.recommended_optimizer_options()
@@ -312,7 +314,7 @@ def test_cli_python_and_cpp_defaults_are_one_set():
     assert DEFAULTS["restart_sigma_deg"] == 30.0 and DEFAULTS["limit_margin_deg"] == 0.02
 
 
-def test_threads_come_from_the_option_then_the_environment(monkeypatch):
+def test_threads_come_from_the_option_then_the_environment(monkeypatch, tmp_path):
     from pathopt.optimize import _problem
 
     arm = pathopt.robot("irb140-paper")
@@ -332,3 +334,13 @@ def test_threads_come_from_the_option_then_the_environment(monkeypatch):
     assert out.stdout.strip() == "1", out.stderr
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env={**env, "PATHOPT_THREADS": "2"})
     assert out.stdout.strip() == "2", out.stderr
+    # the command line reads it too, unless --threads says
+    targets = str(_set1(tmp_path))
+    r = subprocess.run([sys.executable, "-m", "pathopt", "optimize", targets, "--out", "o", "--maxeval", "50"],
+                       capture_output=True, text=True, env={**env, "PATHOPT_THREADS": "two"}, cwd=tmp_path)
+    assert r.returncode == 2 and "PATHOPT_THREADS: must be a whole number" in r.stderr and "Traceback" not in r.stderr
+    assert not (tmp_path / "o").exists()
+    r = subprocess.run([sys.executable, "-m", "pathopt", "optimize", targets, "--out", "o", "--maxeval", "50",
+                        "--threads", "1"], capture_output=True, text=True, env={**env, "PATHOPT_THREADS": "two"},
+                       cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
