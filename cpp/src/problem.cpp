@@ -503,10 +503,7 @@ Evaluation Problem::evaluate_piece(int piece, const double* x, double* grad, det
 
 Evaluation Problem::evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> grad,
                              bool want_grad, detail::Workspace& ws) const {
-    if (x.size() != num_variables())
-        throw Error("evaluate: " + std::to_string(x.size()) + " variables given, the problem has " +
-                    std::to_string(num_variables()));
-    if (want_grad && grad.size() != num_variables()) throw Error("evaluate: gradient has the wrong size");
+    check_sizes(x, grad, want_grad);
     const Eigen::VectorXd xc = x;  // contiguous
     Evaluation total = empty_total();
     const int pieces = piece_count(options_, num_segments());
@@ -522,10 +519,7 @@ Evaluation Problem::evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::
                              detail::ThreadPool& pool) const {
     const int pieces = piece_count(options_, num_segments());
     if (pieces == 1 || pool.size() == 1) return evaluate(x, grad, want_grad, *ws.at(0));
-    if (x.size() != num_variables())
-        throw Error("evaluate: " + std::to_string(x.size()) + " variables given, the problem has " +
-                    std::to_string(num_variables()));
-    if (want_grad && grad.size() != num_variables()) throw Error("evaluate: gradient has the wrong size");
+    check_sizes(x, grad, want_grad);
     if (static_cast<int>(ws.size()) < pool.size()) throw Error("evaluate: one workspace per thread is needed");
     const Eigen::VectorXd xc = x;  // contiguous
     std::vector<Evaluation> part(pieces);
@@ -537,6 +531,14 @@ Evaluation Problem::evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::
     Evaluation total = empty_total();
     for (int p = 0; p < pieces; ++p) accumulate(total, part[p], p);
     return total;
+}
+
+void Problem::check_sizes(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<Eigen::VectorXd>& grad,
+                          bool want_grad) const {
+    if (x.size() != num_variables())
+        throw Error("evaluate: " + std::to_string(x.size()) + " variables given, the problem has " +
+                    std::to_string(num_variables()));
+    if (want_grad && grad.size() != num_variables()) throw Error("evaluate: gradient has the wrong size");
 }
 
 Evaluation Problem::empty_total() const {

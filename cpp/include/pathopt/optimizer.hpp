@@ -93,8 +93,10 @@ struct OptimizerResult {
     std::vector<HistoryEntry> history;
 };
 
-//! Called now and then with (iteration, best J so far [m], its length [m]); return false to stop.
-//! Called from the optimising thread.
+//! Called now and then with (iteration (annealing) or evaluations so far (NLopt), best J so far [m], its
+//! length [m]); return false to stop. Always called from the thread that called optimize(): after every
+//! annealing iteration and every evaluation of a one-thread NLopt search, every 10 ms while an NLopt
+//! search's segments run on more threads.
 using ProgressCallback = std::function<bool(long iteration, double J, double length)>;
 
 //! What the CLI and Python use: L-BFGS with the bend search (up to 16 starts, 1 mode, sigma 30 deg, 100

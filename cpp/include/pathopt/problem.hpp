@@ -140,6 +140,9 @@ public:
 private:
     void init_time_term();
     Evaluation evaluate_piece(int piece, const double* x, double* grad, detail::Workspace& ws) const;
+    //! Throws unless x (and grad, when wanted) have num_variables() entries.
+    void check_sizes(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<Eigen::VectorXd>& grad,
+                     bool want_grad) const;
     //! The sum of no piece; piece p's evaluation added to a sum (in piece order, for the same bits).
     Evaluation empty_total() const;
     void accumulate(Evaluation& total, const Evaluation& piece, int p) const;
