@@ -136,10 +136,7 @@ Robot::Robot(std::string name, DhConvention convention, std::vector<DhJoint> joi
       max_velocity_(std::move(max_velocity)),
       max_acceleration_(std::move(max_acceleration)) {
     const int n = static_cast<int>(joints_.size());
-    if (n < 1) throw Error("robot '" + name_ + "': the DH table has no joints");
-    if (n > kMaxDof)
-        throw Error("robot '" + name_ + "': " + std::to_string(n) + " joints, at most " +
-                    std::to_string(kMaxDof) + " are supported");
+    check_joint_count(n, "the DH table");
     joint_names_ = numbered_joints(n);
     check_limits();
     for (int i = 0; i < n; ++i) {
@@ -147,12 +144,8 @@ Robot::Robot(std::string name, DhConvention convention, std::vector<DhJoint> joi
         if (!finite(j.a) || !finite(j.alpha) || !finite(j.d) || !finite(j.theta))
             throw Error("robot '" + name_ + "', joint " + std::to_string(i + 1) + ": DH parameters must be finite");
     }
-    if (max_velocity_.size() != 0 && max_acceleration_.size() == 0) {
-        max_acceleration_ = kAssumedAccelerationPerSpeed * max_velocity_;
-        acceleration_assumed_ = true;
-    }
-    flange_chain_ = chain_ = dh_chain(convention_, joints_);
-    build_kernel();
+    flange_chain_ = dh_chain(convention_, joints_);
+    finish();
 }
 
 Robot::Robot(std::string name, KDL::Chain chain, Eigen::VectorXd lower, Eigen::VectorXd upper,
@@ -165,15 +158,23 @@ Robot::Robot(std::string name, KDL::Chain chain, Eigen::VectorXd lower, Eigen::V
       max_acceleration_(std::move(max_acceleration)),
       flange_chain_(std::move(chain)) {
     const int n = static_cast<int>(flange_chain_.getNrOfJoints());
-    if (n < 1) throw Error("robot '" + name_ + "': the chain has no joints");
-    if (n > kMaxDof)
-        throw Error("robot '" + name_ + "': " + std::to_string(n) + " joints, at most " +
-                    std::to_string(kMaxDof) + " are supported");
+    check_joint_count(n, "the chain");
     if (joint_names_.empty()) joint_names_ = numbered_joints(n);
     if (static_cast<int>(joint_names_.size()) != n)
         throw Error("robot '" + name_ + "': " + std::to_string(n) + " joints but " +
                     std::to_string(joint_names_.size()) + " joint names");
     check_limits();
+    finish();
+}
+
+void Robot::check_joint_count(int n, const char* source) const {
+    if (n < 1) throw Error("robot '" + name_ + "': " + source + " has no joints");
+    if (n > kMaxDof)
+        throw Error("robot '" + name_ + "': " + std::to_string(n) + " joints, at most " +
+                    std::to_string(kMaxDof) + " are supported");
+}
+
+void Robot::finish() {
     if (max_velocity_.size() != 0 && max_acceleration_.size() == 0) {
         max_acceleration_ = kAssumedAccelerationPerSpeed * max_velocity_;
         acceleration_assumed_ = true;

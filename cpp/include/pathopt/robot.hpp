@@ -150,6 +150,10 @@ public:
 private:
     void check_dof(Eigen::Index cols, const char* what) const;
     void check_limits() const;   //!< sizes and values of limits, speeds, accelerations
+    void check_joint_count(int n, const char* source) const;  //!< 1..kMaxDof joints in `source`
+    //! Both constructors' last step: accelerations assumed where only speeds are given, chain_ from
+    //! flange_chain_ (no tool yet), the kernel built.
+    void finish();
     void build_kernel();         //!< chain_ -> fixed_, kind_, tip_, rot_joints_
 
     std::string name_;
