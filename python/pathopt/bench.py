@@ -1,8 +1,10 @@
-"""Benchmarks of the search itself (``pathopt bench search``, ``pathopt bench scaling``).
+"""The benchmarks behind ``pathopt bench objective|optimizers|search|scaling`` (``bench fk`` is the
+core's ``bench_fk``).
 
-Each prints its figures beside a baseline run in the same process: the search on every core against
-one thread and against a longer budget, a long program against the paper's set under proportionally
-more evaluations. Speed is measured here, never asserted by a test.
+Each gives its figures beside a baseline run in the same process: the objective and the paper's
+annealing against the same work through KDL, every optimiser under one budget, the search on every
+core against one thread and against a longer budget, a long program against the paper's set under
+proportionally more evaluations. Speed is measured here, never asserted by a test.
 """
 from __future__ import annotations
 
@@ -11,17 +13,16 @@ import os
 import subprocess
 import sys
 import time
-from typing import Any, Dict
+from typing import Any, Callable, Dict, Optional
 
 import numpy as np
 
 from pathopt import _core
+from pathopt.optimize import _problem, optimize_path
 
 
 def _optimize(robot: _core.Robot, q: np.ndarray, **options: Any) -> Dict[str, Any]:
     """The C++ search alone (no baselines, no timing) with pathopt optimize's defaults and ``options``."""
-    from pathopt.optimize import _problem
-
     _, problem, oo, _, _, _ = _problem(robot, q, options)
     t0 = time.perf_counter()
     r = _core.optimize(problem, oo)
@@ -92,3 +93,62 @@ def bench_scaling(robot_name: str, evaluations: int = 20000, passes: int = 10, b
     big = _in_child(robot_name, big_passes, big_per_segment * big_passes * (len(q) - 1))
     return {"robot": robot_name, "evaluations": evaluations, "small": small, "passes": passes, "long": long,
             "time_ratio": long["seconds"] / small["seconds"], "big": big}
+
+
+def bench_optimize(robot: _core.Robot, targets_rad, repeats: int = 3) -> Dict[str, Any]:
+    """The issue's speed figures on one target set: J and dJ/dx with the paper's Table 5 settings
+    against the same work through KDL, the same with the time term (every sample over the limits, its
+    worst case) against without, and the paper's whole annealing run (100 iterations) against
+    100 evaluations done through KDL (FK of the same samples, in the same process)."""
+    q = np.ascontiguousarray(np.asarray(targets_rad, dtype=float))
+    po = _core.ProblemOptions()
+    problem = _core.Problem(robot, q, po)
+    ob = _core.bench_objective(problem, repeats)
+    def anneal(threads: int):
+        oo = _core.OptimizerOptions()
+        oo.method = "anneal"
+        oo.threads = threads
+        runs = [_core.optimize(problem, oo) for _ in range(repeats)]
+        return min(r.seconds for r in runs), runs[-1]
+
+    best, r = anneal(0)  # every core: the segments are evaluated side by side
+    one, _ = anneal(1)
+    timed = {}
+    if robot.max_velocity.size:
+        # The same problem with the time term, every sample over the limits (segments in half MoveJ's time):
+        # the term's most expensive case, every sample's gradient accumulated.
+        pt = _core.ProblemOptions()
+        pt.segment_times = 0.5 * _core.movej_times(q, _core.axis_limits(robot))
+        pt.w_time = _core.recommended_problem_options().w_time
+        tb = _core.bench_objective(_core.Problem(robot, q, pt), repeats)
+        timed = {"time_eval_ms": tb.eval_ms, "time_grad_ms": tb.grad_ms,
+                 "time_eval_ratio": tb.eval_ms / ob.eval_ms, "time_grad_ratio": tb.grad_ms / ob.grad_ms}
+    return {
+        "samples": ob.samples, "J": ob.J,
+        "eval_ms": ob.eval_ms, "kdl_eval_ms": ob.kdl_eval_ms,
+        "grad_ms": ob.grad_ms, "kdl_grad_ms": ob.kdl_grad_ms, **timed,
+        "anneal_s": best, "anneal_one_thread_s": one, "anneal_threads": min(_core.thread_count(), problem.num_segments),
+        "anneal_evaluations": r.evaluations,
+        "kdl_anneal_s_estimate": ob.kdl_eval_ms * r.evaluations / 1e3,
+    }
+
+
+def compare_optimizers(robot: _core.Robot, targets_rad, methods, budget_s: float = 5.0,
+                       progress: Optional[Callable[[str], Any]] = None, **options: Any):
+    """Every method in ``methods`` on the same target set with the same time budget [s]
+    (annealing: its own iteration count, ``iterations``). Returns one dict per method with
+    length [m], largest sampled limit violation [deg], evaluations and seconds."""
+    rows = []
+    for method in methods:
+        if progress:
+            progress(method)
+        extra = {} if method == "anneal" else {"maxtime": budget_s}
+        run = optimize_path(robot, targets_rad, method=method, **{**options, **extra})
+        s = run.summary()
+        rows.append({"method": method, "length_m": s["length_m"], "J": s["J"],
+                     "max_limit_violation_deg": s["max_limit_violation_deg"],
+                     "evaluations": s["evaluations"], "seconds": s["seconds"], "status": s["status"],
+                     "cubic": s["cubic"], "linear": s["linear"], "bound": s["straight_line_bound_m"],
+                     "cycle_time_s": s["cycle_time_s"], "movej_time_s": s.get("movej_time_s"),
+                     "time_budget": s["time_budget"]})
+    return rows

@@ -419,7 +419,8 @@ def _optimize_locked(args: argparse.Namespace, arm, targets, opts: dict, tool_na
 
 
 def _cmd_bench_optimizers(args: argparse.Namespace) -> int:
-    from pathopt.optimize import check_options, compare_optimizers
+    from pathopt.bench import compare_optimizers
+    from pathopt.optimize import check_options
     import numpy as np
 
     arm = _robot(args.robot)
@@ -461,7 +462,7 @@ def _core_nlopt_names():
 
 
 def _cmd_bench_objective(args: argparse.Namespace) -> int:
-    from pathopt.optimize import bench_optimize
+    from pathopt.bench import bench_optimize
     import numpy as np
 
     arm = _robot(args.robot)
