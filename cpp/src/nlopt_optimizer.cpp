@@ -32,7 +32,8 @@ struct Shared {
     std::atomic<long> evaluations{0};
     std::mutex mutex;
     std::vector<double> J, L;  //!< per part: best J so far, its length (the start's until a part improves)
-    double sum_J = 0.0, sum_L = 0.0;
+    //! Their sums; not finite until every part's start is evaluated (report() says nothing till then).
+    double sum_J = std::numeric_limits<double>::infinity(), sum_L = 0.0;
 
     //! Part p saw J (length L); keeps it if it is the part's best. Only part p's thread calls it for p.
     void offer(int p, double j, double l) {
@@ -56,7 +57,7 @@ struct Shared {
             std::lock_guard<std::mutex> lock(mutex);
             j = sum_J; l = sum_L;
         }
-        if (!std::isfinite(j)) return true;  // a part not evaluated yet
+        if (!std::isfinite(j)) return true;  // the starts are still being evaluated
         if (!(*progress)(evaluations.load(), j, l)) { interrupted = true; return false; }
         return true;
     }
@@ -316,6 +317,7 @@ OptimizerResult detail::nlopt_optimize(const Problem& problem, const OptimizerOp
         for (double t : seconds) sum += t;
         eval_cost = kGradientCost * sum / parts;
         std::lock_guard<std::mutex> lock(shared.mutex);
+        shared.sum_J = shared.sum_L = 0.0;
         for (int s = 0; s < parts; ++s) {
             shared.J[s] = partJ0[s]; shared.L[s] = partL0[s];
             shared.sum_J += partJ0[s]; shared.sum_L += partL0[s];

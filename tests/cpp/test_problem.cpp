@@ -587,3 +587,31 @@ TEST(Error, RefusalsNameTheOption) {
     EXPECT_EQ(option_of([&] { optimize(p, o); }), "method");
     EXPECT_EQ(Error("not about an option").option(), "");
 }
+
+TEST(Nlopt, ProgressNeverShowsAPathBeforeEveryStartIsEvaluated) {
+    // Many segments: the starts take several progress intervals to evaluate on the threads; no report
+    // may show a sum of fewer segments than the path has (it once showed 0 m then).
+    const RowMatrixXd one = set1_targets_rad();
+    RowMatrixXd q(1 + 9 * 200, one.cols());
+    q.row(0) = one.row(0);
+    for (int pass = 0; pass < 200; ++pass)
+        for (int k = 1; k < 10; ++k) q.row(1 + 9 * pass + k - 1) = one.row(pass % 2 ? 9 - k : k);
+    ProblemOptions po;
+    po.nodes = 20;
+    po.density = 320;
+    const Problem p(Robot::irb140_paper(), q, po);
+    OptimizerOptions o;
+    o.method = "nlopt:LD_LBFGS";
+    o.maxeval = 2 * p.num_segments();
+    o.threads = 2;
+    std::vector<double> shown;
+    const OptimizerResult r = optimize(p, o, {}, 0.0, [&](long, double J, double) {
+        shown.push_back(J);
+        return true;
+    });
+    ASSERT_FALSE(shown.empty());
+    for (double J : shown) {
+        EXPECT_GE(J, r.best.J * (1 - 1e-9));
+        EXPECT_LE(J, r.initial.J * (1 + 1e-9));
+    }
+}
