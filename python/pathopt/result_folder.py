@@ -47,7 +47,7 @@ import numpy as np
 from pathopt._io import InputError
 
 __all__ = ["MANIFEST", "FolderWriter", "Result", "output_lock", "write_folder", "recover", "read_result",
-           "check_folder", "check_replaceable", "folder_lock", "SAMPLES_MODES", "AUTO_SAMPLES_LIMIT"]
+           "check_replaceable", "folder_lock", "SAMPLES_MODES", "AUTO_SAMPLES_LIMIT"]
 
 #: The manifest of a result folder: every other file's size [bytes] and SHA-256, written last.
 MANIFEST = "manifest.json"
@@ -858,8 +858,3 @@ def _trajectory(folder: Path, names: Sequence[str], summary: Dict[str, Any]):
             raise InputError(f"{len(arr)} rows ending at t = {end!r} s, summary.json's cycle_time_s is {cycle!r} s "
                              "(a cut-off or another result's trajectory)", path=str(tp), line=len(arr) + 1, field="t")
     return list(header), arr
-
-
-def check_folder(result_dir: PathLike) -> Result:
-    """:func:`read_result` (the name the readers that only check use)."""
-    return read_result(result_dir)
