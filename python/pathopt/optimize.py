@@ -5,7 +5,6 @@ radians inside (``targets_rad``, the C++ problem). Lengths in metres, times in s
 """
 from __future__ import annotations
 
-import io
 import json
 import math
 import os
@@ -482,12 +481,8 @@ class _MemoryWriter:
         self.files: Dict[str, str] = {}
 
     def rows(self, name, header, chunks) -> None:
-        buf = io.StringIO()
-        buf.write(",".join(header) + "\n")
-        for chunk in chunks:
-            if chunk:
-                buf.write("\n".join(chunk) + "\n")
-        self.files[name] = buf.getvalue()
+        from pathopt.result_folder import csv_blocks
+        self.files[name] = "".join(csv_blocks(header, chunks))
 
     def text(self, name, text) -> None:
         self.files[name] = text

@@ -40,7 +40,7 @@ import sys
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Dict, Iterable, List, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, Iterable, Iterator, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -189,6 +189,16 @@ class WriteError(InputError):
         self.errno = errno_
 
 
+def csv_blocks(header: Sequence[str], chunks: Iterable[Iterable[str]]) -> Iterator[str]:
+    """A CSV's text in pieces: the ``header`` line, then each chunk of formatted lines (without line
+    ends) as one block; empty chunks give nothing."""
+    yield ",".join(header) + "\n"
+    for chunk in chunks:
+        block = "\n".join(chunk)
+        if block:
+            yield block + "\n"
+
+
 class FolderWriter:
     """A folder being built under a temporary name (:attr:`path`) beside ``final``; see
     :func:`write_folder`. ``text(name, s)`` writes a whole text, ``rows(name, header, chunks)``
@@ -221,11 +231,8 @@ class FolderWriter:
     def rows(self, name: str, header: Sequence[str], chunks: Iterable[Iterable[str]]) -> None:
         """Write a CSV: ``header``, then each chunk of lines (already formatted, without line ends)."""
         with self.stream(name) as s:
-            s.write(",".join(header) + "\n")
-            for chunk in chunks:
-                block = "\n".join(chunk)
-                if block:
-                    s.write(block + "\n")
+            for block in csv_blocks(header, chunks):
+                s.write(block)
 
     def adopt(self, name: str) -> None:
         p = self.path / name
