@@ -309,6 +309,93 @@ def check_yaml_tree(root, path: Optional[str], limit: int = MAX_YAML_NODES) -> N
             stack.extend((k, False) for k in kids if id(k) not in size)
 
 
+# ------------------------------------------------------------------------------------ YAML with line numbers
+
+def yaml_line(node) -> int:
+    """The 1-based line a YAML node starts on."""
+    return node.start_mark.line + 1
+
+
+def mapping_nodes(node) -> dict:
+    """``{key text: (key node, value node)}`` of a YAML mapping node (scalar keys only)."""
+    import yaml
+    return {k.value: (k, v) for k, v in getattr(node, "value", []) if isinstance(k, yaml.ScalarNode)}
+
+
+def format_loc(loc) -> str:
+    """A location in a document as text: ``obstacles[2].box.size`` ("" for the root)."""
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += ("." if out else "") + str(part)
+    return out
+
+
+def check_duplicate_keys(node, path: Optional[str], loc: tuple = (), seen_nodes: Optional[set] = None) -> None:
+    """Refuse a mapping that repeats a key, naming the second one's line and where it is."""
+    import yaml
+    # each distinct node once (an alias is not walked again): linear in the document
+    seen_nodes = set() if seen_nodes is None else seen_nodes
+    if id(node) in seen_nodes:
+        return
+    seen_nodes.add(id(node))
+    if isinstance(node, yaml.MappingNode):
+        seen = {}
+        for key, value in node.value:
+            k = key.value if isinstance(key, yaml.ScalarNode) else None
+            if k is not None and k in seen:
+                raise InputError(f"duplicate key '{k}' (first on line {seen[k]})", path=path,
+                                 line=yaml_line(key), field=format_loc(loc + (k,)))
+            if k is not None:
+                seen[k] = yaml_line(key)
+            check_duplicate_keys(value, path, loc + ((k if k is not None else "?"),), seen_nodes)
+    elif isinstance(node, yaml.SequenceNode):
+        for i, item in enumerate(node.value):
+            check_duplicate_keys(item, path, loc + (i,), seen_nodes)
+
+
+def load_yaml_mapping(text: str, path: str, *, what: str, expected: str,
+                      loader: Optional[type] = None) -> tuple:
+    """``(data, root node)`` of a one-document YAML text that must be a mapping. Every YAML
+    problem (unprintable characters, syntax, duplicate keys, empty file, not a mapping) is an
+    :class:`InputError` naming ``path`` and, where YAML knows it, the line. ``what`` names the
+    kind of file and ``expected`` its keys, for the messages."""
+    import yaml
+    loader = loader or yaml.SafeLoader
+    try:
+        check_yaml_text(text, path, loader)  # nesting bounded before the recursive composer sees it
+    except yaml.YAMLError as e:
+        raise InputError(f"malformed YAML: {e}", path=path) from None
+    try:
+        # The reader rejects unprintable characters as soon as it is made: inside the try.
+        yaml_loader = loader(text)
+    except yaml.YAMLError as e:
+        raise InputError(f"malformed YAML: {e}", path=path) from None
+    try:
+        try:
+            root = yaml_loader.get_single_node()
+            if root is None:
+                raise InputError(f"the {what} is empty (expected {expected})", path=path, line=1)
+            check_yaml_tree(root, path)  # aliases expand to a bounded document (no alias bomb)
+            check_duplicate_keys(root, path)
+            data = yaml_loader.construct_document(root)
+        except yaml.MarkedYAMLError as e:
+            mark = e.problem_mark or e.context_mark
+            problem = " ".join(str(x) for x in (e.context, e.problem) if x)
+            raise InputError(f"malformed YAML: {problem}", path=path,
+                             line=None if mark is None else mark.line + 1) from None
+        except yaml.YAMLError as e:
+            raise InputError(f"malformed YAML: {e}", path=path) from None
+    finally:
+        yaml_loader.dispose()
+    if not isinstance(data, dict):
+        raise InputError(f"expected a mapping of {expected}; got {type(data).__name__}",
+                         path=path, line=yaml_line(root))
+    return data, root
+
+
 def csv_cells(line: str, path: Optional[str], number: Optional[int]) -> list:
     """The cells of one CSV line (stripped); a malformed line (e.g. a cell over the csv module's
     field limit) is one :class:`InputError` naming the line."""

@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import math
 import os
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
@@ -38,7 +37,7 @@ import numpy as np
 import yaml
 
 from pathopt import _core
-from pathopt._io import InputError, file_problem, read_text
+from pathopt._io import InputError, file_problem, load_yaml_mapping, mapping_nodes, read_text
 
 __all__ = ["Cell", "DEFAULT_TOOL_RADIUS_MM", "GENERATED_RADIUS_MM", "build_cell", "check_path", "parse_tool_shape",
            "clearance_record", "arm_body"]
@@ -120,10 +119,9 @@ _PART_KEYS = {"capsule": ("from", "to", "radius"), "sphere": ("centre", "radius"
 
 def parse_collision(data: Any, node: yaml.Node, path: str, robot: _core.Robot, fld: str = "collision"):
     """Parts ``[(link k, name, Shape in link k's frame)]`` and allowed link pairs of a collision mapping."""
-    from pathopt.scene import _mapping
     if not isinstance(data, dict):
         _fail(path, node, fld, "expected a mapping {units, links, allowed_pairs}")
-    m = _mapping(node)
+    m = mapping_nodes(node)
     for k in data:
         if k not in ("units", "links", "allowed_pairs", "source"):
             _fail(path, m[k][0], f"{fld}.{k}", "unknown key (expected units, links, allowed_pairs, source)")
@@ -141,7 +139,7 @@ def parse_collision(data: Any, node: yaml.Node, path: str, robot: _core.Robot, f
         w = f"{fld}.links[{i}]"
         if not isinstance(item, dict):
             _fail(path, pn, w, "expected {link: K, SHAPE: {...}}")
-        pm = _mapping(pn)
+        pm = mapping_nodes(pn)
         kinds = [k for k in item if k in _PART_KEYS]
         for k in item:
             if k not in _PART_KEYS and k != "link":
@@ -155,7 +153,7 @@ def parse_collision(data: Any, node: yaml.Node, path: str, robot: _core.Robot, f
         sn, sv = pm[kind][1], item[kind]
         if not isinstance(sv, dict):
             _fail(path, sn, f"{w}.{kind}", f"expected a mapping of {', '.join(_PART_KEYS[kind])}")
-        sm = _mapping(sn)
+        sm = mapping_nodes(sn)
         for k in sv:
             if k not in _PART_KEYS[kind]:
                 _fail(path, sm[k][0], f"{w}.{kind}.{k}", f"unknown key (a {kind} has {', '.join(_PART_KEYS[kind])})")
@@ -199,7 +197,6 @@ def parse_collision(data: Any, node: yaml.Node, path: str, robot: _core.Robot, f
 
 
 def _collision_file(path: str, robot: _core.Robot):
-    from pathopt.robot_file import load_yaml_mapping
     data, root = load_yaml_mapping(read_text(path, "collision file"), path, what="collision file",
                                    expected="units, links, allowed_pairs")
     return parse_collision(data, root, path, robot, fld="collision")

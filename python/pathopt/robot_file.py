@@ -50,7 +50,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from pathopt._core import DhJoint, Error, Robot, parse_dh_convention
-from pathopt._io import InputError, read_text
+from pathopt._io import InputError, format_loc, load_yaml_mapping, read_text, yaml_line as _line
 
 __all__ = ["JointSpec", "RobotFile", "UrdfSidecar", "Units", "load_robot", "load_urdf", "parse_robot_yaml",
            "robot", "tool_from_file_units"]
@@ -192,31 +192,6 @@ class UrdfSidecar(BaseModel):
 # --------------------------------------------------------------------------------------------
 # YAML with line numbers
 
-def _line(node: yaml.Node) -> int:
-    return node.start_mark.line + 1
-
-
-def _check_duplicate_keys(node: yaml.Node, path: str, loc: Tuple[Any, ...] = (), seen_nodes: Optional[set] = None) -> None:
-    # each distinct node once (an alias is not walked again): linear in the document
-    seen_nodes = set() if seen_nodes is None else seen_nodes
-    if id(node) in seen_nodes:
-        return
-    seen_nodes.add(id(node))
-    if isinstance(node, yaml.MappingNode):
-        seen = {}
-        for key, value in node.value:
-            k = key.value if isinstance(key, yaml.ScalarNode) else None
-            if k is not None and k in seen:
-                raise InputError(f"duplicate key '{k}' (first on line {seen[k]})", path=path,
-                                 line=_line(key), field=_format_loc(loc + (k,)))
-            if k is not None:
-                seen[k] = _line(key)
-            _check_duplicate_keys(value, path, loc + ((k if k is not None else "?"),), seen_nodes)
-    elif isinstance(node, yaml.SequenceNode):
-        for i, item in enumerate(node.value):
-            _check_duplicate_keys(item, path, loc + (i,), seen_nodes)
-
-
 def _node_line(root: yaml.Node, loc: Sequence[Any], key_line: bool) -> int:
     """Line of the node at ``loc`` (a pydantic error location); the deepest existing node's line
     when ``loc`` leads nowhere (a missing key is reported on its mapping's line). With
@@ -240,13 +215,7 @@ def _node_line(root: yaml.Node, loc: Sequence[Any], key_line: bool) -> int:
 
 
 def _format_loc(loc: Sequence[Any]) -> str:
-    out = ""
-    for part in loc:
-        if isinstance(part, int):
-            out += f"[{part}]"
-        else:
-            out += ("." if out else "") + str(part)
-    return out or "robot"
+    return format_loc(loc) or "robot"
 
 
 def _describe(error: dict) -> str:
@@ -273,45 +242,6 @@ def _describe(error: dict) -> str:
     if isinstance(value, (dict, list)):
         return msg
     return f"{msg} (got {value!r})"
-
-
-def load_yaml_mapping(text: str, path: str, *, what: str, expected: str,
-                      loader: type = yaml.SafeLoader) -> Tuple[dict, yaml.Node]:
-    """``(data, root node)`` of a one-document YAML text that must be a mapping. Every YAML
-    problem (unprintable characters, syntax, duplicate keys, empty file, not a mapping) is an
-    :class:`InputError` naming ``path`` and, where YAML knows it, the line. ``what`` names the
-    kind of file and ``expected`` its keys, for the messages."""
-    from pathopt._io import check_yaml_text, check_yaml_tree
-    try:
-        check_yaml_text(text, path, loader)  # nesting bounded before the recursive composer sees it
-    except yaml.YAMLError as e:
-        raise InputError(f"malformed YAML: {e}", path=path) from None
-    try:
-        # The reader rejects unprintable characters as soon as it is made: inside the try.
-        yaml_loader = loader(text)
-    except yaml.YAMLError as e:
-        raise InputError(f"malformed YAML: {e}", path=path) from None
-    try:
-        try:
-            root = yaml_loader.get_single_node()
-            if root is None:
-                raise InputError(f"the {what} is empty (expected {expected})", path=path, line=1)
-            check_yaml_tree(root, path)  # aliases expand to a bounded document (no alias bomb)
-            _check_duplicate_keys(root, path)
-            data = yaml_loader.construct_document(root)
-        except yaml.MarkedYAMLError as e:
-            mark = e.problem_mark or e.context_mark
-            problem = " ".join(str(x) for x in (e.context, e.problem) if x)
-            raise InputError(f"malformed YAML: {problem}", path=path,
-                             line=None if mark is None else mark.line + 1) from None
-        except yaml.YAMLError as e:
-            raise InputError(f"malformed YAML: {e}", path=path) from None
-    finally:
-        yaml_loader.dispose()
-    if not isinstance(data, dict):
-        raise InputError(f"expected a mapping of {expected}; got {type(data).__name__}",
-                         path=path, line=_line(root))
-    return data, root
 
 
 def parse_robot_yaml(text: str, path: str = "<robot>") -> RobotFile:

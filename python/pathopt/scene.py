@@ -29,7 +29,7 @@ import numpy as np
 import yaml
 
 from pathopt import _core
-from pathopt._io import InputError, file_problem, read_text
+from pathopt._io import InputError, file_problem, load_yaml_mapping, mapping_nodes, read_text, yaml_line
 
 __all__ = ["CellFile", "DEFAULT_CLEARANCE_MM", "SHAPE_KEYS", "load_scene"]
 
@@ -60,20 +60,12 @@ class CellFile:
         return [o.name for o in self.scene.obstacles]
 
 
-def _line(node: yaml.Node) -> int:
-    return node.start_mark.line + 1
-
-
-def _mapping(node: yaml.Node) -> Dict[str, Tuple[yaml.Node, yaml.Node]]:
-    return {k.value: (k, v) for k, v in node.value if isinstance(k, yaml.ScalarNode)}
-
-
 class _Reader:
     def __init__(self, path: str):
         self.path = path
 
     def fail(self, reason: str, node: Optional[yaml.Node], fld: str):
-        raise InputError(reason, path=self.path, line=None if node is None else _line(node), field=fld)
+        raise InputError(reason, path=self.path, line=None if node is None else yaml_line(node), field=fld)
 
     def number(self, node: yaml.Node, fld: str, *, positive: bool = False, value: Any = None) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -96,12 +88,11 @@ class _Reader:
 def load_scene(path: str) -> CellFile:
     """Read and check the cell file ``path`` (see the module docstring): every obstacle built in the
     robot's base frame in metres, meshes read and checked. Raises :class:`pathopt.InputError`."""
-    from pathopt.robot_file import load_yaml_mapping
     name = os.fspath(path)
     text = read_text(name, "cell file")
     data, root = load_yaml_mapping(text, name, what="cell file", expected="units, clearance, obstacles")
     r = _Reader(name)
-    keys = _mapping(root)
+    keys = mapping_nodes(root)
     for k, (kn, _) in keys.items():
         if k not in ("units", "clearance", "obstacles", "description", "name"):
             r.fail("unknown key (expected units, clearance, obstacles)", kn, k)
@@ -141,7 +132,7 @@ def load_scene(path: str) -> CellFile:
         where = f"obstacles[{i}]"
         if not isinstance(item, dict):
             r.fail("expected a mapping {name: ..., SHAPE: {...}, pose: [...]}", node, where)
-        m = _mapping(node)
+        m = mapping_nodes(node)
         shapes = [k for k in item if k in SHAPE_KEYS]
         for k in item:
             if k not in SHAPE_KEYS and k not in ("name", "pose"):
@@ -157,12 +148,12 @@ def load_scene(path: str) -> CellFile:
         if oname in out.lines:
             r.fail(f"duplicate obstacle name (first on line {out.lines[oname]})", m.get("name", (node, node))[1],
                    f"{where}.name")
-        out.lines[oname] = _line(node)
+        out.lines[oname] = yaml_line(node)
         where = f"obstacles[{i}] ({oname})"
         sn, sv = m[kind][1], item[kind]
         if not isinstance(sv, dict):
             r.fail(f"expected a mapping of {', '.join(SHAPE_KEYS[kind])}", sn, f"{where}.{kind}")
-        sm = _mapping(sn)
+        sm = mapping_nodes(sn)
         for k in sv:
             if k not in SHAPE_KEYS[kind]:
                 r.fail(f"unknown key (a {kind} has {', '.join(SHAPE_KEYS[kind])})", sm[k][0], f"{where}.{kind}.{k}")
