@@ -250,12 +250,12 @@ double local_sdf(const Shape& s, const Eigen::Vector3d& p, Eigen::Vector3d& g) {
             return m;
         }
         case ShapeKind::Cylinder: {
-            const double rho = std::hypot(p.x(), p.y());
+            const double rho = std::sqrt(p.x() * p.x() + p.y() * p.y());
             const Eigen::Vector3d radial = rho > 0 ? Eigen::Vector3d(p.x() / rho, p.y() / rho, 0) : Eigen::Vector3d::UnitX();
             const double sz = p.z() >= 0 ? 1.0 : -1.0;
             const double qr = rho - s.radius, qz = std::abs(p.z()) - 0.5 * s.length;
             if (qr > 0 || qz > 0) {
-                const double a = std::max(qr, 0.0), b = std::max(qz, 0.0), d = std::hypot(a, b);
+                const double a = std::max(qr, 0.0), b = std::max(qz, 0.0), d = std::sqrt(a * a + b * b);
                 g = (a * radial + b * sz * Eigen::Vector3d::UnitZ()) / d;
                 return d;
             }
@@ -486,6 +486,10 @@ struct CollisionModel::Impl {
     std::vector<char> frame_moves;  // some joint moves the frame (a fixed base part is not checked against the cell)
     std::vector<std::pair<int, int>> self_frames;  // frame pairs checked by the sphere model
     std::vector<std::vector<std::pair<int, int>>> self_sphere_pairs;  // per frame pair
+    // per frame f and joint j (row-major F x n): how far any point of frame f's spheres moves per radian of
+    // joint j [m/rad]; a frame's motion between two configurations is at most sum_j |dq_j| frame_reach(f, j)
+    std::vector<double> frame_reach;
+    std::vector<double> obstacle_slop;  // per obstacle: how much the search's SDF may overstate the distance [m]
 };
 
 int link_frame(const Robot& robot, const std::string& link, const std::string& base_link) {
@@ -693,6 +697,19 @@ CollisionModel::CollisionModel(const Robot& robot, ArmBody body, Scene scene, Sp
             if (j >= 0) reach_[j] = std::max(reach_[j], along + local);
         }
     }
+    impl_->frame_reach.assign(static_cast<std::size_t>(F) * n, 0.0);
+    for (int f = 0; f < F; ++f) {
+        if (impl_->frame_spheres[f].empty()) continue;
+        const double local = impl_->frame_centre[f].norm() + impl_->frame_radius[f];
+        double along = 0;
+        for (int seg = f - 1; seg >= 0; --seg) {
+            along += segments_[seg].getFrameToTip().p.Norm() + segments_[seg].getJoint().JointOrigin().Norm();
+            const int j = joint_of_segment_[seg];
+            if (j >= 0) impl_->frame_reach[static_cast<std::size_t>(f) * n + j] = along + local;
+        }
+    }
+    for (std::size_t k = 0; k < scene_.obstacles.size(); ++k)
+        impl_->obstacle_slop.push_back(impl_->grids[k] ? impl_->grids[k]->h : 0.0);
 }
 
 CollisionModel::~CollisionModel() = default;
@@ -900,122 +917,204 @@ double clearance_term(const CollisionModel* model, const Corridor* corridor, con
                       int intervals_per_segment, bool want_grad, RowMatrixXd& gS, RowMatrixXd& gV,
                       const Robot& robot, double* min_distance) {
     const int M = static_cast<int>(S.rows()), n = static_cast<int>(S.cols()), D = std::max(1, o.density);
+    const int N = (M - 1) * D + 1;  // samples: t = i / D of every station interval, and the last station
     const double wsample = 1.0 / D;
     double total = 0.0, dmin = kInf;
-    Eigen::VectorXd q(n), gq(n);
-    std::vector<Eigen::Isometry3d> T;
-    const CollisionModel::Impl* im = model ? &model->impl() : nullptr;
-    const int F = model ? model->frames() : 0;
-    std::vector<Eigen::Vector3d> Tf(F), Gf(F);
-    const double creq = model ? model->scene().clearance + o.margin : 0.0;
-    const double cself = creq;  // the arm keeps the same clearance from itself
-    const int K = model ? static_cast<int>(model->scene().obstacles.size()) : 0;
-    const KDL::Chain& chain = robot.chain();
-    for (int k = 0; k < M - 1; ++k) {
-        const int seg = first_segment + k / std::max(1, intervals_per_segment);
-        const int iend = (k == M - 2) ? D : D - 1;
-        for (int i = 0; i <= iend; ++i) {
-            const double t = static_cast<double>(i) / D, t2 = t * t, t3 = t2 * t;
-            const double a = 2 * t3 - 3 * t2 + 1, b = t3 - 2 * t2 + t, c = -2 * t3 + 3 * t2, d = t3 - t2;
-            q = a * S.row(k).transpose() + b * V.row(k).transpose() + c * S.row(k + 1).transpose() +
-                d * V.row(k + 1).transpose();
-            gq.setZero();
+    // Per-thread scratch, reused from call to call: the hot loop never allocates once it has grown.
+    struct Scratch {
+        std::vector<double> Qs, G, slack, sslack, mprev, mnext, infl, dI;
+        std::vector<Eigen::Isometry3d> T;
+        std::vector<Eigen::Vector3d> Tf, Gf;
+    };
+    thread_local Scratch scratch;
+    Scratch& sc = scratch;  // one thread-local lookup per call
+    auto& Qs = sc.Qs; auto& G = sc.G; auto& slack = sc.slack; auto& sslack = sc.sslack; auto& mprev = sc.mprev;
+    auto& mnext = sc.mnext; auto& infl = sc.infl; auto& dI = sc.dI; auto& T = sc.T; auto& Tf = sc.Tf; auto& Gf = sc.Gf;
+    Qs.resize(static_cast<std::size_t>(N) * n);
+    G.assign(static_cast<std::size_t>(N) * n, 0.0);
+    auto station = [&](int s) { return std::min(s / D, M - 2); };
+    auto tfrac = [&](int s) { return s == N - 1 ? 1.0 : static_cast<double>(s - station(s) * D) / D; };
+    for (int s = 0; s < N; ++s) {
+        const int k = station(s);
+        const double t = tfrac(s), t2 = t * t, t3 = t2 * t;
+        const double a = 2 * t3 - 3 * t2 + 1, b = t3 - 2 * t2 + t, c = -2 * t3 + 3 * t2, d = t3 - t2;
+        double* q = &Qs[static_cast<std::size_t>(s) * n];
+        for (int j = 0; j < n; ++j) q[j] = a * S(k, j) + b * V(k, j) + c * S(k + 1, j) + d * V(k + 1, j);
+    }
+    bool any_grad = false;
+
+    if (model && !model->spheres().empty()) {
+        const CollisionModel::Impl* im = &model->impl();
+        const int F = model->frames(), K = static_cast<int>(model->scene().obstacles.size());
+        const int SP = static_cast<int>(im->self_frames.size());
+        const double creq = model->scene().clearance + o.margin;  // the arm keeps it from the cell and itself
+        const KDL::Chain& chain = robot.chain();
+        const double* reach = im->frame_reach.data();
+        // Frames that carry spheres and move; the pairs they form with obstacles.
+        slack.assign(static_cast<std::size_t>(F) * K, -kInf);  // distance bound - creq - motion since [m]
+        sslack.assign(SP, -kInf);
+        mprev.assign(F, 0.0); mnext.assign(F, 0.0); infl.assign(F, 0.0); dI.assign(F, 0.0);
+        T.resize(F); Tf.resize(F); Gf.resize(F);
+        auto motion = [&](const double* qa, const double* qb, int f) {
+            double m = 0;
+            const double* r = reach + static_cast<std::size_t>(f) * n;
+            for (int j = 0; j < n; ++j) m += std::abs(qb[j] - qa[j]) * r[j];
+            return m;
+        };
+        for (int s = 0; s < N; ++s) {
+            const double* q = &Qs[static_cast<std::size_t>(s) * n];
+            // Every point of frame f's spheres moves at most mprev[f] since the last sample and mnext[f] to the
+            // next one; a point of the path between two samples is within half that of one of them, so each
+            // sample keeps creq + infl[f] (the swept check between samples).
+            for (int f = 0; f < F; ++f) {
+                mprev[f] = mnext[f];
+                mnext[f] = s + 1 < N ? motion(q, q + n, f) : 0.0;
+                infl[f] = 0.5 * std::max(mprev[f], mnext[f]);
+            }
+            for (int f = 0; f < F; ++f)
+                for (int kk = 0; kk < K; ++kk) slack[static_cast<std::size_t>(f) * K + kk] -= mprev[f];
+            for (int fp = 0; fp < SP; ++fp) sslack[fp] -= mprev[im->self_frames[fp].first] + mprev[im->self_frames[fp].second];
+            bool posed = false, any = false;
+            auto pose = [&]() {
+                if (posed) return;
+                model->frame_poses(q, T);
+                for (int f = 0; f < F; ++f) { Tf[f].setZero(); Gf[f].setZero(); dI[f] = 0.0; }
+                posed = true;
+            };
             double cost_here = 0.0;
-            if (model && (!model->spheres().empty())) {
-                model->frame_poses(q.data(), T);
-                for (int f = 0; f < F; ++f) { Tf[f].setZero(); Gf[f].setZero(); }
-                bool any = false;
-                for (int f = 0; f < F; ++f) {
-                    const auto& ids = im->frame_spheres[f];
-                    if (ids.empty() || !im->frame_moves[f]) continue;
+            for (int f = 0; f < F; ++f) {
+                const auto& ids = im->frame_spheres[f];
+                if (ids.empty() || !im->frame_moves[f]) continue;
+                for (int kk = 0; kk < K; ++kk) {
+                    double& sl = slack[static_cast<std::size_t>(f) * K + kk];
+                    if (sl > infl[f]) { dmin = std::min(dmin, sl + creq); continue; }  // none can be within reach
+                    pose();
                     const Eigen::Vector3d fc = T[f] * im->frame_centre[f];
-                    for (int kk = 0; kk < K; ++kk) {
-                        const double bound = model->obstacle_sdf(kk, fc, nullptr) - im->frame_radius[f];
-                        if (bound >= creq) { dmin = std::min(dmin, bound); continue; }
-                        for (int s : ids) {
-                            const BodySphere& sp = model->spheres()[s];
-                            const Eigen::Vector3d cw = T[f] * sp.centre;
-                            Eigen::Vector3d g;
-                            const double dist = model->obstacle_sdf(kk, cw, &g) - sp.radius;
-                            dmin = std::min(dmin, dist);
-                            double cost, slope;
-                            hinge(creq - dist, o.eta, cost, slope);
-                            if (cost == 0) continue;
-                            cost_here += cost;
-                            if (want_grad) {
-                                const Eigen::Vector3d Gc = -slope * g;  // d cost / d centre
-                                Tf[f] += cw.cross(Gc);
-                                Gf[f] += Gc;
-                                any = true;
-                            }
-                        }
-                    }
-                }
-                for (std::size_t fp = 0; fp < im->self_frames.size(); ++fp) {
-                    const auto [fa, fb] = im->self_frames[fp];
-                    const double bound = (T[fa] * im->frame_centre[fa] - T[fb] * im->frame_centre[fb]).norm() -
-                                         im->frame_radius[fa] - im->frame_radius[fb];
-                    if (bound >= cself) continue;
-                    for (const auto& [sa, sb] : im->self_sphere_pairs[fp]) {
-                        const BodySphere &A = model->spheres()[sa], &B = model->spheres()[sb];
-                        const Eigen::Vector3d ca = T[fa] * A.centre, cb = T[fb] * B.centre;
-                        const Eigen::Vector3d dv = ca - cb;
-                        const double len = dv.norm();
-                        const double dist = len - A.radius - B.radius;
+                    const double bound = model->obstacle_sdf(kk, fc, nullptr) - im->frame_radius[f] - im->obstacle_slop[kk];
+                    sl = bound - creq;
+                    if (sl > infl[f]) { dmin = std::min(dmin, bound); continue; }
+                    const double need = creq + infl[f];
+                    for (int sid : ids) {
+                        const BodySphere& sp = model->spheres()[sid];
+                        const Eigen::Vector3d cw = T[f] * sp.centre;
+                        Eigen::Vector3d g;
+                        const double dist = model->obstacle_sdf(kk, cw, &g) - sp.radius;
+                        dmin = std::min(dmin, dist);
                         double cost, slope;
-                        hinge(cself - dist, o.eta, cost, slope);
+                        hinge(need - dist, o.eta, cost, slope);
                         if (cost == 0) continue;
                         cost_here += cost;
-                        if (want_grad && len > 0) {
-                            const Eigen::Vector3d nrm = dv / len;
-                            const Eigen::Vector3d Ga = -slope * nrm, Gb = slope * nrm;
-                            Tf[fa] += ca.cross(Ga); Gf[fa] += Ga;
-                            Tf[fb] += cb.cross(Gb); Gf[fb] += Gb;
+                        if (want_grad) {
+                            const Eigen::Vector3d Gc = -slope * g;  // d cost / d centre
+                            Tf[f] += cw.cross(Gc);
+                            Gf[f] += Gc;
+                            dI[f] += slope;
                             any = true;
                         }
                     }
                 }
-                if (want_grad && any) {
-                    // suffix sums over frames; joint j in segment i moves frames i + 1 ..
-                    Eigen::Vector3d ST = Eigen::Vector3d::Zero(), SG = Eigen::Vector3d::Zero();
-                    for (int f = F - 1; f >= 1; --f) {
-                        ST += Tf[f]; SG += Gf[f];
-                        const int seg_i = f - 1;
-                        const int ji = model->joint_of_segment()[seg_i];
-                        if (ji < 0) continue;
-                        const KDL::Segment& sgm = chain.getSegment(seg_i);
-                        const Eigen::Isometry3d& P = T[seg_i];
-                        const KDL::Vector ax = sgm.getJoint().JointAxis(), org = sgm.getJoint().JointOrigin();
-                        const Eigen::Vector3d aw = P.linear() * Eigen::Vector3d(ax.x(), ax.y(), ax.z());
-                        const Eigen::Vector3d ow = P * Eigen::Vector3d(org.x(), org.y(), org.z());
-                        gq[ji] += aw.dot(ST - ow.cross(SG));
-                    }
-                }
             }
-            if (corridor && w_corridor > 0 && seg < static_cast<int>(corridor->paths.size()) &&
-                corridor->paths[seg].rows() > 0) {
-                const Eigen::Vector3d p = robot.tcp_position(q);
-                const Eigen::Vector3d x = nearest_on(corridor->paths[seg], p);
-                const Eigen::Vector3d dv = p - x;
-                const double len = dv.norm();
-                double cost, slope;
-                hinge(len - corridor->radius, o.eta, cost, slope);
-                if (cost > 0) {
-                    total += w_corridor * wsample * cost;
+            for (int fp = 0; fp < SP; ++fp) {
+                const auto [fa, fb] = im->self_frames[fp];
+                const double need = creq + infl[fa] + infl[fb];
+                if (sslack[fp] > infl[fa] + infl[fb]) continue;
+                pose();
+                const double bound = (T[fa] * im->frame_centre[fa] - T[fb] * im->frame_centre[fb]).norm() -
+                                     im->frame_radius[fa] - im->frame_radius[fb];
+                sslack[fp] = bound - creq;
+                if (sslack[fp] > infl[fa] + infl[fb]) continue;
+                for (const auto& [sa, sb] : im->self_sphere_pairs[fp]) {
+                    const BodySphere &A = model->spheres()[sa], &B = model->spheres()[sb];
+                    const Eigen::Vector3d ca = T[fa] * A.centre, cb = T[fb] * B.centre;
+                    const Eigen::Vector3d dv = ca - cb;
+                    const double len = dv.norm();
+                    const double dist = len - A.radius - B.radius;
+                    double cost, slope;
+                    hinge(need - dist, o.eta, cost, slope);
+                    if (cost == 0) continue;
+                    cost_here += cost;
                     if (want_grad && len > 0) {
-                        const Matrix3Xd J = robot.position_jacobian(q);
-                        gq += (w_corridor / o.weight) * slope * (J.transpose() * (dv / len));
+                        const Eigen::Vector3d nrm = dv / len;
+                        const Eigen::Vector3d Ga = -slope * nrm, Gb = slope * nrm;
+                        Tf[fa] += ca.cross(Ga); Gf[fa] += Ga;
+                        Tf[fb] += cb.cross(Gb); Gf[fb] += Gb;
+                        dI[fa] += slope; dI[fb] += slope;
+                        any = true;
                     }
                 }
             }
             total += o.weight * wsample * cost_here;
-            if (want_grad && gq.squaredNorm() > 0) {
+            if (want_grad && any) {
                 const double w = o.weight * wsample;
-                gS.row(k) += (w * a) * gq.transpose();
-                gV.row(k) += (w * b) * gq.transpose();
-                gS.row(k + 1) += (w * c) * gq.transpose();
-                gV.row(k + 1) += (w * d) * gq.transpose();
+                double* gq = &G[static_cast<std::size_t>(s) * n];
+                // suffix sums over frames; joint j in segment i moves frames i + 1 ..
+                Eigen::Vector3d ST = Eigen::Vector3d::Zero(), SG = Eigen::Vector3d::Zero();
+                for (int f = F - 1; f >= 1; --f) {
+                    ST += Tf[f]; SG += Gf[f];
+                    const int seg_i = f - 1;
+                    const int ji = model->joint_of_segment()[seg_i];
+                    if (ji < 0) continue;
+                    const KDL::Segment& sgm = chain.getSegment(seg_i);
+                    const Eigen::Isometry3d& P = T[seg_i];
+                    const KDL::Vector ax = sgm.getJoint().JointAxis(), org = sgm.getJoint().JointOrigin();
+                    const Eigen::Vector3d aw = P.linear() * Eigen::Vector3d(ax.x(), ax.y(), ax.z());
+                    const Eigen::Vector3d ow = P * Eigen::Vector3d(org.x(), org.y(), org.z());
+                    gq[ji] += w * aw.dot(ST - ow.cross(SG));
+                }
+                // the swept margin: infl[f] = max(mprev, mnext) / 2 through |q_s - q_(s-1)| or |q_(s+1) - q_s|
+                for (int f = 0; f < F; ++f) {
+                    if (dI[f] == 0.0) continue;
+                    const bool next = mnext[f] >= mprev[f];
+                    if ((next ? mnext[f] : mprev[f]) == 0.0) continue;
+                    const int other = next ? s + 1 : s - 1;
+                    const double* qo = &Qs[static_cast<std::size_t>(other) * n];
+                    double* go = &G[static_cast<std::size_t>(other) * n];
+                    const double* r = reach + static_cast<std::size_t>(f) * n;
+                    for (int j = 0; j < n; ++j) {
+                        const double dq = q[j] - qo[j];
+                        const double v = dq > 0 ? 0.5 * w * dI[f] * r[j] : dq < 0 ? -0.5 * w * dI[f] * r[j] : 0.0;
+                        gq[j] += v;
+                        go[j] -= v;
+                    }
+                }
+                any_grad = true;
             }
+        }
+    }
+
+    if (corridor && w_corridor > 0) {
+        for (int s = 0; s < N; ++s) {
+            const int seg = first_segment + station(s) / std::max(1, intervals_per_segment);
+            if (seg >= static_cast<int>(corridor->paths.size()) || corridor->paths[seg].rows() == 0) continue;
+            const Eigen::Map<const Eigen::VectorXd> q(&Qs[static_cast<std::size_t>(s) * n], n);
+            const Eigen::Vector3d p = robot.tcp_position(q);
+            const Eigen::Vector3d x = nearest_on(corridor->paths[seg], p);
+            const Eigen::Vector3d dv = p - x;
+            const double len = dv.norm();
+            double cost, slope;
+            hinge(len - corridor->radius, o.eta, cost, slope);
+            if (cost == 0) continue;
+            total += w_corridor * wsample * cost;
+            if (want_grad && len > 0) {
+                const Matrix3Xd J = robot.position_jacobian(q);
+                Eigen::Map<Eigen::VectorXd>(&G[static_cast<std::size_t>(s) * n], n) +=
+                    (w_corridor * wsample * slope) * (J.transpose() * (dv / len));
+                any_grad = true;
+            }
+        }
+    }
+
+    if (want_grad && any_grad) {
+        for (int s = 0; s < N; ++s) {
+            const Eigen::Map<const Eigen::RowVectorXd> g(&G[static_cast<std::size_t>(s) * n], n);
+            if (g.squaredNorm() == 0) continue;
+            const int k = station(s);
+            const double t = tfrac(s), t2 = t * t, t3 = t2 * t;
+            const double a = 2 * t3 - 3 * t2 + 1, b = t3 - 2 * t2 + t, c = -2 * t3 + 3 * t2, d = t3 - t2;
+            gS.row(k) += a * g;
+            gV.row(k) += b * g;
+            gS.row(k + 1) += c * g;
+            gV.row(k + 1) += d * g;
         }
     }
     if (min_distance) *min_distance = dmin;

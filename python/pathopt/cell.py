@@ -684,7 +684,8 @@ def time_of_closest(run) -> Optional[float]:
 
 def bench_collision(repeats: int = 5) -> Dict[str, Any]:
     """One evaluation (J and dJ/dx) of set 1 on the IRB140 with a 150 mm tool, against 10 primitives, with
-    and without the clearance term: the best of ``repeats`` of each [s] and their ratio."""
+    and without the clearance term: the best of ``repeats`` of each (CPU time of the evaluating thread) [s]
+    and their ratio."""
     import time
     robot = _core.Robot.preset("irb140").with_tool(np.array([0.0, 0.0, 0.15]), np.zeros(3))
     q = np.asarray(__import__("pathopt").read_program(os.path.join(os.path.dirname(__file__), "data", "irb140_set1_targets.csv"), robot=robot), dtype=float)
@@ -707,14 +708,13 @@ def bench_collision(repeats: int = 5) -> Dict[str, Any]:
     withc = _core.Problem(robot, q, po)
     x = np.asarray(plain.initial_nodes())
 
-    def best(p):
+    def once(p):  # the CPU time of this thread (the evaluation runs in it): a busy machine does not count
+        t = time.thread_time()
         p.evaluate_with_gradient(x)
-        out = []
-        for _ in range(repeats):
-            t0 = time.perf_counter()
-            p.evaluate_with_gradient(x)
-            out.append(time.perf_counter() - t0)
-        return min(out)
-    t0, t1 = best(plain), best(withc)
+        return time.thread_time() - t
+    once(plain), once(withc)
+    # alternated, so that what a busy machine does to caches hits both alike; the best of each
+    times = [(once(plain), once(withc)) for _ in range(repeats)]
+    t0, t1 = min(t for t, _ in times), min(t for _, t in times)
     return {"spheres": len(model.spheres), "obstacles": len(obs), "without_s": t0, "with_s": t1, "ratio": t1 / t0,
             "samples_length": int(plain.samples_per_evaluation), "clearance_density": int(po.clearance.density)}
