@@ -529,6 +529,19 @@ def linear_rows(targets: np.ndarray):
     return rows, seg, u
 
 
+def spline_rows(q: np.ndarray, interpolation: str, density: int):
+    """A joint interpolation of the targets ``q`` (``cubic``, ``quintic``, ...) sampled ``density`` times per
+    segment, as rows, segment, u for :func:`check_path`; ``linear``: the targets themselves."""
+    q = np.asarray(q, dtype=float)
+    if interpolation == "linear":
+        return linear_rows(q)
+    sp = _core.JointSpline(_core.parse_interpolation(interpolation), q)
+    parts = [np.asarray(sp.sample_segment(s, density)) for s in range(len(q) - 1)]
+    seg = [s for s, p in enumerate(parts) for _ in range(len(p))]
+    u = [s + f for s, p in enumerate(parts) for f in np.linspace(0, 1, len(p))]
+    return np.vstack(parts), seg, u
+
+
 def _mm(v: float) -> Optional[float]:
     return None if not math.isfinite(v) else round(1000.0 * v, 4)
 
@@ -565,8 +578,13 @@ def contact_line(check, what: str) -> str:
 
 #: Samples per segment of the program's own TCP path that the corridor follows [-].
 CORRIDOR_SAMPLES = 64
-#: Samples per segment at which the baselines (cubic, quintic) are checked; linear between them [-].
-BASELINE_CHECK_DENSITY = 64
+#: Samples per segment of the program's own TCP path that the corridor's check after the search measures to [-].
+CORRIDOR_CHECK_SAMPLES = 512
+#: The search keeps this much (at most a tenth of the corridor) inside the corridor [mm].
+CORRIDOR_SEARCH_INSET_MM = 1.0
+#: Samples per segment at which the baselines (cubic, quintic) are checked; linear in the joints between them
+#: (and subdivided there to the exact check's 1 mm step) [-].
+BASELINE_CHECK_DENSITY = 256
 
 
 def program_tcp_paths(robot: _core.Robot, q: np.ndarray, samples: int = CORRIDOR_SAMPLES) -> List[np.ndarray]:
@@ -582,7 +600,9 @@ def wire_problem(po, robot: _core.Robot, q: np.ndarray, cell: Optional[Cell], co
     if corridor_mm is not None:
         if not (isinstance(corridor_mm, (int, float)) and math.isfinite(corridor_mm) and corridor_mm > 0):
             raise InputError(f"must be a positive number of mm, got {corridor_mm!r}", field="--corridor")
-        po.corridor = _core.Corridor(corridor_mm / 1000.0, program_tcp_paths(robot, q))
+        # the search aims a little inside, so that its soft hinge does not leave the corridor itself
+        inner = corridor_mm - min(CORRIDOR_SEARCH_INSET_MM, 0.1 * corridor_mm)
+        po.corridor = _core.Corridor(inner / 1000.0, program_tcp_paths(robot, q))
 
 
 def check_program(cell: Cell, q: np.ndarray, allow_contact: bool):
@@ -640,26 +660,78 @@ def guard_run(cell: Cell, problem, result, q: np.ndarray, baselines: Dict[str, A
     record["program_clearance"] = clearance_record(prog, c)
     for name in ("cubic", "quintic"):
         if name in baselines:
-            sp = _core.JointSpline(_core.parse_interpolation(name), q)
-            rows, seg, u = [], [], []
-            for s in range(len(q) - 1):
-                r = np.asarray(sp.sample_segment(s, BASELINE_CHECK_DENSITY))
-                rows.append(r)
-                seg += [s] * len(r)
-                u += list(s + np.linspace(0, 1, len(r)))
-            bc = check_path(cell, np.vstack(rows), seg, u)
+            rows, seg, u = spline_rows(q, name, BASELINE_CHECK_DENSITY)
+            bc = check_path(cell, rows, seg, u)
             baselines[name]["min_clearance_mm"] = _mm(bc.closest.distance)
+            baselines[name]["max_step_mm"] = _mm(bc.max_step)
             baselines[name]["clear"] = bool(bc.closest.distance >= c - 1e-9)
-    baselines.get("linear", {})["min_clearance_mm"] = _mm(prog.closest.distance)
+    if "linear" in baselines:
+        baselines["linear"]["min_clearance_mm"] = _mm(prog.closest.distance)
+        baselines["linear"]["max_step_mm"] = _mm(prog.max_step)
     reps = cell.model.fit_report
     record["arm_model"] = {"source": cell.body_source, "tool_shape": cell.tool_shape,
                            "spheres": int(sum(r.spheres for r in reps)),
                            "coverage": min((r.coverage for r in reps), default=1.0),
                            "allowed_pairs": [list(p) for p in cell.allowed_pairs],
-                           "exact_check": "FCL 0.7 distance on the exact shapes; every arm point moves at most 1 mm "
-                                          "between checks within 20 mm of the clearance (a quarter of the spare "
-                                          "distance farther out; clearance_lower_bound_mm bounds what lies between)"}
+                           "exact_check": "FCL 0.7 distance on the exact shapes, every arm point moving at most 1 mm "
+                                          "between checked configurations (max_step_mm; clearance_lower_bound_mm "
+                                          "bounds what lies between)"}
     return result, record
+
+
+def corridor_deviation(robot: _core.Robot, q: np.ndarray, Q: np.ndarray, seg: np.ndarray) -> np.ndarray:
+    """Per segment, the largest distance of a TCP sample (rows of ``Q`` in segment ``seg``) from the program's own
+    TCP path of that segment (linear in the joints, :data:`CORRIDOR_CHECK_SAMPLES` chords) [m]."""
+    own = program_tcp_paths(robot, q, CORRIDOR_CHECK_SAMPLES)
+    P = np.asarray(robot.tcp_positions(np.ascontiguousarray(Q, dtype=float)))
+    out = np.zeros(len(q) - 1)
+    for s in range(len(q) - 1):
+        pts = P[seg == s]
+        if not len(pts):
+            continue
+        a, b = own[s][:-1], own[s][1:]
+        ab = b - a
+        l2 = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300)
+        worst = 0.0
+        for chunk in range(0, len(pts), 512):
+            p = pts[chunk:chunk + 512, None, :]
+            t = np.clip(np.einsum("pij,ij->pi", p - a, ab) / l2, 0.0, 1.0)
+            d = np.linalg.norm(p - (a + t[..., None] * ab), axis=2).min(axis=1)
+            worst = max(worst, float(d.max()))
+        out[s] = worst
+    return out
+
+
+def guard_corridor(problem, result, q: np.ndarray, corridor_mm: float):
+    """The check after the search of ``--corridor MM``: every TCP sample of the result within MM of the program's
+    own TCP path. A segment outside keeps the program's own motion (its nodes on the straight joint line) and is
+    listed; returns (the result, possibly patched; the summary record)."""
+    limit = corridor_mm / 1000.0
+    robot = problem.robot
+    x = np.asarray(result.x, dtype=float).copy()
+    x0 = np.asarray(problem.initial_nodes(), dtype=float)
+    nv = problem.options.nodes * robot.dof
+    kept: List[int] = []
+    found: List[int] = []
+    for _ in range(4):  # a global spline couples neighbours: re-check after each patch
+        Q, seg, _u = _samples(problem, x)
+        dev = corridor_deviation(robot, q, Q, seg)
+        bad = [s for s in range(len(dev)) if dev[s] > limit * (1 + 1e-9) and s not in kept]
+        if not found:
+            found = [s + 1 for s in bad]
+        if not bad:
+            break
+        for s in bad:
+            x[s * nv:(s + 1) * nv] = x0[s * nv:(s + 1) * nv]
+            kept.append(s)
+    if kept:
+        result = PatchedResult(result, problem, x)
+    return result, {"corridor_mm": float(corridor_mm),
+                    "corridor_max_deviation_mm": round(1000.0 * float(dev.max(initial=0.0)), 4),
+                    "corridor_segment_deviation_mm": [round(1000.0 * float(v), 4) for v in dev],
+                    "corridor_clear": bool(dev.max(initial=0.0) <= limit * (1 + 1e-9)),
+                    "corridor_outside_after_search": found,
+                    "kept_program_motion": sorted(s + 1 for s in kept)}
 
 
 def time_of_closest(run) -> Optional[float]:

@@ -485,12 +485,17 @@ def _optimize_once(robot, targets_rad, progress, baselines, motion, options, sha
             result, timing, hold = _hold_whole(robot, problem, oo, result, budget, timer)
         else:
             timing = timer.all(result.x)
-    record: Dict[str, Any] = {} if corridor_mm is None else {"corridor_mm": float(corridor_mm)}
+    record: Dict[str, Any] = {}
+    if corridor_mm is not None:  # every TCP sample within the corridor, checked; else the program's own motion
+        from pathopt.cell import guard_corridor
+        result, record = guard_corridor(problem, result, q, corridor_mm)
     if cell is not None:  # the exact check; a segment it cannot clear keeps the program's own motion
         from pathopt.cell import guard_run
-        result, record = guard_run(cell, problem, result, q, measured, guard.get("allow_program_contact", False))
-        if record.get("kept_program_motion") and limits is not None:
-            timing = timer.all(result.x)
+        kept = record.get("kept_program_motion", [])
+        result, cell_rec = guard_run(cell, problem, result, q, measured, guard.get("allow_program_contact", False))
+        record.update(cell_rec, kept_program_motion=sorted(set(kept) | set(cell_rec["kept_program_motion"])))
+    if record.get("kept_program_motion") and limits is not None:
+        timing = timer.all(result.x)
     program_s = program_length = note = None
     if motion is not None:
         program_s, program_length = np.asarray(motion.segment_times_s, dtype=float), motion.length_m

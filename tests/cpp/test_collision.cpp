@@ -97,6 +97,48 @@ TEST(Collision, ClearanceGradientMatchesFiniteDifferences) {
     EXPECT_LT(worst, 1e-4 * std::max(1.0, scale)) << "largest |fd - analytic| " << worst << " of " << scale;
 }
 
+TEST(Collision, SelfCorridorAndSweptMarginGradientMatchesFiniteDifferences) {
+    const Robot robot = Robot::irb140();
+    RowMatrixXd targets(2, 6);  // a fold of the arm: link 5 and the tool come near link 2 (self pairs active)
+    targets << 0.2, 0.3, 0.4, 0.1, 0.2, 0.0, -0.5, 0.9, 1.2, 1.4, 1.9, 0.7;
+    ProblemOptions po;
+    po.nodes = 3;
+    po.density = 8;
+    po.clearance.density = 5;
+    po.clearance.eta = 0.02;
+    Scene scene;
+    scene.clearance = 0.25;  // large: the arm's own links are within it of each other
+    ArmBody body = capsule_body(robot, 0.04);
+    body.allowed_pairs.clear();
+    po.collision = std::make_shared<CollisionModel>(robot, body, scene);
+    ASSERT_FALSE(po.collision->self_pairs().empty());
+    // the corridor: a straight TCP line from the first target, 2 cm wide
+    auto corridor = std::make_shared<Corridor>();
+    corridor->radius = 0.02;
+    RowMatrixX3d line(2, 3);
+    line.row(0) = robot.tcp_position(targets.row(0).transpose()).transpose();
+    line.row(1) = robot.tcp_position(targets.row(1).transpose()).transpose();
+    corridor->paths = {line};
+    po.corridor = corridor;
+    Problem p(robot, targets, po);
+    Eigen::VectorXd x = p.initial_nodes();
+    x += 0.05 * Eigen::VectorXd::LinSpaced(x.size(), -1, 1);
+    Eigen::VectorXd g;
+    const Evaluation ev = p.evaluate(x, &g);
+    ASSERT_GT(ev.clearance_penalty, 1e-3) << "self pairs and corridor must be active for the test to mean anything";
+    double worst = 0, scale = 0;
+    for (int i = 0; i < x.size(); ++i) {
+        const double h = 1e-6;
+        Eigen::VectorXd a = x, b = x;
+        a[i] += h;
+        b[i] -= h;
+        const double fd = (p.evaluate(a).J - p.evaluate(b).J) / (2 * h);
+        worst = std::max(worst, std::abs(fd - g[i]));
+        scale = std::max(scale, std::abs(fd));
+    }
+    EXPECT_LT(worst, 1e-4 * std::max(1.0, scale)) << "largest |fd - analytic| " << worst << " of " << scale;
+}
+
 TEST(Collision, ExactCheckCatchesAThinWallBetweenTwoConfigurations) {
     const Robot robot = Robot::irb140();
     Eigen::VectorXd qa = Eigen::VectorXd::Zero(6), qb = Eigen::VectorXd::Zero(6);
@@ -109,6 +151,9 @@ TEST(Collision, ExactCheckCatchesAThinWallBetweenTwoConfigurations) {
     CollisionModel m(robot, capsule_body(robot, 0.03), scene);
     ASSERT_GT(m.distance(qa).distance, 0.05);
     ASSERT_GT(m.distance(qb).distance, 0.05);
+    // the search's sphere model at the two configurations sees nothing either: only the check between them can
+    ASSERT_GT(m.sphere_distance(qa), 0.02);
+    ASSERT_GT(m.sphere_distance(qb), 0.02);
     RowMatrixXd Q(2, 6);
     Q.row(0) = qa.transpose();
     Q.row(1) = qb.transpose();

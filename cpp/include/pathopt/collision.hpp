@@ -148,12 +148,13 @@ struct PathCheck {
 
 //! Options of the exact check.
 struct CheckOptions {
-    //! Every arm point moves at most this far between checked configurations where the clearance is within
-    //! `fine_band` of the required one [m].
+    //! Every arm point moves at most this far between checked configurations (within `fine_band` of the
+    //! required clearance, by default everywhere) [m].
     double step = 1e-3;
-    //! Farther from the cell the step grows to a quarter of the spare distance (never missing a point below
-    //! the clearance: the bound is reported as PathCheck::lower_bound) [m].
-    double fine_band = 0.02;
+    //! Farther than this beyond the clearance, the step may grow to a quarter of the spare distance (never
+    //! missing a point below the clearance: the bound is reported as PathCheck::lower_bound); infinite by
+    //! default: the step is `step` everywhere [m].
+    double fine_band = std::numeric_limits<double>::infinity();
 };
 
 //! The cell, the arm's body and the spheres fitted to it, for one robot: immutable, thread-safe. Parts on

@@ -1,0 +1,121 @@
+"""The cell and the corridor after the search: a segment the search leaves outside (simulated by a search that is
+given no clearance or corridor term) keeps the program's own motion and the summary says so; every path reported
+is checked at a step of at most 1 mm; seeded obstacles on other target sets' pure-length paths are cleared."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import pathopt
+import pathopt.cell as pcell
+from pathopt import _core
+from pathopt.cell import build_cell, check_path, linear_rows, program_tcp_paths
+from pathopt.optimize import optimize_path
+
+ROOT = Path(__file__).resolve().parents[2]
+SET1 = ROOT / "examples" / "irb140_set1_targets.csv"
+FAST = dict(time_budget="none", maxeval=120, threads=1, nodes=6, density=32, global_starts=0)
+
+
+@pytest.fixture(scope="module")
+def set1():
+    robot = _core.Robot.preset("irb140")
+    return robot, np.asarray(pathopt.read_program(str(SET1), robot=robot), dtype=float)
+
+
+def _no_terms(monkeypatch):
+    """The search without the clearance term and the corridor (as if it had ignored them)."""
+    monkeypatch.setattr(pcell, "wire_problem", lambda po, robot, q, cell, corridor_mm: None)
+
+
+def _tcp_deviation(robot, q, run):
+    """Independent of pathopt.cell: per segment the largest distance of a TCP sample of the result from dense
+    points of the program's own TCP path (joint-linear, 4000 points per segment) [m]."""
+    Q, seg, _ = run.problem.samples(run.result.x)
+    P, seg = robot.tcp_positions(np.asarray(Q)), np.asarray(seg)
+    own = program_tcp_paths(robot, q, 4000)
+    return np.array([max(np.min(np.linalg.norm(own[s] - p, axis=1)) for p in P[seg == s]) for s in range(len(q) - 1)])
+
+
+def test_corridor_is_checked_after_the_search(set1, monkeypatch):
+    robot, q = set1
+    run = optimize_path(robot, q, corridor_mm=20, **FAST)
+    s = run.summary()
+    dev = _tcp_deviation(robot, q, run)
+    assert s["corridor_clear"] and s["corridor_mm"] == 20 and not s["kept_program_motion"]
+    assert dev.max() <= 0.020 + 5e-5 and dev.max() > 0.010  # it uses the corridor, and keeps inside it
+    assert s["corridor_segment_deviation_mm"] == pytest.approx(1000 * dev, abs=0.05)
+    assert s["length_m"] < s["linear"]
+    # a search that leaves the corridor: the check after it puts those segments back on the program's motion
+    _no_terms(monkeypatch)
+    run = optimize_path(robot, q, corridor_mm=20, **FAST)
+    s = run.summary()
+    outside = s["corridor_outside_after_search"]
+    assert outside and s["kept_program_motion"] == outside and s["corridor_clear"]
+    dev = _tcp_deviation(robot, q, run)
+    assert dev.max() <= 0.020 + 5e-5, dev
+    assert all(dev[k - 1] < 1e-3 for k in outside), (dev, outside)  # the program's own motion there
+
+
+def test_a_segment_the_search_leaves_in_the_cell_keeps_the_programs_motion(set1, monkeypatch):
+    robot, q = set1
+    cell = build_cell(robot, str(ROOT / "examples" / "cell.yaml"), robot_spec="irb140")
+    _no_terms(monkeypatch)
+    run = optimize_path(robot, q, cell=cell, **FAST)
+    s = run.summary()
+    assert s["kept_program_motion"], "the ball is on the pure-length path: a search blind to it hits it"
+    assert s["clear"] and s["min_clearance_mm"] >= 10.0
+    # an independent check of the TCP against the ball (closed form)
+    Q, seg, _ = run.problem.samples(run.result.x)
+    P = robot.tcp_positions(np.asarray(Q))
+    assert np.min(np.linalg.norm(P - np.array([0.3906, 0.3389, 0.9926]), axis=1)) - 0.060 >= 0.010
+    assert s["length_m"] < s["linear"]
+    # every path reported is checked at a step of at most 1 mm of any arm point's motion
+    assert 0 < s["max_step_mm"] <= 1.0 and 0 < s["program_clearance"]["max_step_mm"] <= 1.0
+    assert all(0 < s["baselines"][k]["max_step_mm"] <= 1.0 for k in ("linear", "cubic"))
+
+
+def _seeded_cell(robot, q, free, seed, tmp_path):
+    """A sphere and a box, random but seeded, on the pure-length TCP path where the program's own motion is clear."""
+    rng = np.random.default_rng(seed)
+    Q, seg, _ = free.problem.samples(free.result.x)
+    P, seg = robot.tcp_positions(np.asarray(Q)), np.asarray(seg)
+    own = program_tcp_paths(robot, q, 200)
+    far = [i for i in range(0, len(P), 3) if np.min(np.linalg.norm(own[seg[i]] - P[i], axis=1)) > 0.06]
+    rng.shuffle(far)
+    far = far[:30]  # a bounded number of tries
+    head = "units: {length: mm, angle: deg}\nclearance: 10\nobstacles:\n"
+    lines, placed = [], []
+    for i in far:
+        if len(lines) == 2:
+            break
+        if any(np.linalg.norm(P[i] - p) < 0.2 for p in placed):
+            continue
+        mm = [round(1000 * float(v), 1) for v in P[i]]
+        line = ("{name: ball, sphere: {radius: %d}, pose: %s}" % (rng.integers(30, 70), mm) if not lines else
+                "{name: crate, box: {size: %s}, pose: %s}" % ([int(v) for v in rng.integers(50, 140, 3)],
+                                                              mm + [int(v) for v in rng.integers(0, 90, 3)]))
+        path = tmp_path / f"cell{seed}.yaml"
+        path.write_text(head + "".join("  - " + ln + "\n" for ln in lines + [line]))
+        if check_path(build_cell(robot, str(path), robot_spec="irb140"), *linear_rows(q)).closest.distance > 0.012:
+            lines.append(line)
+            placed.append(P[i])
+    path.write_text(head + "".join("  - " + ln + "\n" for ln in lines))
+    return build_cell(robot, str(path), robot_spec="irb140"), len(lines)
+
+
+@pytest.mark.parametrize("seed", [4, 8])
+def test_seeded_obstacles_on_another_target_sets_path_are_cleared(set1, seed, tmp_path):
+    robot, q1 = set1
+    rng = np.random.default_rng(seed)  # a held-out target set: set 1 moved, inside the limits
+    q = np.clip(q1 + rng.normal(0, 0.25, q1.shape), np.asarray(robot.lower) + 0.1, np.asarray(robot.upper) - 0.1)
+    free = optimize_path(robot, q, **FAST)
+    cell, placed = _seeded_cell(robot, q, free, seed, tmp_path)
+    assert placed == 2
+    assert check_path(cell, *(np.asarray(a) for a in free.problem.samples(free.result.x))).closest.distance < 0.010
+    run = optimize_path(robot, q, cell=cell, **FAST)
+    s = run.summary()
+    assert s["clear"] and s["min_clearance_mm"] >= 10.0, s["closest"]
+    assert s["length_m"] < s["linear"]
