@@ -473,7 +473,7 @@ def export(result_dir: Union[str, os.PathLike], format: Optional[str] = None,
     program's own motion; ``warn``: called with a message when the source program cannot be used.
     Returns the file (KRL: the ``.src``)."""
     if format is None:  # the source's own format, written as the source rewritten
-        format = _source_maker(_peek_summary(result_dir)) or "rapid"
+        format = source_maker(peek_summary(result_dir)) or "rapid"
     if motion_only and format in ("csv", "json"):
         raise InputError(f"--motion-only: for robot programs, not --format {format}", field="--motion-only")
     if format not in FORMATS:
@@ -493,7 +493,7 @@ def export(result_dir: Union[str, os.PathLike], format: Optional[str] = None,
     result = read_result(result_dir)
     check_gain(result, force)
     check_clearance(result, force)
-    if format == _source_maker(result.summary) and not motion_only:
+    if format == source_maker(result.summary) and not motion_only:
         return _export_rewrite(result, Path(result_dir), out, prefix=prefix, name=name, pace=pace, **options)
     files: Dict[str, str]
     if format == "csv" and result.samples_mode != "full":
@@ -510,7 +510,7 @@ def export(result_dir: Union[str, os.PathLike], format: Optional[str] = None,
         if reason and warn is not None:
             warn(reason)
         note = reason
-        if _source_maker(result.summary) is not None:
+        if source_maker(result.summary) is not None:
             conversion = motion_only_note(result.summary["source"]["path"], format)
             note = f"{conversion}; {reason}" if reason else conversion
         if format == "krl" and out is not None and name is None:
@@ -531,12 +531,12 @@ def export(result_dir: Union[str, os.PathLike], format: Optional[str] = None,
     except OSError as e:
         raise InputError(f"cannot write: {e.strerror or e}", path=str(target)) from None
     _record_export(Path(result_dir), [Path(p) for p in written])
-    if _source_maker(result.summary) is not None and format not in ("csv", "json") and warn is not None:
+    if source_maker(result.summary) is not None and format not in ("csv", "json") and warn is not None:
         warn(motion_only_note(result.summary["source"]["path"], format))
     return target
 
 
-def _peek_summary(result_dir) -> Dict[str, Any]:
+def peek_summary(result_dir) -> Dict[str, Any]:
     """summary.json as it is, {} when it cannot be read (read_result names the problem later)."""
     from pathopt._io import load_json, read_bytes
     try:  # bounded and by type, as read_result reads it: a FIFO, a device or a deep nesting is {} here
@@ -547,7 +547,7 @@ def _peek_summary(result_dir) -> Dict[str, Any]:
         return {}
 
 
-def _source_maker(summary: Dict[str, Any]) -> Optional[str]:
+def source_maker(summary: Dict[str, Any]) -> Optional[str]:
     """The maker of the program summary.json names as its source, or None (CSV, JSON, none)."""
     from pathopt import programs
     src = summary.get("source")
@@ -652,7 +652,7 @@ def _export_rewrite(result: Result, folder: Path, out, *, prefix, name, pace, **
         raise InputError("the rewritten source keeps the program's own names, speeds and tools (only --zone, "
                          "--prefix and --pace apply to it; --motion-only writes a new motion-only program)",
                          field=flags)
-    maker = _source_maker(result.summary)
+    maker = source_maker(result.summary)
     if prefix is not None:
         _check_name(maker, prefix, "--prefix")
     prog, files = rewrite_source(result, prefix=prefix, pace=pace, zone=options.get("zone"))
@@ -725,75 +725,3 @@ def remove_exports(folder: Union[str, os.PathLike]) -> List[str]:
             pass
     listing.unlink()
     return removed
-
-
-# --------------------------------------------------------------------------------------------
-# pathopt export (registered by pathopt.cli)
-
-def add_command(sub) -> None:
-    """Register ``pathopt export`` on the argparse subparsers ``sub``."""
-    e = sub.add_parser("export", help="a result folder as a robot program (RAPID, KRL, FANUC TP, URScript), "
-                                      "CSV samples or JSON",
-                       description="Write the optimised path of a result folder (pathopt optimize --out) as a "
-                                   "robot program in its controller's own form (one joint point per station, "
-                                   "joint moves through them: the program's own names, speed, zone and tool at "
-                                   "its targets when summary.json names the unchanged source program, the "
-                                   "nodes flying by), the sampled joint path as CSV, or a JSON description "
-                                   "(stations, spline, metrics). Degrees (URScript: radians). A result no "
-                                   "shorter than the program's own motion is refused without --force.")
-    e.add_argument("result", metavar="RESULT_DIR", help="folder with stations.csv, samples.csv, summary.json")
-    e.add_argument("--format", default=None, choices=list(FORMATS),
-                   help="default: the source program's own format, written as the source rewritten (every line "
-                        "kept, the optimised segments' nodes added); another maker's format is a motion-only "
-                        "conversion; rapid when the result has no source program; csv or json")
-    e.add_argument("--out", default=None,
-                   help="output file (default: in RESULT_DIR, named after the program; path_samples.csv, path.json)")
-    e.add_argument("--motion-only", action="store_true",
-                   help="a new program of the joint path only (the stations as joint moves), also in the source's "
-                        "own format: no I/O, logic or Cartesian moves of the source")
-    e.add_argument("--force", action="store_true",
-                   help="export even a result no shorter than the program's own (joint-linear) motion")
-    e.add_argument("--prefix", default=None,
-                   help="station names: PREFIX + target number, nodes PREFIX<n>_<k> (default: the program's "
-                        "names, else po)")
-    e.add_argument("--name", default=None, help="KRL/FANUC/URScript program name (default: the source's + _opt)")
-    e.add_argument("--pace", default="speed", choices=("speed", "time"),
-                   help="speed: the program's speeds (default); time: each move's duration from the time law "
-                        "(RAPID \\T, URScript t=, a KRL comment)")
-    e.add_argument("--speed", default=None, help="RAPID speeddata where the program gives none (default v1000)")
-    e.add_argument("--zone", default=None, help="RAPID zonedata at the nodes where the path gives none (default z10; "
-                   "with the robot known each node's zone is derived from the path: within 1 mm of it, at most half "
-                   "of each neighbouring move)")
-    e.add_argument("--tool", default=None, help="RAPID tooldata where the program gives none (default tool0)")
-    e.add_argument("--module", default=None, help="RAPID module name (default: the program's + Opt, or PathoptPath)")
-    e.add_argument("--proc", default=None, help="RAPID PROC name (default: the program's)")
-    e.add_argument("--no-manifest", action="store_true",
-                   help="read a folder without manifest.json (written by hand or an old pathopt), with every "
-                        "content check (default: refused)")
-    e.set_defaults(func=_cmd_export)
-
-
-def _nothing():
-    import contextlib
-    return contextlib.nullcontext()
-
-
-def _cmd_export(args) -> int:
-    import sys
-    from pathopt.result_folder import folder_lock, writes_into
-    options = {k: getattr(args, k) for k in ("speed", "zone", "tool", "module", "proc")
-               if getattr(args, k) is not None}
-    with folder_lock(args.result, "pathopt export") if writes_into(args.result, args.out) else _nothing():
-        target = export(args.result, args.format, args.out, force=args.force, prefix=args.prefix, name=args.name,
-                        pace=args.pace == "time", motion_only=args.motion_only,
-                        warn=lambda m: print(f"pathopt: warning: {m}", file=sys.stderr), **options)
-    how = args.format
-    maker = _source_maker(_peek_summary(args.result))
-    if maker is not None and not args.motion_only and args.format in (None, maker):
-        how = "the source rewritten: every line as written, the optimised segments' nodes added"
-    print(f"wrote {target} ({how})")
-    from pathopt.programs import summary_tool_line
-    line = summary_tool_line(_peek_summary(args.result))
-    if line:
-        print(line)
-    return 0

@@ -24,7 +24,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import sys
 import time
 from pathlib import Path
 from typing import Any, Callable, Dict, List, Optional, Union
@@ -37,7 +36,7 @@ from pathopt.optimize import MOVEJ_TOLERANCE, OptimizationRun, optimize_path, wr
 from pathopt.report import Table, convergence_table, markdown_table, write_report
 from pathopt.targets import check_limits, default_targets
 
-__all__ = ["reproduce", "run_cli", "ROBOTS", "METHODS"]
+__all__ = ["reproduce", "ROBOTS", "METHODS"]
 
 ROBOTS = ("irb140-paper", "irb140")
 #: label -> optimize_path options. Everything else is the paper's Table 5 (optimize.DEFAULTS). The
@@ -281,16 +280,3 @@ per station interval with z = 20 nodes per segment (the paper's Table 5). See
         sections=[findings, sections_by_robot["irb140-paper"], sections_by_robot["irb140"]], extra_tables=tables))
     say(f"done in {time.perf_counter() - t_start:.1f} s")
     return report
-
-
-def run_cli(args) -> int:
-    """``pathopt reproduce [--out DIR]``."""
-    try:
-        report = reproduce(args.out, log=lambda m: print(f"  {m}", flush=True))
-    except KeyboardInterrupt:
-        print(f"pathopt: interrupted: the finished runs are in {args.out}/results/; the report was not (re)written",
-              file=sys.stderr)
-        return 130
-    print(f"report: {report}")
-    print(f"report: {report.with_suffix('.html')}")
-    return 0

@@ -182,6 +182,7 @@ def test_argparse_errors_exit_2(run_cli, set1):
 
 def test_main_maps_errors_and_interrupts(monkeypatch, capsys):
     from pathopt import cli
+    from pathopt.commands import demo
 
     def interrupted(args):
         raise KeyboardInterrupt
@@ -189,10 +190,10 @@ def test_main_maps_errors_and_interrupts(monkeypatch, capsys):
     def failing(args):
         raise OSError(13, "Permission denied", "out.csv")
 
-    monkeypatch.setattr(cli, "_cmd_demo", interrupted)
+    monkeypatch.setattr(demo, "run", interrupted)
     assert cli.main(["demo"]) == 130
     assert capsys.readouterr().err.startswith("pathopt: interrupted: ")  # says what was kept, one line
-    monkeypatch.setattr(cli, "_cmd_demo", failing)
+    monkeypatch.setattr(demo, "run", failing)
     assert cli.main(["demo"]) == 2
     assert capsys.readouterr().err == "pathopt: error: out.csv: Permission denied\n"
 

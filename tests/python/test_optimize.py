@@ -303,7 +303,8 @@ def test_core_refusals_name_the_option(problem, optimizer, option):
 def test_cli_python_and_cpp_defaults_are_one_set():
     # DEFAULTS come from the core's recommended options; the CLI's flags must not drift from them.
     from pathopt import _core
-    from pathopt.cli import _flag, build_parser
+    from pathopt.cli import build_parser
+    from pathopt.options import flag as _flag
     from pathopt.optimize import DEFAULTS
     args = vars(build_parser().parse_args(["optimize", "t.csv", "--out", "o"]))
     for key, value in DEFAULTS.items():

@@ -1,0 +1,284 @@
+"""``pathopt bench BENCH``: the benchmarks (fk, collision, objective, optimizers, search, program-motion, scaling)."""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+
+from pathopt._core import bench_fk
+from pathopt._io import InputError
+from pathopt.options import add_robot_options, command_robot, flag, positive, robot_names
+from pathopt.targets import default_targets, read_targets
+
+
+def add_parser(sub) -> None:
+    """Register the command on the subparsers ``sub`` of the pathopt command line."""
+    robots = robot_names()
+    b = sub.add_parser("bench", help="benchmarks")
+    bsub = b.add_subparsers(dest="bench", metavar="BENCH")
+    fk = bsub.add_parser("fk", help="batch TCP positions: fast path against KDL",
+                         description="Time batch forward kinematics (TCP positions) of random "
+                                     "configurations: pathopt's fast path against KDL, same inputs.")
+    fk.add_argument("--samples", type=int, default=100000, help="configurations per repeat (default 100000)")
+    fk.add_argument("--repeats", type=int, default=5, help="repeats, the best is reported (default 5)")
+    fk.add_argument("--robot", default="irb140", help=f"preset ({robots}), YAML or URDF robot file")
+    add_robot_options(fk)
+    fk.add_argument("--kernels", default=None, metavar="SET",
+                    help="the instruction set of the fast path: baseline, avx2 or avx512, as this CPU runs "
+                         "them (default: the widest; all give the same bits)")
+    fk.add_argument("--json", action="store_true", help="print one JSON object")
+    fk.set_defaults(func=run)
+    bc = bsub.add_parser("collision", help="one evaluation of set 1 with 10 primitives and the arm's spheres, "
+                         "against one without", description="The clearance term's cost: J and dJ/dx of set 1 with and "
+                         "without it.")
+    bc.add_argument("--repeats", type=int, default=5, help="repeats, the best is reported (default 5)")
+    bc.add_argument("--json", action="store_true", help="print one JSON object")
+    bc.set_defaults(func=run)
+    ob = bsub.add_parser("objective", help="J, dJ/dx and the paper's annealing run against KDL",
+                         description="Time one evaluation of J and of J with its gradient at the paper's "
+                                     "Table 5 settings, and the paper's 100-iteration annealing run, against "
+                                     "the same work through KDL's solvers in the same process.")
+    _add_bench_inputs(ob, robots)
+    ob.add_argument("--repeats", type=int, default=5, help="repeats, the best is reported (default 5)")
+    ob.set_defaults(func=run)
+    oz = bsub.add_parser("optimizers", help="every optimiser on one target set, same time budget",
+                         description="Run anneal and every listed NLopt algorithm on the same targets with "
+                                     "the same time budget and print a Markdown table: length, largest "
+                                     "sampled joint-limit violation, evaluations, seconds.")
+    _add_bench_inputs(oz, robots)
+    oz.add_argument("--budget", type=float, default=5.0, help="seconds per NLopt method (default 5)")
+    oz.add_argument("--methods", default=None, help="comma-separated method names (default: all)")
+    oz.add_argument("--global-starts", type=int, default=None,
+                    help="bend-search starts per segment for the NLopt methods (default: pathopt optimize's)")
+    oz.add_argument("--time-budget", default=None, metavar="movej|none|SECONDS|PCT%",
+                    help="time budget of every method (default: pathopt optimize's, movej)")
+    oz.set_defaults(func=run)
+    se = bsub.add_parser("search", help="the search on every core against one thread and a longer budget",
+                         description="Pure length (--time-budget none) with pathopt optimize's search under "
+                                     "--budget seconds on every core and on one thread, and on one thread "
+                                     "under --long seconds, in the same process.")
+    _add_bench_inputs(se, robots)
+    se.add_argument("--budget", type=float, default=1.0, help="seconds (default 1)")
+    se.add_argument("--long", type=float, default=5.0, help="seconds of the one-thread reference (default 5)")
+    se.set_defaults(func=run)
+    pm = bsub.add_parser("program-motion", help="set 1 as a RAPID module with speeds and zones, against its own motion",
+                         description="Set 1 as a RAPID module (MoveAbsJ at --speed, --zone at every via target, fine "
+                                     "at both ends) and the same with fine everywhere, each optimised under its own "
+                                     "motion: length and time against the program's own (its speeds and blends).")
+    pm.add_argument("--robot", default="irb140", help=f"preset ({robots}) (default irb140)")
+    pm.add_argument("--speed", default="v1000", help="speeddata of every move (default v1000)")
+    pm.add_argument("--zone", default="z50", help="zonedata of the via targets (default z50)")
+    pm.add_argument("--maxeval", type=int, default=0, help="evaluation budget of each run (default: optimize's)")
+    pm.add_argument("--maxtime", type=float, default=0.0, help="seconds of each run's search (default: optimize's)")
+    pm.add_argument("--write", default=None, metavar="DIR", help="write the two modules into DIR")
+    pm.add_argument("--json", action="store_true", help="print one JSON object")
+    pm.set_defaults(func=run)
+    sc = bsub.add_parser("scaling", help="cost against program size: 10, 91 and 1000 targets",
+                         description="Set 1 (10 targets) against set 1 there and back (91 targets) at 10 x "
+                                     "the evaluations, one thread, in the same process; and 1000 targets at "
+                                     "200 evaluations per segment in a fresh interpreter, for its peak memory.")
+    sc.add_argument("--robot", default="irb140-paper", help=f"preset ({robots})")
+    sc.add_argument("--evaluations", type=int, default=20000, help="evaluations of the 10-target run (default 20000)")
+    sc.add_argument("--big-targets", type=int, default=1000,
+                    help="targets of the memory run, rounded up to whole passes of set 1 (default 1000)")
+    sc.add_argument("--json", action="store_true", help="print one JSON object")
+    sc.set_defaults(func=run)
+    b.set_defaults(func=None, subparser=b)
+
+
+def _add_bench_inputs(p: argparse.ArgumentParser, robots: str) -> None:
+    """--robot, --targets and --json of the benchmarks that run a target set."""
+    p.add_argument("--robot", default="irb140-paper", help=f"preset ({robots}), YAML or URDF robot file")
+    p.add_argument("--targets", default=None, help="CSV of targets (default: the paper's set 1)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+
+def _cmd_bench_collision(args: argparse.Namespace) -> int:
+    from pathopt.cell import bench_collision
+    r = bench_collision(positive(args.repeats, "--repeats"))
+    if args.json:
+        print(json.dumps(r, indent=2))
+        return 0
+    print(f"one evaluation (J and dJ/dx) of set 1, irb140 with a 150 mm tool, {r['samples_length']} length samples; "
+          f"{r['spheres']} spheres against {r['obstacles']} primitives at {r['clearance_density']} samples per "
+          "station interval")
+    print(f"  without the clearance term {1000 * r['without_s']:9.3f} ms")
+    print(f"  with the clearance term    {1000 * r['with_s']:9.3f} ms")
+    print(f"  ratio                      {r['ratio']:9.2f}  (aim <= 2)")
+    return 0
+
+
+def _cmd_bench_fk(args: argparse.Namespace) -> int:
+    samples = positive(args.samples, "--samples")
+    repeats = positive(args.repeats, "--repeats")
+    arm = command_robot(args.robot)
+    from pathopt._core import fk_kernel_set, fk_kernel_sets, use_fk_kernels
+    if args.kernels is not None:
+        if args.kernels not in fk_kernel_sets():
+            raise InputError(f"this CPU runs {', '.join(fk_kernel_sets())}, not {args.kernels!r}", field="--kernels")
+        use_fk_kernels(args.kernels)
+    r = bench_fk(arm, samples, repeats)
+    kernels = fk_kernel_set()
+    if args.json:
+        print(json.dumps({"robot": arm.name, "samples": samples, "repeats": repeats, "fast_ns": r.fast_ns,
+                          "kdl_ns": r.baseline_ns, "ratio": r.ratio, "max_abs_diff_m": r.max_abs_diff,
+                          "kernels": kernels}, indent=2))
+        return 0
+    print(f"FK of {samples} random configurations inside the limits of {arm.name}, best of {repeats}, "
+          f"{kernels} kernels")
+    print(f"  fast path (pathopt)      {r.fast_ns:10.1f} ns per TCP position")
+    print(f"  KDL ChainFkSolverPos     {r.baseline_ns:10.1f} ns per TCP position")
+    print(f"  ratio KDL / fast         {r.ratio:10.2f}")
+    print(f"  max |fast - KDL|         {r.max_abs_diff:10.2e} m")
+    return 0
+
+
+
+def _cmd_bench_optimizers(args: argparse.Namespace) -> int:
+    from pathopt.bench import compare_optimizers
+    from pathopt.optimize import check_options
+    import numpy as np
+
+    arm = command_robot(args.robot)
+    targets = default_targets() if args.targets is None else read_targets(args.targets, robot=arm)
+    methods = args.methods.split(",") if args.methods else ["anneal"] + [
+        "nlopt:" + a for a in _core_nlopt_names()]
+    show = sys.stderr.isatty()
+    options = {}
+    if args.global_starts is not None:
+        options["global_starts"] = args.global_starts
+    if args.time_budget is not None:
+        options["time_budget"] = args.time_budget
+    check_options(options, {k: flag(k) for k in options})
+    rows = compare_optimizers(arm, np.asarray(targets), methods, args.budget,
+                              progress=(lambda m: print(f"  running {m} ...", file=sys.stderr)) if show else None,
+                              **options)
+    if args.json:
+        print(json.dumps({"robot": arm.name, "budget_s": args.budget, "rows": rows}, indent=2))
+        return 0
+    r0 = rows[0]
+    print(f"Set of {len(targets)} targets on {arm.name}: z = 20, density 320 per station interval, budget "
+          f"{args.budget:g} s per NLopt method (anneal: the paper's 100 iterations); cubic {r0['cubic']:.4f} m, "
+          f"linear {r0['linear']:.4f} m, straight-line bound {r0['bound']:.4f} m"
+          + (f"; --global-starts {args.global_starts}" if args.global_starts is not None else "")
+          + f"; time budget {r0['time_budget']}"
+          + ("" if r0["movej_time_s"] is None else f"; MoveJ {r0['movej_time_s']:.4f} s"))
+    print(f"| method | length [m] | cycle time [s] | limit violation [deg] | evaluations | seconds |")
+    print(f"|---|---|---|---|---|---|")
+    for r in rows:
+        cycle = "n/a" if r["cycle_time_s"] is None else f"{r['cycle_time_s']:.3f}"
+        print(f"| `{r['method']}` | {r['length_m']:.4f} | {cycle} | {r['max_limit_violation_deg']:.3f} | "
+              f"{r['evaluations']} | {r['seconds']:.2f} |")
+    return 0
+
+
+def _core_nlopt_names():
+    from pathopt import _core
+    return _core.nlopt_algorithm_names()
+
+
+def _cmd_bench_objective(args: argparse.Namespace) -> int:
+    from pathopt.bench import bench_optimize
+    import numpy as np
+
+    arm = command_robot(args.robot)
+    targets = default_targets() if args.targets is None else read_targets(args.targets, robot=arm)
+    r = bench_optimize(arm, np.asarray(targets), positive(args.repeats, "--repeats"))
+    if args.json:
+        print(json.dumps({"robot": arm.name, **r}, indent=2))
+        return 0
+    print(f"Objective of the paper's Table 5 settings (z = 20, density 320 per station interval, "
+          f"{r['samples']} TCP positions) on {arm.name}, best of {args.repeats}, one thread")
+    print(f"  J                  pathopt {r['eval_ms']:9.2f} ms   KDL FK + chords     {r['kdl_eval_ms']:9.2f} ms"
+          f"   ratio {r['kdl_eval_ms'] / r['eval_ms']:6.1f}")
+    print(f"  J and dJ/dx        pathopt {r['grad_ms']:9.2f} ms   KDL FK + Jacobians  {r['kdl_grad_ms']:9.2f} ms"
+          f"   ratio {r['kdl_grad_ms'] / r['grad_ms']:6.1f}")
+    if "time_eval_ms" in r:
+        print(f"  J with time term   pathopt {r['time_eval_ms']:9.2f} ms   without it          {r['eval_ms']:9.2f} ms"
+              f"   ratio {r['time_eval_ratio']:6.2f}  (every sample over the limits)")
+        print(f"  and dJ/dx          pathopt {r['time_grad_ms']:9.2f} ms   without it          {r['grad_ms']:9.2f} ms"
+              f"   ratio {r['time_grad_ratio']:6.2f}")
+    print(f"  annealing, {r['anneal_evaluations'] - 1} iterations: pathopt {r['anneal_s']:.3f} s on "
+          f"{r['anneal_threads']} threads ({r['anneal_one_thread_s']:.3f} s on one)   "
+          f"through KDL about {r['kdl_anneal_s_estimate']:.2f} s   (the paper: 36.7 min)")
+    return 0
+
+
+def _cmd_bench_search(args: argparse.Namespace) -> int:
+    from pathopt.bench import bench_search
+    import numpy as np
+
+    arm = command_robot(args.robot)
+    targets = default_targets() if args.targets is None else read_targets(args.targets, robot=arm)
+    if not args.budget > 0 or not args.long > 0:
+        raise InputError("must be > 0", field="--budget" if not args.budget > 0 else "--long")
+    r = bench_search(arm, np.asarray(targets), args.budget, args.long)
+    if args.json:
+        print(json.dumps(r, indent=2))
+        return 0
+    e, o, g = r["every_core"], r["one_thread"], r["one_thread_long"]
+    print(f"Pure length (--time-budget none) of {r['targets']} targets on {arm.name}, pathopt optimize's search")
+    print(f"  {r['budget_s']:g} s on {e['threads'] or r['cores']} threads  {e['length_m']:.5f} m   "
+          f"{e['evaluations']:>8} evaluations   limit violation {e['max_violation_deg']:.3g} deg")
+    print(f"  {r['budget_s']:g} s on one thread  {o['length_m']:.5f} m   {o['evaluations']:>8} evaluations")
+    print(f"  {r['long_s']:g} s on one thread  {g['length_m']:.5f} m   {g['evaluations']:>8} evaluations")
+    print(f"  ratio evaluations every core / one thread  {e['evaluations'] / max(1, o['evaluations']):.2f}")
+    return 0
+
+
+def _cmd_bench_scaling(args: argparse.Namespace) -> int:
+    from pathopt.bench import bench_scaling
+
+    if args.evaluations < 100:
+        raise InputError(f"must be at least 100, got {args.evaluations}", field="--evaluations")
+    if args.big_targets < 10:
+        raise InputError(f"must be at least 10, got {args.big_targets}", field="--big-targets")
+    r = bench_scaling(args.robot, args.evaluations, big_passes=-(-(args.big_targets - 1) // 9))
+    if args.json:
+        print(json.dumps(r, indent=2))
+        return 0
+    s, l, b = r["small"], r["long"], r["big"]
+    print(f"Cost against program size on {r['robot']}, pure length, one thread, same evaluations per segment")
+    print(f"  set 1, 10 targets, {s['evaluations']} evaluations        {s['seconds']:8.2f} s")
+    print(f"  set 1 there and back, 91 targets, {l['evaluations']} evaluations   {l['seconds']:8.2f} s")
+    print(f"  ratio 91 / 10 targets at 10 x the evaluations  {r['time_ratio']:.2f}")
+    print(f"  {b['targets']} targets, {b['evaluations']} evaluations: {b['seconds']:.2f} s, peak memory "
+          f"{b['peak_rss_mb']:.0f} MB ({b['rss_before_mb']:.0f} MB before the search)")
+    return 0
+
+
+def _cmd_bench_program_motion(args: argparse.Namespace) -> int:
+    from pathopt.bench import bench_program_motion
+    if args.maxeval < 0:
+        raise InputError(f"must be >= 0, got {args.maxeval}", field="--maxeval")
+    if not (args.maxtime >= 0 and math.isfinite(args.maxtime)):
+        raise InputError(f"must be >= 0, got {args.maxtime}", field="--maxtime")
+    if args.write is not None and not os.path.isdir(args.write):
+        raise InputError("is not a folder", path=args.write, field="--write")
+    r = bench_program_motion(args.robot, speed=args.speed, zone=args.zone, maxeval=args.maxeval,
+                             maxtime=args.maxtime, folder=args.write)
+    if args.json:
+        print(json.dumps(r, indent=2))
+        return 0
+    print(f"Set 1 as a RAPID module on {r['robot']}, MoveAbsJ at {r['speed']}: optimised against the program's own "
+          "motion (its speeds, its blends)")
+    print(f"  {'zones':<18} {'program [s]':>11} {'program [m]':>11} {'optimised [s]':>13} {'[m]':>8} "
+          f"{'length':>8} {'time':>8}  shape")
+    for row in r["sets"]:
+        what = f"{row['zone']} at the vias" if row["zone"] != "fine" else "fine everywhere"
+        print(f"  {what:<18} {row['program_time_s']:11.4f} {row['program_length_m']:11.4f} {row['cycle_time_s']:13.4f} "
+              f"{row['length_m']:8.4f} {100 * row['length_vs_program']:7.2f}% {100 * row['cycle_time_vs_program']:7.3f}%"
+              f"  {row['shape']}{'' if row['held'] else '  (NOT held)'}")
+    return 0
+
+
+#: The function of each benchmark.
+_BENCHES = {"fk": _cmd_bench_fk, "collision": _cmd_bench_collision, "objective": _cmd_bench_objective, "optimizers": _cmd_bench_optimizers, "search": _cmd_bench_search, "program-motion": _cmd_bench_program_motion, "scaling": _cmd_bench_scaling}
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the benchmark ``args.bench``."""
+    return _BENCHES[args.bench](args)

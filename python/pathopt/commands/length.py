@@ -1,0 +1,145 @@
+"""``pathopt length TARGETS``: the TCP path length of an interpolated path through the targets."""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+from pathopt._core import interpolation_names
+from pathopt._io import InputError
+from pathopt.options import (ASSUMED, add_cell_options, add_program_options, add_robot_options, cell_from_args,
+                             check_interpolation, positive, print_cell, print_program, program_motion_of,
+                             read_command_targets, robot_names, warn)
+from pathopt.targets import check_limits
+from pathopt.tool_path import check_density, tool_path_length
+
+
+def add_parser(sub) -> None:
+    """Register the command on the subparsers ``sub`` of the pathopt command line."""
+    robots = robot_names()
+    p = sub.add_parser("length", help="TCP path length of an interpolated path through targets",
+                       description="Interpolate the targets in joint space and print the length of the "
+                                   "TCP path per segment, the total, the straight-line bound and their "
+                                   "ratio (metres), and the largest joint-limit violation (degrees).")
+    p.add_argument("targets", metavar="TARGETS", help="targets: CSV (header q1..qn, degrees), JSON or RAPID module (.mod/.modx/.prg)")
+    p.add_argument("--robot", default="irb140", help=f"preset ({robots}), YAML or URDF robot file (default irb140)")
+    add_robot_options(p)
+    add_program_options(p)
+    p.add_argument("--interp", default="cubic",
+                   help=f"joint interpolation: {', '.join(interpolation_names())} (default cubic)")
+    p.add_argument("--density", type=int, default=320, help="samples per segment, >= 1 (default 320)")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
+    add_cell_options(p, search=False)
+    p.add_argument("--allow-out-of-limits", action="store_true",
+                   help="warn instead of failing when a target is outside the joint limits")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    density = positive(args.density, "--density")
+    interp = check_interpolation(args.interp)
+    arm, targets, program = read_command_targets(args)
+    check_density(density, arm.dof, "--density")
+    try:
+        check_limits(arm, targets)
+    except InputError as e:
+        if not args.allow_out_of_limits:
+            raise InputError(e.reason + " (use --allow-out-of-limits to proceed anyway)",
+                             path=e.path, line=e.line, field=e.field) from None
+        warn(f"{e} (proceeding: --allow-out-of-limits)")
+    # the program as its controller runs it (speeds, zones, time per move): a refused speed or zone fails
+    # here, before anything is printed
+    own = program_motion_of(program, arm)
+    result = tool_path_length(arm, targets, interp, density)
+    own = program_motion_of(program, arm)
+    cart = {}
+    segments = list(result.segments)
+    total = result.total
+    if program is not None:
+        from pathopt.programs.cartesian import program_motion
+        cart = program_motion(program, arm)
+        for k, c in cart.items():  # a Cartesian segment is its TCP line (arc), whatever the interpolation
+            segments[k] = c.length_m
+        total = float(sum(segments))
+        for c in cart.values():
+            for problem in c.problems:
+                warn(f"{targets.path}:{c.move_line}: {problem}")
+    cell = cell_from_args(args, arm)
+    cell_record = None
+    if cell is not None:
+        import numpy as np
+        from pathopt.cell import check_path, clearance_record, linear_rows
+        q = np.asarray(targets, dtype=float)
+        if interp == "linear":
+            rows, seg, u = linear_rows(q)
+        else:
+            from pathopt._core import JointSpline, parse_interpolation
+            sp = JointSpline(parse_interpolation(interp), q)
+            parts = [np.asarray(sp.sample_segment(s, density)) for s in range(len(q) - 1)]
+            rows = np.vstack(parts)
+            seg = [s for s, p in enumerate(parts) for _ in range(len(p))]
+            u = [s + f for s, p in enumerate(parts) for f in np.linspace(0, 1, len(p))]
+        cell_record = clearance_record(check_path(cell, rows, seg, u), cell.clearance_m)
+    if args.json:
+        out = result.to_dict()
+        if cell_record is not None:
+            out.update(cell_record)
+        out["targets"] = targets.path
+        if program is not None:
+            from pathopt.optimize import program_moves
+            from pathopt.programs import tool_record
+            out["segments"] = segments
+            out["total"] = total
+            out["moves"] = program_moves(program)
+            out.update(tool_record(program.tool))
+            out["cartesian_segments"] = {str(k): {"kind": c.kind, "line": c.move_line, "length_m": c.length_m,
+                                                  "problems": list(c.problems)} for k, c in cart.items()}
+            if own is not None:  # the program as its controller runs it: speeds, zones, time per move
+                for entry, timed in zip(out["moves"], own.to_moves_json(program)):
+                    entry.update({k: v for k, v in timed.items() if k not in entry})
+                out["program_time_s"] = own.time_s
+                out["program_length_m"] = own.length_m
+                out["program_motion"] = ("joint moves as the controller runs them: each move's speed, zones flown by "
+                                         "on parabolic blends (capped at half of each neighbouring move), stops at "
+                                         "fine targets; time-optimal under every move's limits")
+        out["convention"] = arm.convention.name.lower() if arm.is_dh else "urdf"
+        print(json.dumps(out, indent=2))
+        return 0
+    kind = f"{arm.convention.name.lower()} DH" if arm.is_dh else "URDF"
+    print(f"{targets.path}: {len(targets)} targets, robot {arm.name} ({kind}), "
+          f"{interp} interpolation, {density} samples per segment")
+    if program is not None:
+        print_program(program)
+    print(f"{'segment':>7}  {'targets':>8}  {'length [m]':>12}  {'straight [m]':>12}")
+    for s, (length, straight) in enumerate(zip(segments, result.straight_segments)):
+        how = f"  {cart[s].instruction or cart[s].kind} (TCP {cart[s].kind})" if s in cart else ""
+        print(f"{s + 1:>7}  {f'{s + 1}->{s + 2}':>8}  {length:12.6f}  {straight:12.6f}{how}")
+    print(f"{'total':>7}  {'':>8}  {total:12.6f}  {result.straight_line_bound:12.6f}")
+    ratio_v = total / result.straight_line_bound if result.straight_line_bound > 0 else math.inf
+    ratio = "inf" if not math.isfinite(ratio_v) else f"{ratio_v:.4f}"
+    print(f"straight-line bound {result.straight_line_bound:.6f} m; length / bound = {ratio}")
+    travel = ", ".join(f"{n} {t:.1f}" for n, t in zip(targets.names, result.joint_travel_deg))
+    print(f"joint travel [deg]: {travel}")
+    viol = result.max_limit_violation_deg
+    note = ("the sampled path stays inside the joint limits" if viol == 0.0
+            else "the sampled path leaves the joint limits between the targets")
+    print(f"largest joint-limit violation of the sampled path: {viol:.2f} deg ({note})")
+    if result.cycle_time_s is not None:
+        how = "stopping at every target" if interp == "linear" else "flying through the targets"
+        assumed = f", accelerations {ASSUMED}" if result.acceleration_assumed else ""
+        print(f"cycle time {result.cycle_time_s:.4f} s (time-optimal at the axis limits, {how}{assumed})")
+    else:
+        why = "the path cannot be timed" if arm.max_velocity.size else "the robot has no axis speeds"
+        print(f"cycle time: not timed ({why})")
+    if own is not None:
+        pm = own
+        print(f"the program's own motion: {pm.time_s:.4f} s, {pm.length_m:.6f} m (each move's speed, zones flown by, "
+              "stops at fine targets)")
+        print(f"{'move':>5}  {'line':>5}  {'speed':>14}  {'zone [mm]':>9}  {'time [s]':>9}")
+        for k, (mv, m) in enumerate(zip(program.moves, pm.moves)):
+            zone = "fine" if m.zone.fine else f"{1000 * m.zone_m:.1f}"
+            print(f"{k + 1:>5}  {mv.move_line:>5}  {str(mv.speed or ''):>14}  {zone:>9}  {m.time_s:9.4f}")
+    if cell_record is not None:
+        print_cell(cell, cell_record, f"{interp} path in {args.scene}")
+    return 0
+
