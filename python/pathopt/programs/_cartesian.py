@@ -12,6 +12,8 @@ from typing import Callable, List, NamedTuple, Optional, Sequence
 import numpy as np
 
 from pathopt._io import InputError
+from pathopt.programs.model import matrix_pose, robot_with_tool
+from pathopt.programs.text import fmt
 
 
 class Line(NamedTuple):
@@ -71,7 +73,6 @@ def inverse(t: np.ndarray) -> np.ndarray:
 def ik_robot(robot, tool):
     """The robot whose TCP is the program's tool (:class:`pathopt.programs.ToolFrame`; None: the
     flange), the robot every length of the program is measured with."""
-    from pathopt.programs import robot_with_tool
     return robot_with_tool(robot, tool)
 
 
@@ -125,7 +126,6 @@ def nearest(solutions: Sequence[np.ndarray], q_ref: Sequence[float]) -> np.ndarr
 
 def pose7(t: np.ndarray) -> tuple:
     """(x, y, z [m], qw, qx, qy, qz) of a 4x4 transform (:attr:`pathopt.programs.Move.pose`)."""
-    from pathopt.programs import matrix_pose
     return matrix_pose(t)
 
 
@@ -133,7 +133,6 @@ def pose7(t: np.ndarray) -> tuple:
 def num(v: float, decimals: int = 6) -> str:
     """A number as a controller's editor writes it: at most ``decimals`` decimals, trailing zeros
     dropped but one (``12.5``, ``-90.0``, ``0.123457``), never ``-0``."""
-    from pathopt.programs import fmt
     s = fmt(float(v), decimals)
     if "." in s:
         s = s.rstrip("0")

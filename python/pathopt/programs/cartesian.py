@@ -17,6 +17,8 @@ from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
+from pathopt.programs.model import matrix_quat, quat_matrix
+
 __all__ = ["SegmentMotion", "program_motion", "cartesian_time", "tcp_speed_mps", "STEP_M", "STEP_DEG",
            "WRIST_SINGULAR_DEG"]
 
@@ -53,7 +55,6 @@ class SegmentMotion:
 
 
 def _slerp_rot(r0: np.ndarray, r1: np.ndarray, f: float) -> np.ndarray:
-    from pathopt.programs import matrix_quat, quat_matrix
     q0, q1 = np.array(matrix_quat(r0)), np.array(matrix_quat(r1))
     d = float(np.dot(q0, q1))
     if d < 0:

@@ -74,8 +74,9 @@ from typing import Dict, List, NamedTuple, Optional, Sequence, Tuple
 import numpy as np
 
 from pathopt._io import InputError, read_text
-from pathopt.programs import (Move, Program, Station, ToolFrame, check_external, fmt, mark_segments, matrix_quat,
-                              newline_of, rewrite_text, targets_of, unique_name)
+from pathopt.programs.model import (Move, Program, Station, ToolFrame, check_external, mark_segments, matrix_quat,
+                                    node_segments, targets_of)
+from pathopt.programs.text import fmt, newline_of, rewrite_text, unique_name
 from pathopt.programs._cartesian import Line, fanuc_matrix, frames_option, ik_robot, lines_of, nearest, pose7, solve
 
 __all__ = ["parse", "read", "rewrite", "write", "SUFFIX", "COMMENT_LIMIT"]
@@ -519,14 +520,7 @@ def rewrite(program: Program, nodes: Dict[int, Sequence[Station]], *, note: Opti
     inserts: Dict[int, List[Tuple[str, int, Station]]] = {}   # statement start -> node lines
     comments = {p.comment for p in points.values() if p.comment}
     used_comments = set(comments)
-    for k in sorted(nodes):
-        stations = list(nodes[k])
-        if not stations:
-            continue
-        if not 0 <= k < len(program.moves) - 1 or not program.moves[k].optimisable:
-            why = program.moves[k].why_not if 0 <= k < len(program.moves) else "no such segment"
-            raise ValueError(f"segment {k} may not be reshaped ({why})")
-        anchor = program.moves[k + 1]
+    for k, stations, anchor in node_segments(program, nodes):
         speed = anchor.speed if anchor.speed and anchor.speed.endswith("%") else "100%"
         lst = inserts.setdefault(anchor.span[0], [])
         for i, st in enumerate(stations, start=1):

@@ -67,8 +67,9 @@ from typing import Dict, List, NamedTuple, Optional, Sequence, Tuple
 import numpy as np
 
 from pathopt._io import InputError, read_text
-from pathopt.programs import (Move, Program, Station, ToolFrame, check_external, fmt, mark_segments, matrix_quat,
-                              newline_of, indent_of, rewrite_text, split_commas, targets_of)
+from pathopt.programs.model import (Move, Program, Station, ToolFrame, check_external, mark_segments, matrix_quat,
+                                    node_segments, targets_of)
+from pathopt.programs.text import fmt, indent_of, newline_of, rewrite_text, split_commas, split_outside
 from pathopt.programs._cartesian import (Line, frames_option, ik_robot, kuka_matrix, lines_of, nearest, num, pose7,
                                          solve)
 
@@ -285,23 +286,6 @@ def find_config(src: str) -> Optional[str]:
     return None
 
 
-def _split_operator(expr: str) -> List[str]:
-    """``XP1 : {X 0, ...}`` -> ["XP1", "{X 0, ...}"]: the operands of the geometric operator."""
-    parts, depth, cur = [], 0, ""
-    for ch in expr:
-        if ch in "{[(":
-            depth += 1
-        elif ch in "}])":
-            depth -= 1
-        if ch == ":" and depth == 0:
-            parts.append(cur.strip())
-            cur = ""
-        else:
-            cur += ch
-    parts.append(cur.strip())
-    return parts
-
-
 def _base_option(base, path: str):
     """``base=``: 6 numbers (every base number the program uses) or {b: 6 numbers} -> callable b -> 4x4 or None."""
     return frames_option(base, "base", path, kuka_matrix, "A, B, C")
@@ -437,7 +421,7 @@ def parse(src_text: str, path: str = "<krl>", dat_text: Optional[str] = None, da
         return ("frame", f, decl.name)
 
     def target(expr: str, n: int, instr: str):
-        ops = _split_operator(expr)
+        ops = split_outside(expr, ":")
         if len(ops) == 1:
             return operand(ops[0], n, instr, False)
         frames = [operand(o, n, instr, True) for o in ops]
@@ -767,14 +751,7 @@ def rewrite(program: Program, nodes: Dict[int, Sequence[Station]], *, note: Opti
     ext = tuple(reader.get("external") or (0.0,) * 6)
     edits: List[Tuple[int, int, str]] = []
     decls: List[str] = []
-    for k in sorted(nodes):
-        stations = list(nodes[k])
-        if not stations:
-            continue
-        if not 0 <= k < len(program.moves) - 1 or not program.moves[k].optimisable:
-            why = program.moves[k].why_not if 0 <= k < len(program.moves) else "no such segment"
-            raise ValueError(f"segment {k} may not be reshaped ({why})")
-        anchor = program.moves[k + 1]
+    for k, stations, anchor in node_segments(program, nodes):
         ind = indent_of(src, anchor.span[0])
         tno, bno = frames[k + 1]
         tool_no = 1 if tno is None else tno

@@ -63,8 +63,9 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from pathopt._io import InputError, read_text
-from pathopt.programs import (Move, Program, Station, ToolFrame, fmt, indent_of, mark_segments, matrix_pose,
-                              newline_of, quat_matrix, rewrite_text, targets_of, unique_name)
+from pathopt.programs.model import (Move, Program, Station, ToolFrame, mark_segments, matrix_pose, matrix_quat,
+                                    node_segments, quat_matrix, targets_of)
+from pathopt.programs.text import fmt, indent_of, newline_of, rewrite_text, unique_name
 
 __all__ = ["parse", "read", "rewrite", "write", "SUFFIX", "RAPID_SUFFIXES", "UNUSED_AXIS", "RESERVED",
            "check_name", "station_names", "read_text_file"]
@@ -1101,7 +1102,6 @@ def parse(text: str, path: str = "<rapid>", *, robot=None, tool: Optional[ToolFr
             frame = None
             if found is not None:
                 decl, t, r = found
-                from pathopt.programs import matrix_quat
                 frame = ToolFrame(decl.name, tuple(float(v) / 1000.0 for v in t), matrix_quat(r),
                                   f"tooldata {decl.name}, line {decl.line}"
                                   + ("" if decl.path == path else f" of {os.path.basename(decl.path)}"))
@@ -1287,21 +1287,15 @@ def rewrite(program: Program, nodes: Dict[int, Sequence[Station]], *, note: Opti
     used |= RESERVED
     edits: List[Tuple[int, int, str]] = []
     decl_lines: List[str] = []
-    for k in sorted(nodes):
-        if not 0 <= k < len(program.moves) - 1:
-            raise ValueError(f"segment {k} is not a segment of the program (0..{len(program.moves) - 2})")
-        a, b = program.moves[k], program.moves[k + 1]
-        if not a.optimisable:
-            raise ValueError(f"segment {k} (line {a.move_line} -> {b.move_line}) keeps the program's motion: "
-                             f"{a.why_not}")
-        base = _base_name(a.name, k, prefix)
+    for k, stations, b in node_segments(program, nodes):
+        base = _base_name(program.moves[k].name, k, prefix)
         start = b.span[0]
         line_mode = start == 0 or text[start - 1] in "\r\n"
         indent = indent_of(text, start) if line_mode else ""
         speed = _speed_name(b.speed) or "v1000"
         tool_ = b.tool or "tool0"
         lines = []
-        for i, st in enumerate(nodes[k]):
+        for i, st in enumerate(stations):
             name = unique_name(base, used, NAME_LIMIT, suffix=f"_{i + 1}")
             zone_text = zone_name(st.zone_mm) if st.zone_mm is not None else zone
             sp = st.speed or speed

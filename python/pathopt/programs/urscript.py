@@ -52,8 +52,9 @@ from typing import Dict, List, NamedTuple, Optional, Sequence, Tuple
 import numpy as np
 
 from pathopt._io import InputError, read_text
-from pathopt.programs import (Move, Program, Station, ToolFrame, fmt, indent_of, mark_segments, matrix_quat,
-                              newline_of, rewrite_text, split_commas, targets_of)
+from pathopt.programs.model import (Move, Program, Station, ToolFrame, mark_segments, matrix_quat, node_segments,
+                                    targets_of)
+from pathopt.programs.text import fmt, indent_of, newline_of, rewrite_text, split_commas
 from pathopt.programs._cartesian import Line, ik_robot, inverse, lines_of, nearest, num, pose7, solve, ur_matrix
 
 __all__ = ["parse", "read", "rewrite", "write", "SUFFIX"]
@@ -421,14 +422,7 @@ def rewrite(program: Program, nodes: Dict[int, Sequence[Station]], *, note: Opti
     text = program.text
     nl = newline_of(text)
     edits: List[Tuple[int, int, str]] = []
-    for k in sorted(nodes):
-        stations = list(nodes[k])
-        if not stations:
-            continue
-        if not 0 <= k < len(program.moves) - 1 or not program.moves[k].optimisable:
-            why = program.moves[k].why_not if 0 <= k < len(program.moves) else "no such segment"
-            raise ValueError(f"segment {k} may not be reshaped ({why})")
-        anchor = program.moves[k + 1]
+    for k, stations, anchor in node_segments(program, nodes):
         ind = indent_of(text, anchor.span[0])
         own = [a for a in (anchor.speed or "").split(", ") if a and not a.startswith("t=")]
         out = []
