@@ -7,6 +7,7 @@ Units: metres and radians inside; the readers convert the maker's mm/deg at the 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Callable, List, NamedTuple, Optional, Sequence
 
 import numpy as np
@@ -76,11 +77,12 @@ def ik_robot(robot, tool):
     return robot_with_tool(robot, tool)
 
 
-def solve(robot, target: np.ndarray, select: Callable[[list], np.ndarray], *, seed: Optional[np.ndarray],
+def solve(robot, target: np.ndarray, select: Optional[Callable[[list], np.ndarray]], *, seed: Optional[np.ndarray],
           path: str, line: Optional[int], field: str, what: str) -> np.ndarray:
     """The joint values [rad] of the Cartesian ``target`` (4x4, TCP in the robot's base frame, metres)
     on ``robot`` (its tool the program's): every closed-form branch (``pathopt.ik_all``) filtered by
-    ``select`` (the program's configuration data; a ValueError names what the pose has instead), or
+    ``select`` (the program's configuration data; a ValueError names what the pose has instead; None:
+    the solution nearest ``seed``, the controller keeping the configuration), or
     KDL's numeric solver from ``seed`` for a chain without a closed form. Raises
     :class:`pathopt.InputError` ``FILE:LINE: field: message`` (``what`` names the target)."""
     import pathopt
@@ -112,9 +114,20 @@ def solve(robot, target: np.ndarray, select: Callable[[list], np.ndarray], *, se
                          f"kinematics solution within the joint limits{near}", path=path, line=line,
                          field=field) from None
     try:
-        return np.asarray(select(solutions), dtype=float)
+        return np.asarray(select(solutions) if select is not None else nearest(solutions, seed), dtype=float)
     except ValueError as e:
         raise InputError(f"{what}: {e}", path=path, line=line, field=field) from None
+
+
+def with_poses(moves: Sequence, robot, tool) -> list:
+    """The moves (:class:`pathopt.programs.Move`) with ``pose`` set where the reader left it None: the
+    TCP of their joint values on ``robot`` with the program's ``tool`` (forward kinematics). The moves
+    as they are without a robot."""
+    if robot is None or not hasattr(robot, "tcp_frame"):
+        return list(moves)
+    r = ik_robot(robot, tool)
+    return [m if m.pose is not None else replace(m, pose=pose7(np.asarray(r.tcp_frame(np.radians(m.q_deg)))))
+            for m in moves]
 
 
 def nearest(solutions: Sequence[np.ndarray], q_ref: Sequence[float]) -> np.ndarray:

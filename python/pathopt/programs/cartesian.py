@@ -168,22 +168,21 @@ def tcp_speed_mps(speed: Optional[str]) -> Optional[float]:
     if not speed:
         return None
     s = speed.strip()
-    m = re.search(r"\\V:=\s*([0-9.]+)", s, re.IGNORECASE)
-    if m:
-        return float(m.group(1)) / 1000.0
-    m = re.fullmatch(r"v(\d+(?:\.\d+)?)(\\.*)?", s, re.IGNORECASE)
-    if m:
-        return float(m.group(1)) / 1000.0
-    m = re.fullmatch(r"(\d+(?:\.\d+)?)\s*mm/sec", s, re.IGNORECASE)
-    if m:
-        return float(m.group(1)) / 1000.0
-    m = re.fullmatch(r"(\d+(?:\.\d+)?)\s*cm/min", s, re.IGNORECASE)
-    if m:
-        return float(m.group(1)) / 6000.0
-    m = re.fullmatch(r"v\s*=\s*(\d+(?:\.\d+)?)", s, re.IGNORECASE)
-    if m:
-        return float(m.group(1))
+    for form, per_mps in _TCP_SPEED_FORMS:
+        m = form.search(s)
+        if m:
+            return float(m.group(1)) / per_mps
     return None
+
+
+#: The speeds as written that name a TCP speed, first match first: (pattern, units per m/s).
+_TCP_SPEED_FORMS = tuple((re.compile(p, re.IGNORECASE), per_mps) for p, per_mps in (
+    (r"\\V:=\s*([0-9.]+)", 1000.0),                 # RAPID \V:= anywhere in the speed [mm/s]
+    (r"\Av(\d+(?:\.\d+)?)(\\.*)?\Z", 1000.0),         # RAPID speeddata v500 [mm/s]
+    (r"\A(\d+(?:\.\d+)?)\s*mm/sec\Z", 1000.0),        # FANUC
+    (r"\A(\d+(?:\.\d+)?)\s*cm/min\Z", 6000.0),        # FANUC
+    (r"\Av\s*=\s*(\d+(?:\.\d+)?)\Z", 1.0),            # URScript v= [m/s]
+))
 
 
 def cartesian_time(motion: SegmentMotion, speed: Optional[str], max_velocity: np.ndarray) -> Optional[float]:

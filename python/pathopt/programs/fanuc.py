@@ -74,10 +74,12 @@ from typing import Dict, List, NamedTuple, Optional, Sequence, Tuple
 import numpy as np
 
 from pathopt._io import InputError, read_text
+from pathopt.poses import select_fanuc
 from pathopt.programs.model import (Move, Program, Station, ToolFrame, check_external, mark_segments, matrix_quat,
                                     node_segments, targets_of)
 from pathopt.programs.text import fmt, newline_of, rewrite_text, unique_name
-from pathopt.programs._cartesian import Line, fanuc_matrix, frames_option, ik_robot, lines_of, nearest, pose7, solve
+from pathopt.programs._cartesian import (Line, fanuc_matrix, frames_option, ik_robot, lines_of, pose7, solve,
+                                         with_poses)
 
 __all__ = ["parse", "read", "rewrite", "write", "SUFFIX", "COMMENT_LIMIT"]
 
@@ -357,13 +359,9 @@ def parse(text: str, path: str = "<fanuc>", *, j23: float = 0.0, robot=None, too
         target = base @ fanuc_matrix(*point.cart)
         if kind != "joint" and prev_q is None:
             kind = "joint"  # the first move: the written configuration decides
-
-        def select(solutions):
-            if kind == "joint":
-                from pathopt.poses import select_fanuc
-                return select_fanuc(solutions, point.config, robot, near=prev_q)
-            return nearest(solutions, prev_q)
-        q = solve(ikr if ikr is not None else robot, target, select, seed=prev_q, path=path, line=n, field=field,
+        in_config = ((lambda solutions: select_fanuc(solutions, point.config, robot, near=prev_q))
+                     if kind == "joint" else None)
+        q = solve(ikr if ikr is not None else robot, target, in_config, seed=prev_q, path=path, line=n, field=field,
                   what=label)
         return q, target
 
@@ -462,11 +460,7 @@ def parse(text: str, path: str = "<fanuc>", *, j23: float = 0.0, robot=None, too
         elif used:
             warnings.append(f"UTOOL[{used[0]}] lives in the controller: lengths are of the faceplate unless it is "
                             f"given (--utool)")
-    if robot is not None and hasattr(robot, "tcp_frame"):
-        r = ik_robot(robot, program_tool)
-        moves = [m if m.pose is not None else replace(m, pose=pose7(np.asarray(r.tcp_frame(np.radians(m.q_deg)))))
-                 for m in moves]
-    moves = list(mark_segments(moves, breaks, last="last move of the program"))
+    moves = list(mark_segments(with_poses(moves, robot, program_tool), breaks, last="last move of the program"))
     return Program("fanuc", name, name, tuple(moves), targets_of(moves, path, what="moves"), path, text,
                    files={path: text}, tool=program_tool, warnings=tuple(warnings),
                    reader={"j23": float(j23), "points": points})

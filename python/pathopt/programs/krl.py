@@ -60,18 +60,18 @@ from __future__ import annotations
 import math
 import os
 import re
-from dataclasses import replace
 from pathlib import Path
 from typing import Dict, List, NamedTuple, Optional, Sequence, Tuple
 
 import numpy as np
 
 from pathopt._io import InputError, read_text
+from pathopt.poses import select_kuka
 from pathopt.programs.model import (Move, Program, Station, ToolFrame, check_external, mark_segments, matrix_quat,
                                     node_segments, targets_of)
 from pathopt.programs.text import fmt, indent_of, newline_of, rewrite_text, split_commas, split_outside
-from pathopt.programs._cartesian import (Line, frames_option, ik_robot, kuka_matrix, lines_of, nearest, num, pose7,
-                                         solve)
+from pathopt.programs._cartesian import (Line, frames_option, ik_robot, kuka_matrix, lines_of, num, pose7, solve,
+                                         with_poses)
 
 __all__ = ["parse", "read", "rewrite", "write", "SUFFIX", "NAME_LIMIT"]
 
@@ -463,13 +463,9 @@ def parse(src_text: str, path: str = "<krl>", dat_text: Optional[str] = None, da
             raise InputError(f"{label}: the first move of the program to a pose needs its status S and turn T "
                              f"(an E6POS with S and T): the configuration is not known otherwise", path=path,
                              line=n, field=instr)
-
-        def select(solutions):
-            if status:
-                from pathopt.poses import select_kuka
-                return select_kuka(solutions, frame.s, frame.t, robot, near=prev_q)
-            return nearest(solutions, prev_q)
-        q = solve(ikr if ikr is not None else robot, pose, select, seed=prev_q, path=path, line=n, field=instr,
+        in_config = ((lambda solutions: select_kuka(solutions, frame.s, frame.t, robot, near=prev_q))
+                     if status else None)
+        q = solve(ikr if ikr is not None else robot, pose, in_config, seed=prev_q, path=path, line=n, field=instr,
                   what=label)
         return q, pose
 
@@ -503,17 +499,14 @@ def parse(src_text: str, path: str = "<krl>", dat_text: Optional[str] = None, da
             continue
         if re.match(r"DECL\b", code, re.IGNORECASE):
             continue
-        m = re.match(r"PDAT_ACT\s*=\s*(\w+)", code, re.IGNORECASE)
-        if m:
-            p = data.params.get(m.group(1).upper())
+        m = re.match(r"(PDAT|LDAT)_ACT\s*=\s*(\w+)", code, re.IGNORECASE)
+        if m:   # the speed of the PTP (VEL [%]) or CP (VEL [m/s]) moves that follow
+            p = data.params.get(m.group(2).upper())
             if p is not None and "VEL" in p:
-                ptp_speed = f"{p['VEL']}%"
-            continue
-        m = re.match(r"LDAT_ACT\s*=\s*(\w+)", code, re.IGNORECASE)
-        if m:
-            p = data.params.get(m.group(1).upper())
-            if p is not None and "VEL" in p:
-                cp_speed = f"{p['VEL']} m/s"
+                if m.group(1).upper() == "PDAT":
+                    ptp_speed = f"{p['VEL']}%"
+                else:
+                    cp_speed = f"{p['VEL']} m/s"
             continue
         m = re.match(r"FDAT_ACT\s*=\s*(\w+)", code, re.IGNORECASE)
         if m:
@@ -677,11 +670,7 @@ def parse(src_text: str, path: str = "<krl>", dat_text: Optional[str] = None, da
             warnings.append(f"TOOL_DATA[{tool_used[0]}] (line {tool_used[1]}) is not declared in "
                             f"{'$config.dat' if config_text is not None else 'a $config.dat beside the program'}: "
                             f"lengths are of the flange unless the tool is given (--tool)")
-    if robot is not None and hasattr(robot, "tcp_frame"):
-        r = ik_robot(robot, program_tool)
-        moves = [m if m.pose is not None else
-                 replace(m, pose=pose7(np.asarray(r.tcp_frame(np.radians(m.q_deg))))) for m in moves]
-    moves = list(mark_segments(moves, breaks))
+    moves = list(mark_segments(with_poses(moves, robot, program_tool), breaks))
     files = {path: src_text}
     if dat_text is not None:
         files[dpath] = dat_text

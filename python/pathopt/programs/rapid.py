@@ -242,6 +242,10 @@ class _Routine:
     refused: List[_Tok] = field(default_factory=list)
 
 
+#: The control-flow keywords whose header ends at a word: keyword -> that word.
+_HEADER_ENDS = {"elseif": "then", "while": "do", "for": "do", "case": ":"}
+
+
 class _Parser:
     def __init__(self, text: str, path: str):
         self.text = text
@@ -270,32 +274,29 @@ class _Parser:
 
     def skip_statement(self) -> _Tok:
         """Past the next ';' outside brackets; returns it."""
+        return self._skip_balanced(lambda tok, depth: tok.text == ";" and depth <= 0,
+                                   "missing ';' at the end of the statement")
+
+    def skip_group(self) -> None:
+        """Past a bracketed group starting at the next token ('(' ... the matching ')')."""
+        self._skip_balanced(lambda tok, depth: tok.text in ("]", ")", "}") and depth <= 0,
+                            "unbalanced brackets before the end of the file")
+
+    def _skip_balanced(self, done, missing: str) -> _Tok:
+        """Past the tokens up to the first for which ``done(token, bracket depth after it)``; returns it.
+        The end of the file first: the error ``missing``."""
         depth = 0
         while True:
             tok = self.peek()
             if tok.kind == "end":
-                raise self.error("missing ';' at the end of the statement", tok)
+                raise self.error(missing, tok)
             self.next()
             if tok.text in "[({":
                 depth += 1
             elif tok.text in "])}":
                 depth -= 1
-            elif tok.text == ";" and depth <= 0:
+            if done(tok, depth):
                 return tok
-
-    def skip_group(self) -> None:
-        """Past a bracketed group starting at the next token ('(' ... the matching ')')."""
-        depth = 0
-        while True:
-            tok = self.next()
-            if tok.kind == "end":
-                raise self.error("unbalanced brackets before the end of the file", tok)
-            if tok.text in "[({":
-                depth += 1
-            elif tok.text in "])}":
-                depth -= 1
-                if depth <= 0:
-                    return
 
     def skip_until(self, words: Sequence[str]) -> _Tok:
         """Past the next token (outside brackets) that is one of ``words`` (lower case); returns it."""
@@ -567,22 +568,14 @@ class _Parser:
             self.statement(r, decls)
             r.breaks.append((self.toks[self.i - 1].end, f"the end of the IF at line {tok.line}"))
             return
-        if low in ("elseif",):
+        if low in _HEADER_ENDS:   # ELSEIF .. THEN, WHILE/FOR .. DO, CASE .. :
             r.breaks.append((tok.start, where))
-            self.skip_until(["then"])
-            return
-        if low in ("while", "for"):
-            r.breaks.append((tok.start, where))
-            self.skip_until(["do"])
+            self.skip_until([_HEADER_ENDS[low]])
             return
         if low == "test":
             r.breaks.append((tok.start, where))
             self.next()
             self.expression(low)
-            return
-        if low == "case":
-            r.breaks.append((tok.start, where))
-            self.skip_until([":"])
             return
         if low == "default":
             r.breaks.append((tok.start, where))

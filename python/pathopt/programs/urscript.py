@@ -46,7 +46,6 @@ from __future__ import annotations
 import math
 import os
 import re
-from dataclasses import replace
 from typing import Dict, List, NamedTuple, Optional, Sequence, Tuple
 
 import numpy as np
@@ -55,7 +54,7 @@ from pathopt._io import InputError, read_text
 from pathopt.programs.model import (Move, Program, Station, ToolFrame, mark_segments, matrix_quat, node_segments,
                                     targets_of)
 from pathopt.programs.text import fmt, indent_of, newline_of, rewrite_text, split_commas
-from pathopt.programs._cartesian import Line, ik_robot, inverse, lines_of, nearest, num, pose7, solve, ur_matrix
+from pathopt.programs._cartesian import Line, ik_robot, inverse, lines_of, num, pose7, solve, ur_matrix, with_poses
 
 __all__ = ["parse", "read", "rewrite", "write", "SUFFIX"]
 
@@ -241,7 +240,7 @@ def parse(text: str, path: str = "<urscript>", *, robot=None, tool: Optional[Too
             raise InputError(f"{what}: a pose as the first move: the controller solves it near the robot's joints "
                              f"at run time, which pathopt cannot know (give qnear: get_inverse_kin(p, qnear=q), or "
                              f"move to a joint position first)", path=path, line=n, field=field)
-        return solve(ikr, pose, lambda sols: nearest(sols, seed), seed=seed, path=path, line=n, field=field,
+        return solve(ikr, pose, None, seed=seed, path=path, line=n, field=field,
                      what=what)
 
     def inverse_kin(expr: str, start: int, n: int, field: str) -> Tuple[np.ndarray, np.ndarray]:
@@ -396,11 +395,7 @@ def parse(text: str, path: str = "<urscript>", *, robot=None, tool: Optional[Too
     if not moves:
         raise InputError("no move (movej, movel, movep, movec) in the script", path=path,
                          line=lines[-1].number if lines else 1)
-    if robot is not None and hasattr(robot, "tcp_frame"):
-        rr = ik_robot(robot, program_tool)
-        moves = [m if m.pose is not None else replace(m, pose=pose7(np.asarray(rr.tcp_frame(np.radians(m.q_deg)))))
-                 for m in moves]
-    moves = list(mark_segments(moves, breaks, last="last move of the script"))
+    moves = list(mark_segments(with_poses(moves, robot, program_tool), breaks, last="last move of the script"))
     return Program("urscript", name, name, tuple(moves), targets_of(moves, path, what="moves"), path, text,
                    files={path: text}, tool=program_tool, warnings=tuple(warnings), reader={})
 
