@@ -48,6 +48,7 @@ import numpy as np
 
 from pathopt import result_folder as _result_folder
 from pathopt._io import InputError, atomic_write
+from pathopt.programs.rapid import RESERVED as _RESERVED, check_name as check_rapid_name  # one RAPID name check
 
 __all__ = ["FORMATS", "Result", "export", "read_result", "rapid_module", "program_text", "samples_csv", "path_json",
            "check_rapid_name", "check_gain", "remove_exports", "source_program", "rewrite_source", "motion_only_note"]
@@ -62,13 +63,6 @@ _METRICS = ("robot", "method", "status", "message", "nodes", "density", "length_
             "within_limits", "evaluations", "seconds", "initial", "time_budget", "cycle_time_s",
             "segment_cycle_times_s", "movej_time_s", "length_vs_movej", "cycle_time_vs_movej",
             "max_velocity_deg_s", "max_acceleration_deg_s2", "acceleration_assumed", "timing")
-
-_RESERVED = {w.lower() for w in (
-    "ALIAS AND BACKWARD CASE CONNECT CONST DEFAULT DIV DO ELSE ELSEIF ENDFOR ENDFUNC ENDIF ENDMODULE "
-    "ENDPROC ENDRECORD ENDTEST ENDTRAP ENDWHILE ERROR EXIT FALSE FOR FROM FUNC GOTO IF INOUT LOCAL MOD "
-    "MODULE NOSTEPIN NOT NOVIEW OR PERS PROC RAISE READONLY RECORD RETRY RETURN STEP SYSMODULE TEST THEN "
-    "TO TRAP TRUE TRYNEXT UNDO VAR VIEWONLY WHILE WITH XOR").split()}
-_IDENT = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,31}\Z")
 
 
 #: A result folder read back and checked (:class:`pathopt.result_folder.Result`).
@@ -122,17 +116,6 @@ def read_result(result_dir: Union[str, os.PathLike]) -> Result:
     together (:func:`pathopt.result_folder.read_result`: the manifest, counts, segments, targets, the
     recorded length, the joint limits); :class:`pathopt.InputError` naming the file otherwise."""
     return _result_folder.read_result(result_dir)
-
-
-def check_rapid_name(name: str, what: str) -> str:
-    """``name`` if it is a valid RAPID identifier (a letter, then letters, digits and '_', at most
-    32 characters, not a reserved word), else :class:`pathopt.InputError` naming ``what``."""
-    if not isinstance(name, str) or not _IDENT.match(name):
-        raise InputError(f"'{name}' is not a RAPID identifier (a letter, then letters, digits or '_', "
-                         f"at most 32 characters)", field=what)
-    if name.lower() in _RESERVED:
-        raise InputError(f"'{name}' is a RAPID reserved word", field=what)
-    return name
 
 
 def _check_name(maker: str, name: str, what: str) -> str:
