@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 import re
-from typing import Iterable, List, Optional, Sequence, Tuple
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -144,32 +144,39 @@ def matrix_to_rapid_pose(T: np.ndarray) -> Tuple[List[float], List[float]]:
     return [float(v) * 1000.0 for v in T[:3, 3]], list(matrix_to_quat(T))
 
 
+def _zyx_to_matrix(x: float, y: float, z: float, rz: float, ry: float, rx: float) -> np.ndarray:
+    # (mm, degrees) rotated about Z, then the new Y, then the new X (= about the fixed X, Y, Z) -> 4 x 4 [m]
+    R = _rz(math.radians(rz)) @ _ry(math.radians(ry)) @ _rx(math.radians(rx))
+    return pose_matrix(np.array([x, y, z], dtype=float) / 1000.0, R)
+
+
+def _matrix_to_zyx(T: np.ndarray) -> Tuple[float, float, float, float, float, float]:
+    # 4 x 4 [m] -> (x, y, z mm, rz, ry, rx degrees) of _zyx_to_matrix, ry in [-90, 90]
+    T = np.asarray(T, dtype=float)
+    rz, ry, rx = _euler_zyx(T[:3, :3])
+    x, y, z = (float(v) * 1000.0 for v in T[:3, 3])
+    return x, y, z, math.degrees(rz), math.degrees(ry), math.degrees(rx)
+
+
 def kuka_abc_to_matrix(x: float, y: float, z: float, a: float, b: float, c: float) -> np.ndarray:
     """KUKA ``{X, Y, Z, A, B, C}`` (mm, degrees: about Z, then the new Y, then the new X) -> 4 x 4 [m]."""
-    R = _rz(math.radians(a)) @ _ry(math.radians(b)) @ _rx(math.radians(c))
-    return pose_matrix(np.array([x, y, z], dtype=float) / 1000.0, R)
+    return _zyx_to_matrix(x, y, z, a, b, c)
 
 
 def matrix_to_kuka_abc(T: np.ndarray) -> Tuple[float, float, float, float, float, float]:
     """4 x 4 [m] -> (X, Y, Z mm, A, B, C degrees), B in [-90, 90]."""
-    T = np.asarray(T, dtype=float)
-    a, b, c = _euler_zyx(T[:3, :3])
-    x, y, z = (float(v) * 1000.0 for v in T[:3, 3])
-    return x, y, z, math.degrees(a), math.degrees(b), math.degrees(c)
+    return _matrix_to_zyx(T)
 
 
 def fanuc_wpr_to_matrix(x: float, y: float, z: float, w: float, p: float, r: float) -> np.ndarray:
     """FANUC ``X, Y, Z, W, P, R`` (mm, degrees about the fixed X, then Y, then Z) -> 4 x 4 [m]."""
-    R = _rz(math.radians(r)) @ _ry(math.radians(p)) @ _rx(math.radians(w))
-    return pose_matrix(np.array([x, y, z], dtype=float) / 1000.0, R)
+    return _zyx_to_matrix(x, y, z, r, p, w)
 
 
 def matrix_to_fanuc_wpr(T: np.ndarray) -> Tuple[float, float, float, float, float, float]:
     """4 x 4 [m] -> (X, Y, Z mm, W, P, R degrees), P in [-90, 90]."""
-    T = np.asarray(T, dtype=float)
-    r, p, w = _euler_zyx(T[:3, :3])
-    x, y, z = (float(v) * 1000.0 for v in T[:3, 3])
-    return x, y, z, math.degrees(w), math.degrees(p), math.degrees(r)
+    x, y, z, r, p, w = _matrix_to_zyx(T)
+    return x, y, z, w, p, r
 
 
 def ur_pose_to_matrix(pose: Sequence[float]) -> np.ndarray:
@@ -208,6 +215,13 @@ def _robot_of(solutions, robot):
     if len(solutions) == 0:
         return None
     raise TypeError("selecting by configuration data needs the robot: pass robot=, or solutions from pathopt.ik_all")
+
+
+def _solutions_solver(solutions, robot):
+    """(the solutions as a list, the IK solver of ``robot`` or of the robot they remember; None without)."""
+    solutions = list(solutions)
+    robot = _robot_of(solutions, robot)
+    return solutions, (_solver(robot) if robot is not None else None)
 
 
 def _quadrant(angle_rad: float) -> int:
@@ -322,9 +336,7 @@ def select_rapid(solutions: Sequence[np.ndarray], conf: Sequence[int], robot: Op
     """The solution whose ``rapid_confdata`` is ``conf`` = (cf1, cf4, cf6, cfx); among several the
     first (or the one nearest ``near`` [rad]). ValueError naming the pose's configurations otherwise.
     ``robot``: the robot, by default the one ``pathopt.ik_all``'s solutions remember."""
-    solutions = list(solutions)
-    robot = _robot_of(solutions, robot)
-    solver = _solver(robot) if robot is not None else None
+    solutions, solver = _solutions_solver(solutions, robot)
     wanted = tuple(int(v) for v in conf)
     if len(wanted) != 4:
         raise ValueError(f"confdata has 4 numbers [cf1, cf4, cf6, cfx], {len(wanted)} given")
@@ -336,9 +348,7 @@ def select_kuka(solutions: Sequence[np.ndarray], s: int, t: int, robot: Optional
                 near: Optional[Sequence[float]] = None) -> np.ndarray:
     """The solution whose ``kuka_status_turn`` is (S, T) (S bits 0-2 compared, T bits 0-5); among
     several the first (or the one nearest ``near`` [rad]). ValueError naming the pose's S and T otherwise."""
-    solutions = list(solutions)
-    robot = _robot_of(solutions, robot)
-    solver = _solver(robot) if robot is not None else None
+    solutions, solver = _solutions_solver(solutions, robot)
     wanted = (int(s) & 7, int(t) & 63)
     return _select(solutions, lambda q: kuka_status_turn(q, solver), wanted,
                    lambda k: "S {} T {}".format(*k), near)
@@ -348,9 +358,7 @@ def select_fanuc(solutions: Sequence[np.ndarray], config: str, robot: Optional[R
                  near: Optional[Sequence[float]] = None) -> np.ndarray:
     """The solution whose ``fanuc_config`` is ``config`` ('N U T, 0, 0, 0'); among several the first
     (or the one nearest ``near`` [rad]). ValueError naming the pose's configurations otherwise."""
-    solutions = list(solutions)
-    robot = _robot_of(solutions, robot)
-    solver = _solver(robot) if robot is not None else None
+    solutions, solver = _solutions_solver(solutions, robot)
     wanted = parse_fanuc_config(config)
 
     def describe(k):
