@@ -221,12 +221,18 @@ _ATOMIC_TEMP = re.compile(r"\.(.+)\.[A-Za-z0-9_]{6,}\.tmp\Z")  # atomic_write's 
 
 def _load_manifest_doc(p: Path, shown: Optional[Path] = None) -> Optional[Dict[str, Any]]:
     """A pathopt manifest (format pathopt-folder) at ``p``, or None when ``p`` is not one."""
+    return _marker_doc(p, "the manifest", "pathopt-folder")
+
+
+def _marker_doc(p: Path, what: str, format_: str) -> Optional[Dict[str, Any]]:
+    """The JSON document at ``p`` (``what``: the manifest, the study marker; at most MANIFEST_BYTES, not
+    through a link) when it is pathopt's ``format_`` with a ``files`` table, else None."""
     from pathopt._io import load_json, read_bytes
     try:
-        doc = load_json(read_bytes(p, "the manifest", limit=MANIFEST_BYTES, follow=False).decode("utf-8"), str(p))
+        doc = load_json(read_bytes(p, what, limit=MANIFEST_BYTES, follow=False).decode("utf-8"), str(p))
     except (InputError, UnicodeDecodeError):
         return None
-    if not isinstance(doc, dict) or doc.get("format") != "pathopt-folder" or not isinstance(doc.get("files"), dict):
+    if not isinstance(doc, dict) or doc.get("format") != format_ or not isinstance(doc.get("files"), dict):
         return None
     return doc
 
@@ -375,15 +381,7 @@ def _sha(p: Path) -> str:
 
 
 def _study_doc(folder: Path) -> Optional[Dict[str, Any]]:
-    from pathopt._io import load_json, read_bytes
-    p = folder / STUDY_MARKER
-    try:
-        doc = load_json(read_bytes(p, "the study marker", limit=MANIFEST_BYTES, follow=False).decode("utf-8"), str(p))
-    except (InputError, UnicodeDecodeError):
-        return None
-    if not isinstance(doc, dict) or doc.get("format") != "pathopt-study" or not isinstance(doc.get("files"), dict):
-        return None
-    return doc
+    return _marker_doc(folder / STUDY_MARKER, "the study marker", "pathopt-study")
 
 
 def _study_written(folder: Path) -> List[str]:
