@@ -1,6 +1,5 @@
 """Robot programs in: KUKA KRL, FANUC TP and URScript readers (pathopt.programs), the one model, bad input."""
 import json
-import math
 
 import numpy as np
 import pytest
@@ -8,7 +7,7 @@ import pytest
 import pathopt
 from cli_checks import assert_one_line_error
 from pathopt import programs
-from pathopt.programs import fanuc, krl, urscript
+from program_texts import line_of, write
 
 # ---- KUKA KRL: teach-pendant FOLDs with the .dat, an inline PTP, a non-motion line -----------
 KRL_SRC = """\
@@ -92,16 +91,6 @@ def pick():
 end
 """
 SCRIPT_RAD = [[0.0, -0.5, 0.5, 0.0, 1.5, 0.0], [0.1, -0.2, 0.3, -0.1, 1.0, 0.2], [0.0, -0.5, 0.5, 0.0, 1.5, 0.0]]
-
-
-def write(tmp_path, name, text):
-    f = tmp_path / name
-    f.write_text(text)
-    return f
-
-
-def line_of(text, needle):
-    return next(i for i, line in enumerate(text.splitlines(), start=1) if needle in line)
 
 
 def test_krl_reads_the_dat_points_the_inline_point_speeds_zones_and_tools(tmp_path):

@@ -11,6 +11,7 @@ from cli_checks import assert_one_line_error
 from pathopt import programs
 from pathopt.programs import Station, fanuc
 from program_diff import inserted_lines
+from program_texts import line_of
 
 # Joint points only (no robot needed): a loop by label, a branch, a call, I/O and waits between moves,
 # a two-line circular move, comments.
@@ -87,10 +88,6 @@ def tend(tmp_path, text=LS):
     f = tmp_path / "tend.ls"
     f.write_text(text)
     return f
-
-
-def line_of(text, needle):
-    return next(i for i, line in enumerate(text.splitlines(), start=1) if needle in line)
 
 
 def test_every_motion_statement_its_span_kind_and_block(tmp_path):

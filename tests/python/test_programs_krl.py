@@ -1,6 +1,5 @@
 """KUKA KRL whole programs (issue 19): every move with its span and block, $config.dat, FOLDs, control
 flow, Cartesian targets by S and T, the rewrite that inserts the nodes and changes nothing else."""
-import math
 import re
 import shutil
 from pathlib import Path
@@ -13,6 +12,7 @@ from cli_checks import assert_one_line_error
 from pathopt import programs
 from pathopt.programs import Station, krl
 from program_diff import inserted_lines
+from program_texts import line_of
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "programs" / "krl"
 
@@ -93,10 +93,6 @@ def cell(tmp_path, src=SRC, dat=DAT, config=CONFIG):
     if config is not None:
         (tmp_path / "$config.dat").write_text(config)
     return tmp_path / "CELL.src"
-
-
-def line_of(text, needle, start=1):
-    return next(i for i, line in enumerate(text.splitlines(), start=1) if i >= start and needle in line)
 
 
 def test_every_move_in_order_with_config_dat_points_folds_and_blocks(tmp_path):

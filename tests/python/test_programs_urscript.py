@@ -13,6 +13,7 @@ from cli_checks import assert_one_line_error
 from pathopt import programs
 from pathopt.programs import Station, urscript
 from program_diff import inserted_lines
+from program_texts import line_of
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "programs" / "urscript"
 SCRIPT = (DATA / "tending.script").read_text()
@@ -32,10 +33,6 @@ def _pose(v):
 
 def _literal(name):
     return _pose([float(x) for x in re.search(rf"{name} = p\[([^\]]*)\]", SCRIPT).group(1).split(",")])
-
-
-def line_of(text, needle):
-    return next(i for i, line in enumerate(text.splitlines(), start=1) if needle in line)
 
 
 def test_moves_blocks_and_poses_reproduced_with_the_scripts_tcp():

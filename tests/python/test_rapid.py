@@ -1,12 +1,13 @@
 """Robot programs in: ABB RAPID modules and JSON targets through pathopt.read_program."""
 import json
-import math
 
 import numpy as np
 import pytest
 
 import pathopt
+import program_texts
 from pathopt.programs.rapid import parse as parse_rapid
+from program_texts import line_of
 
 EXT = "[9E9,9E9,9E9,9E9,9E9,9E9]"
 
@@ -52,13 +53,7 @@ DEG = {"home": [0, 0, 0, 0, 30, 0], "p20": [10, -20.5, 30, 0, -1.5e-3, 90], "inl
 
 
 def write(tmp_path, text, name="prog.mod"):
-    f = tmp_path / name
-    f.write_text(text)
-    return f
-
-
-def line_of(text, needle):
-    return next(i for i, line in enumerate(text.splitlines(), start=1) if needle in line)
+    return program_texts.write(tmp_path, name, text)
 
 
 def test_moveabsj_in_program_order_with_degrees_lines_and_names(tmp_path):

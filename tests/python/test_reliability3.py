@@ -32,6 +32,7 @@ import numpy as np
 import pytest
 
 import pathopt
+from cli_checks import assert_one_line_error as one_line
 from pathopt._io import InputError
 from pathopt.cli import main
 from pathopt.optimize import optimize_path, write_results
@@ -66,17 +67,6 @@ def cli(*args, cwd=None) -> Proc:
 def sub(*args, timeout=120, **kw) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "pathopt", *map(str, args)], capture_output=True, text=True,
                           timeout=timeout, **kw)
-
-
-def one_line(proc, *needles) -> str:
-    assert proc.returncode == 2, (proc.returncode, proc.stdout, proc.stderr)
-    assert "Traceback" not in proc.stderr
-    lines = proc.stderr.splitlines()
-    assert len(lines) == 1, proc.stderr
-    assert lines[0].startswith("pathopt: error: "), lines[0]
-    for n in needles:
-        assert n in lines[0], (n, lines[0])
-    return lines[0]
 
 
 def snapshot(folder: Path) -> dict:
@@ -380,17 +370,24 @@ def test_a_folder_without_a_manifest_is_refused_by_default(copy, tmp_path):
     assert not read_result(res, manifest=False).manifest
 
 
-@pytest.mark.parametrize("manifest", [True, False])
-def test_a_large_recorded_violation_does_not_widen_the_limit_check(copy, tmp_path, manifest):
-    res = copy()
+def _record_violation(res, manifest: bool) -> tuple:
+    """summary.json of ``res`` recording a limit violation of 999,000 deg, then its manifest rebuilt
+    (``manifest``) or removed; the export's manifest option that goes with it."""
     s = json.loads((res / "summary.json").read_text())
     s["max_limit_violation_deg"] = 999_000.0
     (res / "summary.json").write_text(json.dumps(s))
     if manifest:
         _remanifest(res)
-    else:
-        (res / MANIFEST).unlink()
-    one_line(cli("export", res, "--force", "--out", tmp_path / "x.mod", *(() if manifest else ("--no-manifest",))),
+        return ()
+    (res / MANIFEST).unlink()
+    return ("--no-manifest",)
+
+
+@pytest.mark.parametrize("manifest", [True, False])
+def test_a_large_recorded_violation_does_not_widen_the_limit_check(copy, tmp_path, manifest):
+    res = copy()
+    manifest_option = _record_violation(res, manifest)
+    one_line(cli("export", res, "--force", "--out", tmp_path / "x.mod", *manifest_option),
              "max_limit_violation_deg: 999000.0 deg, its samples leave the joint limits by 0 deg at most")
     assert not (tmp_path / "x.mod").exists()
 
@@ -403,15 +400,9 @@ def test_out_of_limits_with_a_large_recorded_violation_is_refused(copy, tmp_path
     cells[7] = "900.0"  # q5 of station 1 (limits +-115 deg)
     lines[2] = ",".join(cells)
     (res / "stations.csv").write_text("\n".join(lines))
-    s = json.loads((res / "summary.json").read_text())
-    s["max_limit_violation_deg"] = 999_000.0
-    (res / "summary.json").write_text(json.dumps(s))
-    if manifest:
-        _remanifest(res)
-    else:
-        (res / MANIFEST).unlink()
+    manifest_option = _record_violation(res, manifest)
     # q5 moves the flange: the stations no longer make the recorded lengths (checked before the samples)
-    one_line(cli("export", res, "--force", "--out", tmp_path / "x.mod", *(() if manifest else ("--no-manifest",))),
+    one_line(cli("export", res, "--force", "--out", tmp_path / "x.mod", *manifest_option),
              "stations.csv:2: segment: segment 0's stations alone make a TCP path of")
     assert not (tmp_path / "x.mod").exists()
 

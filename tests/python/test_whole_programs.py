@@ -229,21 +229,29 @@ def test_export_is_the_source_with_only_the_declarations_and_node_moves_added(pi
     assert (tmp_path / "cli.mod").read_bytes() == out.read_bytes()
 
 
-def test_a_changed_source_is_refused_with_both_hashes(pick_result, tmp_path, run_cli):
-    src, folder, _ = pick_result
+def _export_refuses_an_edited_source(src, folder, tmp_path, run_cli, old: bytes, new: bytes) -> Path:
+    """A copy of the result ``folder`` whose source is ``src`` edited (``old`` -> ``new``): its export
+    is refused naming both hashes and writes nothing. Returns the copy."""
+    from cli_checks import assert_one_line_error
     folder2 = Path(shutil.copytree(folder, tmp_path / "res"))
-    changed = tmp_path / "pick_cell.mod"
-    changed.write_bytes(src.read_bytes().replace(b"! back home", b"! back home, edited"))
+    changed = tmp_path / src.name
+    assert old in src.read_bytes()
+    changed.write_bytes(src.read_bytes().replace(old, new))
     s = json.loads((folder2 / "summary.json").read_text())
     s["source"]["path"] = str(changed)
     (folder2 / "summary.json").write_text(json.dumps(s))
     (folder2 / "manifest.json").unlink(missing_ok=True)
     now = hashlib.sha256(changed.read_bytes()).hexdigest()
     r = run_cli("export", folder2, "--out", tmp_path / "out.mod", "--no-manifest")
-    from cli_checks import assert_one_line_error
     assert_one_line_error(r, f"{changed}: the source program changed since the optimisation (sha256 {now} now, "
                              f"{s['source']['sha256']} in summary.json)")
     assert not (tmp_path / "out.mod").exists()
+    return folder2
+
+
+def test_a_changed_source_is_refused_with_both_hashes(pick_result, tmp_path, run_cli):
+    src, folder, _ = pick_result
+    folder2 = _export_refuses_an_edited_source(src, folder, tmp_path, run_cli, b"! back home", b"! back home, edited")
     # a conversion to another maker stays possible, and says that it is motion-only
     r = run_cli("export", folder2, "--format", "urscript", "--out", tmp_path / "out.script", "--no-manifest")
     assert r.returncode == 0 and "motion-only conversion of pick_cell.mod to urscript" in r.stderr
@@ -385,20 +393,8 @@ def test_joint_program_blocks_export_and_the_python_api(joint_result, tmp_path):
 
 
 def test_joint_program_changed_source_refused_and_motion_only_conversion(joint_result, tmp_path, run_cli):
-    from cli_checks import assert_one_line_error
     src, folder = joint_result
-    folder2 = Path(shutil.copytree(folder, tmp_path / "res"))
-    changed = tmp_path / "joint_cell.mod"
-    changed.write_bytes(src.read_bytes().replace(b"a compact IF", b"a compact IF (edited)"))
-    s = json.loads((folder2 / "summary.json").read_text())
-    s["source"]["path"] = str(changed)
-    (folder2 / "summary.json").write_text(json.dumps(s))
-    (folder2 / "manifest.json").unlink(missing_ok=True)
-    now = hashlib.sha256(changed.read_bytes()).hexdigest()
-    r = run_cli("export", folder2, "--out", tmp_path / "out.mod", "--no-manifest")
-    assert_one_line_error(r, f"{changed}: the source program changed since the optimisation (sha256 {now} now, "
-                             f"{s['source']['sha256']} in summary.json)")
-    assert not (tmp_path / "out.mod").exists()
+    _export_refuses_an_edited_source(src, folder, tmp_path, run_cli, b"a compact IF", b"a compact IF (edited)")
     r = run_cli("export", folder, "--format", "krl", "--out", tmp_path / "conv.src")
     assert r.returncode == 0 and "motion-only conversion of joint_cell.mod to krl" in r.stderr
     assert "; motion-only conversion of joint_cell.mod to krl" in (tmp_path / "conv.src").read_text()
