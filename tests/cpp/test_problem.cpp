@@ -61,6 +61,39 @@ double max_rel_fd_error(const Problem& p, const Eigen::VectorXd& x) {
     return worst / g.cwiseAbs().maxCoeff();
 }
 
+//! L-BFGS with an evaluation budget.
+OptimizerOptions lbfgs(long maxeval) {
+    OptimizerOptions o;
+    o.method = "nlopt:LD_LBFGS";
+    o.maxeval = maxeval;
+    return o;
+}
+
+//! Simulated annealing for `iterations` steps.
+OptimizerOptions anneal(int iterations) {
+    OptimizerOptions o;
+    o.method = "anneal";
+    o.iterations = iterations;
+    return o;
+}
+
+//! The two runs gave the same nodes and the same history, bit for bit.
+void expect_same_bits(const OptimizerResult& a, const OptimizerResult& b) {
+    ASSERT_EQ(a.x.size(), b.x.size());
+    EXPECT_EQ(0, std::memcmp(a.x.data(), b.x.data(), sizeof(double) * a.x.size()));
+    ASSERT_EQ(a.history.size(), b.history.size());
+    for (std::size_t i = 0; i < a.history.size(); ++i) {
+        EXPECT_EQ(a.history[i].iteration, b.history[i].iteration);
+        EXPECT_EQ(a.history[i].J, b.history[i].J);
+        EXPECT_EQ(a.history[i].accepted, b.history[i].accepted);
+    }
+}
+
+//! x lies inside the problem's node box.
+bool inside_box(const Problem& p, const Eigen::VectorXd& x) {
+    return ((x.array() >= p.lower_bounds().array()) && (x.array() <= p.upper_bounds().array())).all();
+}
+
 Eigen::VectorXd perturbed(const Problem& p, double sigma, std::uint64_t seed) {
     std::mt19937_64 rng(seed);
     std::normal_distribution<double> n(0.0, sigma);
@@ -93,21 +126,14 @@ TEST(Problem, CollinearNodesAreLinearInterpolation) {
     EXPECT_NEAR(p.evaluate(p.initial_nodes()).length, path_length(r, lin, 50).total, 1e-12);
 }
 
-TEST(Problem, GradientMatchesFiniteDifferencesPerSegmentStandard) {
-    const Problem p(Robot::irb140_paper(), set1_targets_rad(), small_options(PathShape::PerSegment));
-    EXPECT_LT(max_rel_fd_error(p, perturbed(p, 0.3, 1)), 1e-6);
-}
-TEST(Problem, GradientMatchesFiniteDifferencesPerSegmentModified) {
-    const Problem p(Robot::irb140(), set1_targets_rad(), small_options(PathShape::PerSegment));
-    EXPECT_LT(max_rel_fd_error(p, perturbed(p, 0.3, 2)), 1e-6);
-}
-TEST(Problem, GradientMatchesFiniteDifferencesGlobalStandard) {
-    const Problem p(Robot::irb140_paper(), set1_targets_rad(), small_options(PathShape::Global));
-    EXPECT_LT(max_rel_fd_error(p, perturbed(p, 0.3, 3)), 1e-6);
-}
-TEST(Problem, GradientMatchesFiniteDifferencesGlobalModified) {
-    const Problem p(Robot::irb140(), set1_targets_rad(), small_options(PathShape::Global));
-    EXPECT_LT(max_rel_fd_error(p, perturbed(p, 0.3, 4)), 1e-6);
+TEST(Problem, GradientMatchesFiniteDifferences) {
+    // Both shapes on the standard (paper) and the modified irb140, each at its own perturbed nodes.
+    std::uint64_t seed = 0;
+    for (PathShape shape : {PathShape::PerSegment, PathShape::Global})
+        for (const Robot& robot : {Robot::irb140_paper(), Robot::irb140()}) {
+            const Problem p(robot, set1_targets_rad(), small_options(shape));
+            EXPECT_LT(max_rel_fd_error(p, perturbed(p, 0.3, ++seed)), 1e-6) << to_string(shape) << " " << robot.name();
+        }
 }
 
 //! Set 1 on the irb140 with the time term on: each segment's law runs `factor` x MoveJ's time.
@@ -122,19 +148,15 @@ Problem timed_set1(PathShape shape, double factor, int nodes = 3, int density = 
     return Problem(arm, set1_targets_rad(), o);
 }
 
-TEST(Problem, TimeTermGradientMatchesFiniteDifferencesPerSegment) {
+TEST(Problem, TimeTermGradientMatchesFiniteDifferences) {
     // 0.8 x MoveJ's time: the straight line itself is too fast for the law, the penalty is active everywhere.
-    const Problem p = timed_set1(PathShape::PerSegment, 0.8);
-    const Eigen::VectorXd x = perturbed(p, 0.1, 5);
-    ASSERT_GT(p.evaluate(x).time_penalty, 0.0);
-    EXPECT_LT(max_rel_fd_error(p, x), 1e-6);
-}
-
-TEST(Problem, TimeTermGradientMatchesFiniteDifferencesGlobal) {
-    const Problem p = timed_set1(PathShape::Global, 0.8);
-    const Eigen::VectorXd x = perturbed(p, 0.1, 6);
-    ASSERT_GT(p.evaluate(x).time_penalty, 0.0);
-    EXPECT_LT(max_rel_fd_error(p, x), 1e-6);
+    std::uint64_t seed = 4;
+    for (PathShape shape : {PathShape::PerSegment, PathShape::Global}) {
+        const Problem p = timed_set1(shape, 0.8);
+        const Eigen::VectorXd x = perturbed(p, 0.1, ++seed);
+        ASSERT_GT(p.evaluate(x).time_penalty, 0.0) << to_string(shape);
+        EXPECT_LT(max_rel_fd_error(p, x), 1e-6) << to_string(shape);
+    }
 }
 
 TEST(Problem, TheStraightLineUnderTheTimeTermTakesMoveJsTime) {
@@ -247,30 +269,20 @@ TEST(Problem, RejectsBadOptions) {
 }
 
 TEST(Anneal, SameSeedSameResultBitForBit) {
-    ProblemOptions po;
-    po.density = 20;
-    const Problem p(Robot::irb140_paper(), set1_targets_rad(), po);
-    OptimizerOptions o;
-    o.method = "anneal";
-    o.iterations = 30;
+    const Problem p = set1_problem(ProblemOptions{}.nodes, 20);
+    OptimizerOptions o = anneal(30);
     o.temperature = 0.5;
     const OptimizerResult a = optimize(p, o), b = optimize(p, o);
-    ASSERT_EQ(a.x.size(), b.x.size());
-    EXPECT_EQ(0, std::memcmp(a.x.data(), b.x.data(), sizeof(double) * a.x.size()));
     ASSERT_EQ(a.history.size(), 31u);
-    for (size_t i = 0; i < a.history.size(); ++i) EXPECT_EQ(a.history[i].J, b.history[i].J);
+    expect_same_bits(a, b);
     o.seed = 2;
     const OptimizerResult c = optimize(p, o);
     EXPECT_NE(c.history[5].J, a.history[5].J);
 }
 
 TEST(Anneal, KeepsTheBestAndFollowsTheSigmaSchedule) {
-    ProblemOptions po;
-    po.density = 20;
-    const Problem p(Robot::irb140_paper(), set1_targets_rad(), po);
-    OptimizerOptions o;
-    o.method = "anneal";
-    o.iterations = 50;
+    const Problem p = set1_problem(ProblemOptions{}.nodes, 20);
+    OptimizerOptions o = anneal(50);
     o.temperature = 1.0;
     const OptimizerResult r = optimize(p, o);
     double best = r.history[0].J;
@@ -289,10 +301,7 @@ TEST(Nlopt, LbfgsShortensThePathAndStaysInsideTheLimits) {
     po.w_limits = 1e3;
     po.limit_margin = 0.005;
     const Problem p(Robot::irb140_paper(), set1_targets_rad(), po);
-    OptimizerOptions o;
-    o.method = "nlopt:LD_LBFGS";
-    o.maxeval = 4000;
-    const OptimizerResult r = optimize(p, o);
+    const OptimizerResult r = optimize(p, lbfgs(4000));
     EXPECT_LT(r.best.length, r.initial.length - 1.0);  // linear 10.55 m -> well below
     EXPECT_GT(r.best.length, straight_line_bound(p.robot(), p.targets()).total);
     EXPECT_LE(r.best.max_violation, 1e-9);
@@ -313,9 +322,7 @@ TEST(Nlopt, DerivativeFreeAndGlobalAlgorithmsRunByName) {
 
 TEST(Nlopt, ProgressCallbackStopsAndKeepsTheBest) {
     const Problem p = set1_problem(3, 8);
-    OptimizerOptions o;
-    o.method = "nlopt:LD_LBFGS";
-    o.maxeval = 100000;
+    OptimizerOptions o = lbfgs(100000);
     o.threads = 1;  // one thread: progress is called at every evaluation
     long calls = 0;
     const OptimizerResult r = optimize(p, o, {}, 0.0, [&](long, double, double) { return ++calls < 40; });
@@ -326,9 +333,7 @@ TEST(Nlopt, ProgressCallbackStopsAndKeepsTheBest) {
 
 TEST(Nlopt, ProgressCallbackStopsEveryThreadFromTheCallingThread) {
     const Problem p = set1_problem(10, 64);
-    OptimizerOptions o;
-    o.method = "nlopt:LD_LBFGS";
-    o.maxeval = 10000000;
+    OptimizerOptions o = lbfgs(10000000);
     o.threads = 3;
     const std::thread::id caller = std::this_thread::get_id();
     long calls = 0;
@@ -359,14 +364,7 @@ TEST(Nlopt, SameBitsForAnyThreadCount) {
         }
         for (std::size_t k = 1; k < runs.size(); ++k) {
             EXPECT_EQ(runs[k].evaluations, runs[0].evaluations);
-            ASSERT_EQ(runs[k].x.size(), runs[0].x.size());
-            EXPECT_EQ(0, std::memcmp(runs[k].x.data(), runs[0].x.data(), sizeof(double) * runs[0].x.size()));
-            ASSERT_EQ(runs[k].history.size(), runs[0].history.size());
-            for (std::size_t i = 0; i < runs[0].history.size(); ++i) {
-                EXPECT_EQ(runs[k].history[i].iteration, runs[0].history[i].iteration);
-                EXPECT_EQ(runs[k].history[i].J, runs[0].history[i].J);
-                EXPECT_EQ(runs[k].history[i].accepted, runs[0].history[i].accepted);
-            }
+            expect_same_bits(runs[k], runs[0]);
             EXPECT_EQ(runs[k].best.J, runs[0].best.J);
         }
     }
@@ -374,17 +372,12 @@ TEST(Nlopt, SameBitsForAnyThreadCount) {
 
 TEST(Anneal, SameBitsForAnyThreadCount) {
     const Problem p = set1_problem(5, 20);
-    OptimizerOptions o;
-    o.method = "anneal";
-    o.iterations = 30;
+    OptimizerOptions o = anneal(30);
     o.threads = 1;
     const OptimizerResult one = optimize(p, o);
     for (int threads : {2, 4}) {
         o.threads = threads;
-        const OptimizerResult r = optimize(p, o);
-        EXPECT_EQ(0, std::memcmp(r.x.data(), one.x.data(), sizeof(double) * one.x.size()));
-        ASSERT_EQ(r.history.size(), one.history.size());
-        for (std::size_t i = 0; i < one.history.size(); ++i) EXPECT_EQ(r.history[i].J, one.history[i].J);
+        expect_same_bits(optimize(p, o), one);
     }
 }
 
@@ -404,9 +397,7 @@ TEST(Optimizer, RejectsUnknownNamesAndMissingStoppingRules) {
 TEST(Nlopt, DecomposedHistoryReportsWholePathFigures) {
     const Problem p = set1_problem(3, 8);
     for (int global_starts : {0, 4}) {
-        OptimizerOptions o;
-        o.method = "nlopt:LD_LBFGS";
-        o.maxeval = 900;
+        OptimizerOptions o = lbfgs(900);
         o.global_starts = global_starts;
         const OptimizerResult r = optimize(p, o);
         ASSERT_FALSE(r.history.empty());
@@ -440,9 +431,7 @@ Problem segment9_problem() {
 //! L-BFGS on p at a fixed budget from the straight start only, and with the bend search.
 std::pair<OptimizerResult, OptimizerResult> without_and_with_bends(const Problem& p, long maxeval, int global_starts,
                                                                    int bend_evals = 100) {
-    OptimizerOptions o;
-    o.method = "nlopt:LD_LBFGS";
-    o.maxeval = maxeval;
+    OptimizerOptions o = lbfgs(maxeval);
     o.bend_evals = bend_evals;
     o.vector_storage = 120;
     OptimizerResult plain = optimize(p, o);
@@ -457,21 +446,18 @@ TEST(Nlopt, BendSearchFindsTheShorterBasin) {
     EXPECT_GT(plain.best.length, 0.89);  // the straight start's basin (0.8959 m converged)
     EXPECT_LT(bent.best.length, 0.887);  // the other basin (0.8830 m converged)
     EXPECT_LE(bent.best.max_violation, 1e-9);
-    EXPECT_TRUE(((bent.x.array() >= p.lower_bounds().array()) && (bent.x.array() <= p.upper_bounds().array())).all());
+    EXPECT_TRUE(inside_box(p, bent.x));
     EXPECT_LE(bent.evaluations, 4000);
 }
 
 TEST(Nlopt, RestartsAndBendSearchAreSeededBitForBit) {
     const Problem p = segment9_problem();
-    OptimizerOptions o;
-    o.method = "nlopt:LD_LBFGS";
-    o.maxeval = 1500;
+    OptimizerOptions o = lbfgs(1500);
     o.global_starts = 3;
     o.restarts = 3;
     o.seed = 7;
     const OptimizerResult a = optimize(p, o), b = optimize(p, o);
-    ASSERT_EQ(a.x.size(), b.x.size());
-    EXPECT_EQ(std::memcmp(a.x.data(), b.x.data(), sizeof(double) * a.x.size()), 0);
+    expect_same_bits(a, b);
     EXPECT_EQ(a.evaluations, b.evaluations);
     o.seed = 8;
     const OptimizerResult c = optimize(p, o);
@@ -480,9 +466,7 @@ TEST(Nlopt, RestartsAndBendSearchAreSeededBitForBit) {
 
 TEST(Nlopt, EveryStageSharesTheEvaluationBudget) {
     const Problem p = set1_problem(4, 8);
-    OptimizerOptions o;
-    o.method = "nlopt:LD_LBFGS";
-    o.maxeval = 2000;
+    OptimizerOptions o = lbfgs(2000);
     o.global_starts = 4;
     o.restarts = 2;
     const OptimizerResult r = optimize(p, o);
@@ -536,7 +520,7 @@ TEST(Nlopt, GlobalMethodsSearchTheBendSpace) {
         const OptimizerResult bent = optimize(p, o);
         EXPECT_GT(box.best.length, box.initial.length - 0.01) << name;
         EXPECT_LT(bent.best.length, bent.initial.length - 0.1) << name;
-        EXPECT_TRUE(((bent.x.array() >= p.lower_bounds().array()) && (bent.x.array() <= p.upper_bounds().array())).all());
+        EXPECT_TRUE(inside_box(p, bent.x));
         EXPECT_LE(bent.evaluations, o.maxeval + 1);
     }
 }
@@ -600,9 +584,7 @@ TEST(Nlopt, ProgressNeverShowsAPathBeforeEveryStartIsEvaluated) {
     po.nodes = 20;
     po.density = 320;
     const Problem p(Robot::irb140_paper(), q, po);
-    OptimizerOptions o;
-    o.method = "nlopt:LD_LBFGS";
-    o.maxeval = 2 * p.num_segments();
+    OptimizerOptions o = lbfgs(2 * p.num_segments());
     o.threads = 2;
     std::vector<double> shown;
     const OptimizerResult r = optimize(p, o, {}, 0.0, [&](long, double J, double) {

@@ -112,30 +112,30 @@ TEST(Spline, ReportsShapeAndDegree) {
     }
 }
 
-TEST(Spline, NaturalCubicHasZeroSecondDerivativeAtEnds) {
-    const RowMatrixXd T = random_targets(10, 6, 3);
-    const JointSpline s(Interpolation::Cubic, T);
+// The spline's derivative `order` is zero at both ends (within 1e-12 of its coefficients' scale).
+void expect_zero_at_the_ends(const JointSpline& s, int order) {
     const double tol = 1e-12 * coeff_scale(s);
-    EXPECT_LT(max_abs(s.evaluate(0.0, 2)), tol);
-    EXPECT_LT(max_abs(s.evaluate(9.0, 2)), tol);
+    const double end = s.num_segments();
+    EXPECT_LT(max_abs(s.evaluate(0.0, order)), tol) << to_string(s.kind()) << " derivative " << order;
+    EXPECT_LT(max_abs(s.evaluate(end, order)), tol) << to_string(s.kind()) << " derivative " << order;
+}
+
+TEST(Spline, NaturalCubicHasZeroSecondDerivativeAtEnds) {
+    const JointSpline s(Interpolation::Cubic, random_targets(10, 6, 3));
+    expect_zero_at_the_ends(s, 2);
     EXPECT_GT(max_abs(s.evaluate(0.0, 1)), 0.1);  // and it is not a clamped spline
 }
 
 TEST(Spline, ClampedCubicHasZeroVelocityAtEnds) {
-    const RowMatrixXd T = random_targets(10, 6, 4);
-    const JointSpline s(Interpolation::Clamped, T);
-    const double tol = 1e-12 * coeff_scale(s);
-    EXPECT_LT(max_abs(s.evaluate(0.0, 1)), tol);
-    EXPECT_LT(max_abs(s.evaluate(9.0, 1)), tol);
+    const JointSpline s(Interpolation::Clamped, random_targets(10, 6, 4));
+    expect_zero_at_the_ends(s, 1);
     EXPECT_GT(max_abs(s.evaluate(0.0, 2)), 0.1);
 }
 
 TEST(Spline, QuinticHasZeroThirdAndFourthDerivativeAtEnds) {
-    const RowMatrixXd T = random_targets(10, 6, 5);
-    const JointSpline s(Interpolation::Quintic, T);
+    const JointSpline s(Interpolation::Quintic, random_targets(10, 6, 5));
+    expect_zero_at_the_ends(s, 3);
     const double tol = 1e-12 * coeff_scale(s);
-    EXPECT_LT(max_abs(s.evaluate(0.0, 3)), tol);
-    EXPECT_LT(max_abs(s.evaluate(9.0, 3)), tol);
     const int last = s.num_segments() - 1;
     for (int j = 0; j < 6; ++j) {
         EXPECT_LT(std::abs(poly_derivative(s.coefficients(0, j), 4, 0.0)), tol) << "joint " << j;
@@ -403,45 +403,36 @@ Banded random_banded(int n, int kl, int ku, bool zero_diagonal, std::mt19937_64&
     return B;
 }
 
+//! solve_banded on a random banded system with `rhs` random right-hand sides against Eigen's dense LU;
+//! false (nothing checked) when the system is singular or ill-conditioned.
+bool matches_dense_lu(int n, int kl, int ku, bool zero_diagonal, int rhs, std::mt19937_64& rng) {
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    Banded B = random_banded(n, kl, ku, zero_diagonal, rng);  // solve_banded factorises B.ab in place
+    Eigen::FullPivLU<Eigen::MatrixXd> lu(B.dense);
+    if (lu.rank() < n || lu.rcond() < 1e-8) return false;
+    Eigen::MatrixXd b = Eigen::MatrixXd::NullaryExpr(n, rhs, [&]() { return u(rng); });
+    const Eigen::MatrixXd ref = lu.solve(b);
+    detail::solve_banded(kl, ku, B.ab, b);
+    EXPECT_LT(max_abs(b - ref), 1e-9 * std::max(1.0, max_abs(ref))) << "kl " << kl << " ku " << ku << " n " << n;
+    return true;
+}
+
 TEST(SolveBanded, MatchesDenseLuOnRandomSystems) {
     std::mt19937_64 rng(22);
-    std::uniform_real_distribution<double> u(-1.0, 1.0);
     int solved = 0;
     for (int kl = 0; kl <= 3; ++kl)
         for (int ku = 0; ku <= 3; ++ku)
             for (int n : {1, 2, 3, 5, 8, 17, 40})
-                for (int rep = 0; rep < 3; ++rep) {
-                    Banded B = random_banded(n, kl, ku, false, rng);
-                    Eigen::FullPivLU<Eigen::MatrixXd> lu(B.dense);
-                    if (lu.rank() < n || lu.rcond() < 1e-8) continue;
-                    Eigen::MatrixXd b = Eigen::MatrixXd::NullaryExpr(n, 3, [&]() { return u(rng); });
-                    const Eigen::MatrixXd ref = lu.solve(b);
-                    Eigen::MatrixXd x = b;
-                    detail::solve_banded(kl, ku, B.ab, x);
-                    EXPECT_LT(max_abs(x - ref), 1e-9 * std::max(1.0, max_abs(ref)))
-                        << "kl " << kl << " ku " << ku << " n " << n;
-                    ++solved;
-                }
+                for (int rep = 0; rep < 3; ++rep) solved += matches_dense_lu(n, kl, ku, false, 3, rng);
     EXPECT_GT(solved, 300);
 }
 
 TEST(SolveBanded, PivotsPastZerosOnTheDiagonal) {
     std::mt19937_64 rng(23);
-    std::uniform_real_distribution<double> u(-1.0, 1.0);
     int solved = 0;
     for (int kl = 1; kl <= 3; ++kl)
         for (int ku = 0; ku <= 3; ++ku)
-            for (int n : {2, 3, 6, 20, 50}) {
-                Banded B = random_banded(n, kl, ku, true, rng);
-                Eigen::FullPivLU<Eigen::MatrixXd> lu(B.dense);
-                if (lu.rank() < n || lu.rcond() < 1e-8) continue;
-                Eigen::MatrixXd b = Eigen::MatrixXd::NullaryExpr(n, 2, [&]() { return u(rng); });
-                const Eigen::MatrixXd ref = lu.solve(b);
-                Eigen::MatrixXd x = b;
-                detail::solve_banded(kl, ku, B.ab, x);
-                EXPECT_LT(max_abs(x - ref), 1e-9 * std::max(1.0, max_abs(ref))) << "kl " << kl << " ku " << ku << " n " << n;
-                ++solved;
-            }
+            for (int n : {2, 3, 6, 20, 50}) solved += matches_dense_lu(n, kl, ku, true, 2, rng);
     EXPECT_GT(solved, 40);
 }
 
