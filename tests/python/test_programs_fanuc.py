@@ -2,6 +2,7 @@
 in frames given as options, control flow, the rewrite that renumbers P[] and lines consistently and
 changes nothing else."""
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,75 +14,11 @@ from pathopt.programs import Station, fanuc
 from program_diff import inserted_lines
 from program_texts import line_of
 
-# Joint points only (no robot needed): a loop by label, a branch, a call, I/O and waits between moves,
+DATA = Path(__file__).resolve().parents[1] / "data" / "programs" / "fanuc"
+
+# tend.ls, joint points only (no robot needed): a loop by label, a branch, a call, I/O and waits between moves,
 # a two-line circular move, comments.
-LS = """\
-/PROG  TEND
-/ATTR
-OWNER\t\t= MNEDITOR;
-COMMENT\t\t= "machine tending";
-PROG_SIZE\t= 1234;
-LINE_COUNT\t= 17;
-PROTECT\t\t= READ_WRITE;
-DEFAULT_GROUP\t= 1,*,*,*,*;
-/MN
-   1:  UFRAME_NUM=0 ;
-   2:  UTOOL_NUM=1 ;
-   3:  LBL[1] ;
-   4:J P[1:HOME] 100% FINE    ;
-   5:J P[2] 80% CNT50    ;
-   6:  !open the gripper ;
-   7:  DO[101]=ON ;
-   8:  WAIT   0.50(sec) ;
-   9:J P[3:pick] 50% CNT100    ;
-  10:  WAIT DI[1]=ON    ;
-  11:  IF DI[2]=OFF,JMP LBL[2] ;
-  12:J P[4] 100% FINE    ;
-  13:C P[5]    
-    :  P[6] 200mm/sec FINE    ;
-  14:  LBL[2] ;
-  15:J P[2] 80% CNT50    ;
-  16:  CALL CHECK_PART    ;
-  17:  JMP LBL[1] ;
-/POS
-P[1:"HOME"]{
-   GP1:
-\tUF : 0, UT : 1,
-\tJ1=     0.000 deg,\tJ2=     0.000 deg,\tJ3=     0.000 deg,
-\tJ4=     0.000 deg,\tJ5=   -90.000 deg,\tJ6=     0.000 deg
-};
-P[2]{
-   GP1:
-\tUF : 0, UT : 1,
-\tJ1=    20.000 deg,\tJ2=    10.000 deg,\tJ3=   -10.000 deg,
-\tJ4=     0.000 deg,\tJ5=   -80.000 deg,\tJ6=     5.000 deg
-};
-P[3:"pick"]{
-   GP1:
-\tUF : 0, UT : 1,
-\tJ1=    30.000 deg,\tJ2=    20.000 deg,\tJ3=   -15.000 deg,
-\tJ4=     5.000 deg,\tJ5=   -70.000 deg,\tJ6=    10.000 deg
-};
-P[4]{
-   GP1:
-\tUF : 0, UT : 1,
-\tJ1=    40.000 deg,\tJ2=    15.000 deg,\tJ3=   -20.000 deg,
-\tJ4=     0.000 deg,\tJ5=   -75.000 deg,\tJ6=     0.000 deg
-};
-P[5]{
-   GP1:
-\tUF : 0, UT : 1,
-\tJ1=    45.000 deg,\tJ2=    18.000 deg,\tJ3=   -18.000 deg,
-\tJ4=     0.000 deg,\tJ5=   -72.000 deg,\tJ6=     0.000 deg
-};
-P[6]{
-   GP1:
-\tUF : 0, UT : 1,
-\tJ1=    50.000 deg,\tJ2=    15.000 deg,\tJ3=   -20.000 deg,
-\tJ4=     0.000 deg,\tJ5=   -75.000 deg,\tJ6=     0.000 deg
-};
-/END
-"""
+LS = (DATA / "tend.ls").read_text()
 
 
 def tend(tmp_path, text=LS):
@@ -185,9 +122,6 @@ def test_bad_programs(tmp_path, run_cli, mutate, options, expected):
 
 
 # ---- the hand-written press-tending program (tests/data/programs/fanuc): Cartesian points ------------
-from pathlib import Path  # noqa: E402
-
-DATA = Path(__file__).resolve().parents[1] / "data" / "programs" / "fanuc"
 UFRAME = [600.0, 0.0, 200.0, 0.0, 0.0, 90.0]
 UTOOL = [0.0, 0.0, 150.0, 0.0, 0.0, 0.0]
 
