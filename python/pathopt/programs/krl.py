@@ -60,17 +60,18 @@ from __future__ import annotations
 import math
 import os
 import re
-from dataclasses import replace
 from pathlib import Path
 from typing import Dict, List, NamedTuple, Optional, Sequence, Tuple
 
 import numpy as np
 
 from pathopt._io import InputError, read_text
-from pathopt.programs import (Move, Program, Station, ToolFrame, check_external, fmt, mark_segments, matrix_quat,
-                              newline_of, indent_of, rewrite_text, split_commas, targets_of)
-from pathopt.programs._cartesian import (Line, frames_option, ik_robot, kuka_matrix, lines_of, nearest, num, pose7,
-                                         solve)
+from pathopt.poses import select_kuka
+from pathopt.programs.model import (Move, Program, Station, ToolFrame, check_external, mark_segments, matrix_quat,
+                                    node_segments, targets_of)
+from pathopt.programs.text import fmt, indent_of, newline_of, rewrite_text, split_commas, split_outside
+from pathopt.programs._cartesian import (Line, frames_option, ik_robot, kuka_matrix, lines_of, num, pose7, solve,
+                                         with_poses)
 
 __all__ = ["parse", "read", "rewrite", "write", "SUFFIX", "NAME_LIMIT"]
 
@@ -285,23 +286,6 @@ def find_config(src: str) -> Optional[str]:
     return None
 
 
-def _split_operator(expr: str) -> List[str]:
-    """``XP1 : {X 0, ...}`` -> ["XP1", "{X 0, ...}"]: the operands of the geometric operator."""
-    parts, depth, cur = [], 0, ""
-    for ch in expr:
-        if ch in "{[(":
-            depth += 1
-        elif ch in "}])":
-            depth -= 1
-        if ch == ":" and depth == 0:
-            parts.append(cur.strip())
-            cur = ""
-        else:
-            cur += ch
-    parts.append(cur.strip())
-    return parts
-
-
 def _base_option(base, path: str):
     """``base=``: 6 numbers (every base number the program uses) or {b: 6 numbers} -> callable b -> 4x4 or None."""
     return frames_option(base, "base", path, kuka_matrix, "A, B, C")
@@ -437,7 +421,7 @@ def parse(src_text: str, path: str = "<krl>", dat_text: Optional[str] = None, da
         return ("frame", f, decl.name)
 
     def target(expr: str, n: int, instr: str):
-        ops = _split_operator(expr)
+        ops = split_outside(expr, ":")
         if len(ops) == 1:
             return operand(ops[0], n, instr, False)
         frames = [operand(o, n, instr, True) for o in ops]
@@ -479,13 +463,9 @@ def parse(src_text: str, path: str = "<krl>", dat_text: Optional[str] = None, da
             raise InputError(f"{label}: the first move of the program to a pose needs its status S and turn T "
                              f"(an E6POS with S and T): the configuration is not known otherwise", path=path,
                              line=n, field=instr)
-
-        def select(solutions):
-            if status:
-                from pathopt.poses import select_kuka
-                return select_kuka(solutions, frame.s, frame.t, robot, near=prev_q)
-            return nearest(solutions, prev_q)
-        q = solve(ikr if ikr is not None else robot, pose, select, seed=prev_q, path=path, line=n, field=instr,
+        in_config = ((lambda solutions: select_kuka(solutions, frame.s, frame.t, robot, near=prev_q))
+                     if status else None)
+        q = solve(ikr if ikr is not None else robot, pose, in_config, seed=prev_q, path=path, line=n, field=instr,
                   what=label)
         return q, pose
 
@@ -519,17 +499,14 @@ def parse(src_text: str, path: str = "<krl>", dat_text: Optional[str] = None, da
             continue
         if re.match(r"DECL\b", code, re.IGNORECASE):
             continue
-        m = re.match(r"PDAT_ACT\s*=\s*(\w+)", code, re.IGNORECASE)
-        if m:
-            p = data.params.get(m.group(1).upper())
+        m = re.match(r"(PDAT|LDAT)_ACT\s*=\s*(\w+)", code, re.IGNORECASE)
+        if m:   # the speed of the PTP (VEL [%]) or CP (VEL [m/s]) moves that follow
+            p = data.params.get(m.group(2).upper())
             if p is not None and "VEL" in p:
-                ptp_speed = f"{p['VEL']}%"
-            continue
-        m = re.match(r"LDAT_ACT\s*=\s*(\w+)", code, re.IGNORECASE)
-        if m:
-            p = data.params.get(m.group(1).upper())
-            if p is not None and "VEL" in p:
-                cp_speed = f"{p['VEL']} m/s"
+                if m.group(1).upper() == "PDAT":
+                    ptp_speed = f"{p['VEL']}%"
+                else:
+                    cp_speed = f"{p['VEL']} m/s"
             continue
         m = re.match(r"FDAT_ACT\s*=\s*(\w+)", code, re.IGNORECASE)
         if m:
@@ -693,11 +670,7 @@ def parse(src_text: str, path: str = "<krl>", dat_text: Optional[str] = None, da
             warnings.append(f"TOOL_DATA[{tool_used[0]}] (line {tool_used[1]}) is not declared in "
                             f"{'$config.dat' if config_text is not None else 'a $config.dat beside the program'}: "
                             f"lengths are of the flange unless the tool is given (--tool)")
-    if robot is not None and hasattr(robot, "tcp_frame"):
-        r = ik_robot(robot, program_tool)
-        moves = [m if m.pose is not None else
-                 replace(m, pose=pose7(np.asarray(r.tcp_frame(np.radians(m.q_deg))))) for m in moves]
-    moves = list(mark_segments(moves, breaks))
+    moves = list(mark_segments(with_poses(moves, robot, program_tool), breaks))
     files = {path: src_text}
     if dat_text is not None:
         files[dpath] = dat_text
@@ -767,14 +740,7 @@ def rewrite(program: Program, nodes: Dict[int, Sequence[Station]], *, note: Opti
     ext = tuple(reader.get("external") or (0.0,) * 6)
     edits: List[Tuple[int, int, str]] = []
     decls: List[str] = []
-    for k in sorted(nodes):
-        stations = list(nodes[k])
-        if not stations:
-            continue
-        if not 0 <= k < len(program.moves) - 1 or not program.moves[k].optimisable:
-            why = program.moves[k].why_not if 0 <= k < len(program.moves) else "no such segment"
-            raise ValueError(f"segment {k} may not be reshaped ({why})")
-        anchor = program.moves[k + 1]
+    for k, stations, anchor in node_segments(program, nodes):
         ind = indent_of(src, anchor.span[0])
         tno, bno = frames[k + 1]
         tool_no = 1 if tno is None else tno
