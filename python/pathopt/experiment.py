@@ -10,6 +10,7 @@ An experiment file (see ``examples/paper_case_study.yaml``)::
       - {name: lbfgs, method: "nlopt:LD_LBFGS", maxtime: 3}
     seeds: [1, 2, 3]                   # default [1]
     output: ../results/study           # result folder (relative: to this file)
+    scene: cell.yaml                   # optional: a cell file (relative: to this file), as --scene
     scheduler: tcp://10.0.0.5:8786     # optional: run the tasks on this Dask cluster
 
 A method entry takes ``name`` (its label: letters, digits, ``._-``), ``method`` (``anneal`` or
@@ -137,6 +138,8 @@ class ExperimentFile(BaseModel):
     methods: Annotated[List[MethodSpec], Field(min_length=1)]  # type: ignore[valid-type]
     seeds: Annotated[List[StrictInt], Field(min_length=1)] = [1]
     output: Optional[Annotated[StrictStr, Field(min_length=1)]] = None
+    #: A cell file (pathopt.scene; relative: to the experiment file): every task keeps clear of it, as --scene.
+    scene: Optional[Annotated[StrictStr, Field(min_length=1)]] = None
     #: A Dask scheduler's address (tcp://HOST:PORT) to run the tasks on; `pathopt run --scheduler` wins.
     scheduler: Optional[Annotated[StrictStr, Field(min_length=1)]] = None
 
@@ -345,6 +348,8 @@ class Task:
     #: The robot program the targets are (:class:`pathopt.programs.Program`: its tool, the segments that keep
     #: its own motion, its Cartesian moves), or None: the same optimisation as ``pathopt optimize`` of it
     program: Any = field(default=None, compare=False, repr=False)
+    #: The cell file every task keeps clear of (absolute path; pathopt.scene), or None
+    scene: Optional[str] = None
 
     @property
     def key(self) -> str:
@@ -450,6 +455,19 @@ def load_experiment(path: Union[str, os.PathLike]) -> Experiment:
                 reason = getattr(e, "reason", None) or str(e)
                 raise InputError(f"set {s.id!r}: {reason}", **where(*loc)) from None
 
+    scene = None
+    scene_id = None
+    if spec.scene is not None:  # read and checked now (its own FILE:LINE on error), with the arm's body
+        scene = str(_resolve(base, spec.scene))
+        why = file_problem(scene)
+        if why is not None:
+            raise InputError(f"cell file {spec.scene!r} {why}", **where("scene"))
+        from pathopt.cell import build_cell
+        from pathopt.robot_file import robot_collision, robot_tool_shape
+        build_cell(robot, scene, robot_spec=robot_spec, tool_shape=robot_tool_shape(robot_spec),
+                   collision=robot_collision(robot_spec, robot))
+        scene_id = hashlib.sha256(Path(scene).read_bytes()).hexdigest()
+
     robot_id = _robot_identity(robot_spec)
     suffix = len(spec.seeds) > 1
     tasks = []
@@ -468,12 +486,13 @@ def load_experiment(path: Union[str, os.PathLike]) -> Experiment:
                 program = getattr(s.targets, "program", None)
                 blob = json.dumps({"robot": robot_id, "targets_rad": q, "options": {**DEFAULTS, **options},
                                    "baselines": list(spec.baselines),
+                                   **({"scene": scene_id} if scene_id is not None else {}),
                                    **({"program": _program_identity(program)} if program is not None else {})},
                                   sort_keys=True)
                 tasks.append(Task(set_id=s.id, label=m.name, seed=seed, robot_spec=robot_spec, targets_rad=q,
                                   options=tuple(sorted(options.items())), baselines=tuple(spec.baselines),
                                   folder=folder, fingerprint=hashlib.sha256(blob.encode()).hexdigest(),
-                                  source=sources.get(s.targets.path), program=program))
+                                  source=sources.get(s.targets.path), program=program, scene=scene))
     output = None if spec.output is None else _resolve(base, spec.output)
     return Experiment(path=name, spec=spec, robot=robot, robot_spec=robot_spec, sets=tuple(sets),
                       tasks=tuple(tasks), output=output)

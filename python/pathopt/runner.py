@@ -112,7 +112,15 @@ def compute_task(task: Task, events: Any = None, stop: Any = None) -> Dict[str, 
         prog = task.program
         targets = ProgramTargets(q=targets, names=prog.targets.names, lines=prog.targets.lines,
                                  path=prog.targets.path, program=prog)
-    run = optimize_path(arm, targets, progress=progress, baselines=task.baselines, **dict(task.options))
+    cell = None
+    if getattr(task, "scene", None) is not None:  # the experiment's scene: as --scene, for the arm with its tool
+        from pathopt.cell import build_cell
+        from pathopt.programs import robot_with_tool
+        from pathopt.robot_file import robot_collision, robot_tool_shape
+        tooled = robot_with_tool(arm, task.program.tool) if getattr(task, "program", None) is not None else arm
+        cell = build_cell(tooled, task.scene, robot_spec=task.robot_spec, tool_shape=robot_tool_shape(task.robot_spec),
+                          collision=robot_collision(task.robot_spec, tooled))
+    run = optimize_path(arm, targets, progress=progress, baselines=task.baselines, cell=cell, **dict(task.options))
     if stopped[0] or (stop is not None and stop.is_set()):
         return {"status": "interrupted"}
     return {"status": "done", "summary": run.summary(task.extra()), "files": result_files(run, task.extra())}

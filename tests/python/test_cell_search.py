@@ -119,3 +119,37 @@ def test_seeded_obstacles_on_another_target_sets_path_are_cleared(set1, seed, tm
     s = run.summary()
     assert s["clear"] and s["min_clearance_mm"] >= 10.0, s["closest"]
     assert s["length_m"] < s["linear"]
+
+
+def test_scene_in_an_experiment_file_reaches_every_task(tmp_path):
+    from pathopt.experiment import load_experiment
+    from pathopt.runner import run_task
+    (tmp_path / "cell.yaml").write_text((ROOT / "examples" / "cell.yaml").read_text())
+    (tmp_path / "set1.csv").write_text(SET1.read_text())
+    exp = tmp_path / "study.yaml"
+    exp.write_text("robot: irb140\ntargets: set1.csv\nscene: cell.yaml\nbaselines: [linear, cubic]\nmethods:\n"
+                   "  - {name: quick, method: 'nlopt:LD_LBFGS', maxeval: 60, nodes: 4, density: 24, "
+                   "time_budget: none, global_starts: 0, threads: 1}\n")
+    e = load_experiment(exp)
+    assert e.tasks[0].scene == str((tmp_path / "cell.yaml").resolve())
+    out = run_task(e.tasks[0], str(tmp_path / "results"))
+    s = out["summary"]
+    assert s["clearance_mm"] == 10.0 and s["clear"] and s["min_clearance_mm"] >= 10.0
+    assert s["scene"] == str((tmp_path / "cell.yaml").resolve())
+    # the scene's content is part of what a task's result depends on
+    fp = e.tasks[0].fingerprint
+    (tmp_path / "cell.yaml").write_text((ROOT / "examples" / "cell.yaml").read_text().replace("radius: 60", "radius: 61"))
+    assert load_experiment(exp).tasks[0].fingerprint != fp
+
+
+def test_a_bad_scene_in_an_experiment_file_is_located(run_cli, tmp_path):
+    from cli_checks import assert_one_line_error
+    (tmp_path / "set1.csv").write_text(SET1.read_text())
+    exp = tmp_path / "study.yaml"
+    exp.write_text("robot: irb140\ntargets: set1.csv\nscene: nowhere.yaml\nmethods:\n  - {name: a, method: anneal}\n")
+    assert_one_line_error(run_cli("run", exp, "--out", tmp_path / "o"), "study.yaml:3", "scene", "nowhere.yaml")
+    (tmp_path / "bad.yaml").write_text("units: {length: mm, angle: deg}\nobstacles:\n"
+                                       "  - {name: a, sphere: {radius: 0}, pose: [0, 0, 0]}\n")
+    exp.write_text("robot: irb140\ntargets: set1.csv\nscene: bad.yaml\nmethods:\n  - {name: a, method: anneal}\n")
+    assert_one_line_error(run_cli("run", exp, "--out", tmp_path / "o"), "bad.yaml:3", "radius", "> 0")
+    assert not (tmp_path / "o").exists()
