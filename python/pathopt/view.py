@@ -8,7 +8,9 @@ The page (plotly; its JavaScript bundle is embedded, nothing is fetched) shows
   rotatable, with the arm drawn at the instant a slider picks, or played as an animation, along
   the timed path (trajectory.csv; without it, along the path parameter of samples.csv);
 - joint angles, speeds and accelerations against time with their limits (red) and MoveJ's time;
-- per-segment TCP lengths and cycle times against MoveJ's.
+- per-segment TCP lengths and cycle times against MoveJ's;
+- with a cell (``--scene``, or the run's own scene): the obstacles, the arm's collision geometry at the
+  closest approach and that approach (a red line, its distance, link and obstacle).
 
 Degrees and metres as in the files. :func:`view` reads one result folder (checked as
 :func:`pathopt.export.read_result` checks it); :func:`study_html` is the page of
@@ -102,13 +104,15 @@ def _anim_task(s):
     return min(pool, key=lambda t: t.length) if pool else None
 
 
-def figure_3d(s):
+def figure_3d(s, cell: Any = None):
     """The TCP paths in 3D, the targets numbered, the arm at the instant of a slider (and a play
-    button) along the animated task's timed path."""
+    button) along the animated task's timed path; with ``cell`` (:class:`pathopt.cell.Cell`) the
+    obstacles, the arm's collision geometry at the closest approach and that approach (a line)."""
     import plotly.graph_objects as go
     robot = s.robot
     fig = go.Figure()
     pts = []
+    _add_cell(fig, s, cell, pts)
     for i, (label, P, length, shown) in enumerate(_baseline_paths(s)):
         kind = {"MoveJ (linear)": "linear"}.get(label, label)
         pts.append(P)
@@ -175,8 +179,9 @@ def figure_3d(s):
                                       args=[[str(k)], dict(frame=dict(duration=0, redraw=True), mode="immediate",
                                                            transition=dict(duration=0))])
                                  for k, lab in enumerate(labels)])])
-    allp = np.vstack(pts)
+    allp = np.vstack([p for p in pts if len(p)])
     lo, hi = allp.min(axis=0), allp.max(axis=0)
+    _add_planes(fig, cell, lo, hi)
     c, r = (lo + hi) / 2, max(float((hi - lo).max()) / 2, 1e-3) * 1.05
     axis = {a: dict(title=f"{a} [m]", range=[c[i] - r, c[i] + r]) for i, a in enumerate("xyz")}
     fig.update_layout(title=f"TCP paths, {s.name} ({robot.name})" + (f"; grey: {what}" if what else ""),
@@ -184,6 +189,130 @@ def figure_3d(s):
                       legend=dict(x=0.0, y=1.0, xanchor="left", yanchor="top", bgcolor="rgba(255,255,255,0.7)"),
                       height=720, margin=dict(l=0, r=0, t=60, b=90))
     return fig
+
+
+# --------------------------------------------------------------------------------------------
+# The cell: obstacles, the arm's collision geometry, the closest approach
+
+def _sphere_grid(n_lat: int = 9, n_lon: int = 16) -> Tuple[np.ndarray, np.ndarray]:
+    """A unit sphere as a latitude-longitude mesh: vertices, triangles (poles included)."""
+    th = np.linspace(0.0, np.pi, n_lat)
+    ph = np.linspace(0.0, 2 * np.pi, n_lon, endpoint=False)
+    V = np.array([[np.sin(t) * np.cos(p), np.sin(t) * np.sin(p), np.cos(t)] for t in th for p in ph])
+    F = []
+    for i in range(n_lat - 1):
+        for j in range(n_lon):
+            a, b = i * n_lon + j, i * n_lon + (j + 1) % n_lon
+            F += [(a, b, a + n_lon), (b, b + n_lon, a + n_lon)]
+    return V, np.array(F)
+
+
+def _prism(n: int = 24) -> Tuple[np.ndarray, np.ndarray]:
+    """A unit cylinder (radius 1, z from -1/2 to 1/2) with its caps: vertices, triangles."""
+    a = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+    ring = np.column_stack([np.cos(a), np.sin(a)])
+    V = np.vstack([np.column_stack([ring, np.full(n, -0.5)]), np.column_stack([ring, np.full(n, 0.5)]),
+                   [[0, 0, -0.5], [0, 0, 0.5]]])
+    F = []
+    for j in range(n):
+        k = (j + 1) % n
+        F += [(j, k, n + j), (k, n + k, n + j), (2 * n, k, j), (2 * n + 1, n + j, n + k)]
+    return V, np.array(F)
+
+
+_BOX_F = np.array([(0, 2, 1), (1, 2, 3), (4, 5, 6), (5, 7, 6), (0, 1, 4), (1, 5, 4), (2, 6, 3), (3, 6, 7),
+                   (0, 4, 2), (2, 4, 6), (1, 3, 5), (3, 7, 5)])
+
+
+def shape_mesh(shape: Any, T: np.ndarray) -> Optional[Tuple[np.ndarray, np.ndarray]]:
+    """A :class:`pathopt.Shape` placed by the 4 x 4 ``T`` (its parent frame in the base frame) as a triangle
+    mesh for drawing: vertices [m] in the base frame, triangles; None for a plane (drawn over the plot)."""
+    kind = shape.kind.name
+    if kind == "Plane":
+        return None
+    W = T @ np.asarray(shape.pose)
+    if kind == "Sphere":
+        V, F = _sphere_grid()
+        V = V * shape.radius
+    elif kind == "Capsule":
+        V, F = _sphere_grid()
+        V = V * shape.radius + np.where(V[:, 2:3] >= 0, 0.5, -0.5) * np.array([0.0, 0.0, shape.length])
+    elif kind == "Cylinder":
+        V, F = _prism()
+        V = V * np.array([shape.radius, shape.radius, shape.length])
+    elif kind == "Box":
+        V = np.array([[(i & 1) - 0.5, ((i >> 1) & 1) - 0.5, ((i >> 2) & 1) - 0.5] for i in range(8)])
+        V, F = V * np.asarray(shape.size), _BOX_F
+    else:  # a mesh
+        V, F = np.asarray(shape.mesh.vertices), np.asarray(shape.mesh.triangles)
+    return (W[:3, :3] @ V.T).T + W[:3, 3], F
+
+
+def _mesh_trace(V: np.ndarray, F: np.ndarray, name: str, color: str, opacity: float, group: str, first: bool):
+    import plotly.graph_objects as go
+    return go.Mesh3d(x=V[:, 0], y=V[:, 1], z=V[:, 2], i=F[:, 0], j=F[:, 1], k=F[:, 2], name=name, color=color,
+                     opacity=opacity, flatshading=True, legendgroup=group, showlegend=first, hoverinfo="name")
+
+
+def _closest_q(task, rec: Dict[str, Any]) -> Optional[np.ndarray]:
+    """The configuration [rad] of the task's samples nearest the closest approach (segment, u), or None."""
+    smp = task.samples
+    if smp is None or not rec or rec.get("segment") is None:
+        return None
+    rows = smp[smp[:, 0] == rec["segment"] - 1]
+    if not len(rows):
+        return None
+    u = float(rec.get("u") or 0.0)
+    return np.radians(rows[int(np.argmin(np.abs(rows[:, 1] - u)))][2:])
+
+
+def _add_cell(fig, s, cell: Any, pts: List[np.ndarray]) -> None:
+    """The obstacles, the arm's collision geometry at the closest approach of the shortest task, and that
+    approach as a line with its distance (from summary.json)."""
+    import plotly.graph_objects as go
+    if cell is not None:
+        for k, ob in enumerate(cell.model.scene.obstacles):
+            m = shape_mesh(ob.shape, np.eye(4))
+            if m is not None:
+                fig.add_trace(_mesh_trace(*m, name="cell: obstacles", color="#8c6d31", opacity=0.35, group="cell",
+                                          first=k == 0))
+                fig.data[-1].hovertext = ob.name
+                pts.append(m[0])
+    task = min((t for t in s.tasks if t.samples is not None), key=lambda t: t.length, default=None)
+    rec = (task.summary.get("closest") if task is not None else None) or {}
+    q = _closest_q(task, rec) if task is not None else None
+    if cell is not None and q is not None:
+        T = [np.asarray(t) for t in cell.model.frame_poses(q)]
+        for k, part in enumerate(cell.model.body.parts):
+            m = shape_mesh(part.shape, T[part.frame])
+            if m is not None:
+                fig.add_trace(_mesh_trace(*m, name=f"arm's collision geometry at the closest approach ({task.label})",
+                                          color="#1f77b4", opacity=0.25, group="body", first=k == 0))
+    if rec.get("point_arm_mm") and rec.get("point_obstacle_mm"):
+        L = np.array([rec["point_arm_mm"], rec["point_obstacle_mm"]]) / 1000.0
+        d = rec.get("distance_mm")
+        fig.add_trace(go.Scatter3d(x=L[:, 0], y=L[:, 1], z=L[:, 2], mode="lines+markers",
+                                   name=f"closest approach: {d} mm, {rec.get('link')} to {rec.get('obstacle')}"
+                                        f" (segment {rec.get('segment')})",
+                                   line=dict(color="#e41a1c", width=8), marker=dict(size=5, color="#e41a1c")))
+
+
+def _add_planes(fig, cell: Any, lo: np.ndarray, hi: np.ndarray) -> None:
+    """Each plane obstacle as a square over the plot's extent, through the point of the plane nearest its middle."""
+    if cell is None:
+        return
+    c, r = (lo + hi) / 2, float((hi - lo).max()) / 2 * 1.05
+    for ob in cell.model.scene.obstacles:
+        if ob.shape.kind.name != "Plane":
+            continue
+        n = np.asarray(ob.shape.normal, dtype=float)
+        p0 = c - (n @ c - ob.shape.offset) * n
+        u = np.cross(n, [1.0, 0, 0] if abs(n[0]) < 0.9 else [0, 1.0, 0])
+        u /= np.linalg.norm(u)
+        v = np.cross(n, u)
+        V = np.array([p0 + r * (a * u + b * v) for a, b in ((-1, -1), (1, -1), (1, 1), (-1, 1))])
+        fig.add_trace(_mesh_trace(V, np.array([(0, 1, 2), (0, 2, 3)]), name=f"cell: plane {ob.name}",
+                                  color="#999999", opacity=0.2, group="planes", first=True))
 
 
 def figure_motion(s):
@@ -375,7 +504,7 @@ def shortest_per_method(s):
     return dataclasses.replace(s, tasks=tasks)
 
 
-def set_section(s, level: int = 2) -> str:
+def set_section(s, level: int = 2, cell: Any = None) -> str:
     """The views of one set: header table (every task), settings, then the figures (of several
     seeds of a method only the shortest): 3D paths, joints, segments (HTML divs)."""
     parts = [f"<h{level}>{html.escape(s.name)} — robot {html.escape(s.robot.name)}, "
@@ -385,7 +514,7 @@ def set_section(s, level: int = 2) -> str:
              "under the axis speed and acceleration limits. Ratios below 1: shorter / faster than MoveJ.</p>",
              "<ul>" + "".join(f"<li>{_settings_line(t)}</li>" for t in s.tasks) + "</ul>"]
     shown = shortest_per_method(s)
-    for fig in (figure_3d(shown), figure_motion(shown), figure_segments(shown)):
+    for fig in (figure_3d(shown, cell), figure_motion(shown), figure_segments(shown)):
         if fig is not None:
             parts.append(fig.to_html(full_html=False, include_plotlyjs=False,
                                      config={"displaylogo": False, "responsive": True}))
@@ -407,17 +536,44 @@ def page(title: str, body: str) -> str:
             f"<h1>{html.escape(title)}</h1>\n{body}\n</body></html>\n")
 
 
-def view_html(result_dir: Union[str, os.PathLike]) -> str:
-    """The page of one result folder (see the module docstring) as text."""
+def view_cell(s, scene: Optional[str] = None, *, tool_shape: Optional[str] = None,
+              package_paths: Sequence[str] = ()):
+    """The :class:`pathopt.cell.Cell` to draw for the folder's set ``s``: of ``scene`` (a cell file), else of the
+    summary's ``scene`` when that file is still there; None without one. The arm's body as the run had it (the
+    robot file's collision geometry, its tool shape)."""
+    summary = s.tasks[0].summary if s.tasks else {}
+    if scene is None:
+        scene = summary.get("scene")
+        if not scene or not os.path.isfile(scene):
+            return None
+    from pathopt.cell import build_cell
+    from pathopt.robot_file import robot_collision, robot_tool_shape
+    spec = summary.get("robot_spec") or summary.get("robot") or s.robot.name
+    if tool_shape is None:
+        tool_shape = (summary.get("arm_model") or {}).get("tool_shape")
+        tool_shape = None if not tool_shape or "(default" in tool_shape else tool_shape
+        if tool_shape is None and os.path.isfile(str(spec)):
+            tool_shape = robot_tool_shape(spec)
+    collision = robot_collision(spec, s.robot) if os.path.isfile(str(spec)) else None
+    return build_cell(s.robot, scene, robot_spec=spec, tool_shape=tool_shape, package_paths=package_paths,
+                      collision=collision)
+
+
+def view_html(result_dir: Union[str, os.PathLike], scene: Optional[str] = None, *, tool_shape: Optional[str] = None,
+              package_paths: Sequence[str] = ()) -> str:
+    """The page of one result folder (see the module docstring) as text; the cell of ``scene`` (or of the run's
+    own scene, see :func:`view_cell`) drawn in the 3D view."""
     s = _load_set(result_dir)
-    return page(f"pathopt: {Path(result_dir).resolve().name}", set_section(s))
+    cell = view_cell(s, scene, tool_shape=tool_shape, package_paths=package_paths)
+    return page(f"pathopt: {Path(result_dir).resolve().name}", set_section(s, cell=cell))
 
 
-def view(result_dir: Union[str, os.PathLike], out: Union[str, os.PathLike, None] = None) -> Path:
+def view(result_dir: Union[str, os.PathLike], out: Union[str, os.PathLike, None] = None,
+         scene: Optional[str] = None, *, tool_shape: Optional[str] = None, package_paths: Sequence[str] = ()) -> Path:
     """Write the page of the result folder ``result_dir`` to ``out`` (default
     ``result_dir/view.html``), atomically; returns its path. Raises :class:`pathopt.InputError`
-    for a missing or incomplete folder."""
-    text = view_html(result_dir)
+    for a missing or incomplete folder or a bad cell file."""
+    text = view_html(result_dir, scene, tool_shape=tool_shape, package_paths=package_paths)
     target = Path(out) if out is not None else Path(result_dir) / "view.html"
     return atomic_write(target, text)
 

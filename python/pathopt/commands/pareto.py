@@ -6,8 +6,8 @@ from pathlib import Path
 from typing import Optional
 
 from pathopt._io import InputError
-from pathopt.options import (add_program_options, add_robot_options, command_inputs, flag, print_program,
-                              read_command_targets, robot_record)
+from pathopt.options import (add_cell_options, add_program_options, add_robot_options, cell_from_args,
+                              command_inputs, flag, print_program, read_command_targets, robot_record)
 from pathopt.pareto import ParetoPoint, front_rows, pareto_front, write_front
 
 
@@ -42,6 +42,10 @@ def run(args) -> int:
     opts = dict(shape=args.shape, nodes=args.nodes, density=args.density, seed=args.seed,
                 maxeval=args.maxeval, maxtime=args.maxtime, vel_scale=args.vel_scale, acc_scale=args.acc_scale)
     check_options(opts, {k: flag(k) for k in opts})
+    if args.corridor is not None and not (args.corridor > 0 and args.corridor < float("inf")):
+        raise InputError(f"must be a positive number of mm, got {args.corridor!r}", field="--corridor")
+    cell = cell_from_args(args, arm)  # every point keeps clear of the cell (checked, as pathopt optimize)
+    guard = dict(cell=cell, corridor_mm=args.corridor, allow_program_contact=args.allow_program_contact)
     _check_pareto_out(args.out, command_inputs(args))
     from pathopt.result_folder import folder_lock
     with folder_lock(args.out, "pathopt pareto"):
@@ -61,7 +65,7 @@ def run(args) -> int:
             print(f"  {args.points} points, the pure-length optimum first", file=sys.stderr, flush=True)
         title = f"Length against cycle time: {arm.name}, {set_name} ({len(targets)} targets)"
         try:
-            front = pareto_front(arm, targets, args.points, on_point=on_point, **opts)
+            front = pareto_front(arm, targets, args.points, on_point=on_point, **guard, **opts)
             out = write_front(front, args.out, title, extra=robot_record(args.robot))
         except KeyboardInterrupt:
             print(f"pathopt: interrupted: {args.out} not written", file=sys.stderr)
@@ -84,6 +88,11 @@ def run(args) -> int:
         if any(r["dominated"] for r in rows):
             print("  some points are longer than a point with a tighter budget or no longer cycle: local minima "
                   "(a longer --maxtime may fix them)")
+        if cell is not None:
+            worst = min(front, key=lambda p: p.run.summary().get("min_clearance_mm") or float("inf")).run.summary()
+            print(f"  cell {args.scene}: every point checked (FCL, 1 mm step); smallest clearance "
+                  f"{worst.get('min_clearance_mm')} mm (required {worst.get('clearance_mm'):g} mm)"
+                  + ("" if all(p.run.summary().get("clear") for p in front) else " -- SOME POINT IS BELOW IT"))
         print(f"files: {out}/pareto.csv, {out}/pareto.png, {out}/pareto.svg, {out}/points/<k>-<budget>/")
         return 0
 
@@ -117,4 +126,5 @@ def add_parser(sub) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     add_robot_options(p)
     add_program_options(p)
+    add_cell_options(p)
     p.set_defaults(func=run)

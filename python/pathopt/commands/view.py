@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import os
 
+from pathopt.options import add_cell_options
 from pathopt.view import view
 
 
@@ -11,7 +12,7 @@ def run(args) -> int:
     import contextlib
     from pathopt.result_folder import folder_lock, writes_into
     with folder_lock(args.result, "pathopt view") if writes_into(args.result, args.out) else contextlib.nullcontext():
-        where = view(args.result, args.out)
+        where = view(args.result, args.out, args.scene, tool_shape=args.tool_shape, package_paths=args.package_path)
     print(f"view: {where}")
     summary_file = os.path.join(args.result, "summary.json")
     if os.path.isfile(summary_file):  # the TCP the figures are of (one tool resolution, issue 19)
@@ -39,4 +40,5 @@ def add_parser(sub) -> None:
     v.add_argument("--out", default=None, help="HTML file to write (default RESULT_DIR/view.html)")
     v.add_argument("--no-manifest", action="store_true",
                    help="read a folder without manifest.json, with every content check (default: refused)")
+    add_cell_options(v, search=False)  # --scene (default: the run's own), --tool-shape, --package-path
     v.set_defaults(func=run)
