@@ -632,6 +632,12 @@ class PatchedResult:
             setattr(self, k, getattr(result, k))
 
 
+def segment_clearance(cell: Cell, problem, x) -> List[float]:
+    """Per segment of ``problem`` at nodes ``x``, the exact (FCL) smallest clearance of its samples [m]."""
+    chk = check_path(cell, *_samples(problem, np.asarray(x, dtype=float)))
+    return [float(sc.distance) for sc in chk.segments]
+
+
 def guard_run(cell: Cell, problem, result, q: np.ndarray, baselines: Dict[str, Any], allow_contact: bool):
     """The exact check of the result, the program's own motion and the baselines. A segment of the result below
     the clearance keeps the program's own motion (its nodes on the straight joint line: MoveJ's path) and is

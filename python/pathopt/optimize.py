@@ -491,10 +491,14 @@ def _optimize_once(robot, targets_rad, progress, baselines, motion, options, sha
         result, record = guard_corridor(problem, result, q, corridor_mm)
     if cell is not None:  # the exact check; a segment it cannot clear keeps the program's own motion
         from pathopt.cell import guard_run
+        result, again = _clear_again(robot, problem, oo, result, cell, timer if limits is not None else None,
+                                     budget)
+        if again:
+            record["cleared_by_continuation"] = again
         kept = record.get("kept_program_motion", [])
         result, cell_rec = guard_run(cell, problem, result, q, measured, guard.get("allow_program_contact", False))
         record.update(cell_rec, kept_program_motion=sorted(set(kept) | set(cell_rec["kept_program_motion"])))
-    if record.get("kept_program_motion") and limits is not None:
+    if (record.get("kept_program_motion") or record.get("cleared_by_continuation")) and limits is not None:
         timing = timer.all(result.x)
     program_s = program_length = note = None
     if motion is not None:
@@ -510,6 +514,57 @@ def _optimize_once(robot, targets_rad, progress, baselines, motion, options, sha
         from pathopt.cell import time_of_closest
         record["closest"]["t_s"] = time_of_closest(run)
     return run
+
+
+#: The clearance term's weight factors of the continuation: a segment the exact check finds below the clearance
+#: is searched again on its own, from where it is, with the weight times each factor in turn [-].
+CONTINUATION_FACTORS = (10.0, 100.0)
+
+
+def _clear_again(robot, problem, oo, result, cell, timer, budget) -> Tuple[Any, Dict[str, float]]:
+    """Continuation on the clearance weight (per-segment shape): every free segment of ``result`` below the
+    clearance by the exact check is optimised again on its own from its nodes with the clearance term's weight
+    times :data:`CONTINUATION_FACTORS` in turn, until the exact check clears it (and, with a time budget, it
+    holds its budget); what stays below is left to :func:`pathopt.cell.guard_run`. Deterministic. Returns the
+    result (nodes replaced where cleared) and ``{segment (1-based): factor}``."""
+    from pathopt.cell import segment_clearance
+    if problem.options.shape != _core.PathShape.PerSegment:
+        return result, {}
+    S, z, n = problem.num_segments, problem.options.nodes, problem.robot.dof
+    x = np.array(result.x, dtype=float)
+    c = cell.clearance_m
+    seg_d = segment_clearance(cell, problem, x)
+    bad = [k for k in range(S) if seg_d[k] < c - 1e-9 and not problem.is_fixed(k)]
+    done: Dict[str, float] = {}
+    for k in bad:
+        sl = slice(k * z * n, (k + 1) * z * n)
+        for factor in CONTINUATION_FACTORS:
+            po = _copy_core(problem.options, _core.ProblemOptions())
+            cl = po.clearance
+            cl.weight = cl.weight * factor
+            po.clearance = cl
+            po.collision = cell.model
+            if problem.options.segment_times.size:
+                po.segment_times = np.asarray(problem.options.segment_times)[k:k + 1]
+            if po.segment_vel_scale.size:
+                po.segment_vel_scale = np.asarray(problem.options.segment_vel_scale)[k:k + 1]
+                po.segment_acc_scale = np.asarray(problem.options.segment_acc_scale)[k:k + 1]
+            if problem.options.corridor is not None:
+                po.corridor = _core.Corridor(problem.options.corridor.radius, [problem.options.corridor.paths[k]])
+            po.fixed_segments = np.zeros(0, dtype=np.int32)
+            sub = _core.Problem(robot, problem.targets[k:k + 2], po)
+            r = _core.optimize(sub, _sub_options(oo, S), x0=x[sl])
+            trial = x.copy()
+            trial[sl] = r.x
+            if segment_clearance(cell, sub, np.asarray(r.x))[0] < c - 1e-9:
+                continue
+            if timer is not None and budget is not None and \
+                    timer.one(trial, k) > budget[k] * (1.0 + NO_SLOWER_TOLERANCE):
+                continue
+            x = trial
+            done[str(k + 1)] = factor
+            break
+    return (_Result(problem, result, x) if done else result), done
 
 
 def _stretches(motion: Any) -> Optional[List[Tuple[int, int]]]:

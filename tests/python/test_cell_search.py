@@ -59,19 +59,32 @@ def test_corridor_is_checked_after_the_search(set1, monkeypatch):
     assert all(dev[k - 1] < 1e-3 for k in outside), (dev, outside)  # the program's own motion there
 
 
-def test_a_segment_the_search_leaves_in_the_cell_keeps_the_programs_motion(set1, monkeypatch):
+def _ball_clear(robot, run):
+    """Independent of FCL: the TCP samples against the ball of examples/cell.yaml (closed form) [m]."""
+    Q, _, _ = run.problem.samples(run.result.x)
+    P = robot.tcp_positions(np.asarray(Q))
+    return float(np.min(np.linalg.norm(P - np.array([0.3906, 0.3389, 0.9926]), axis=1)) - 0.060)
+
+
+def test_a_segment_the_search_leaves_in_the_cell_is_searched_again_then_keeps_the_programs_motion(set1, monkeypatch):
     robot, q = set1
     cell = build_cell(robot, str(ROOT / "examples" / "cell.yaml"), robot_spec="irb140")
-    _no_terms(monkeypatch)
+    _no_terms(monkeypatch)  # the ball is on the pure-length path: a search blind to it hits it
+    # the continuation: that segment searched again on its own with the clearance term's weight raised
     run = optimize_path(robot, q, cell=cell, **FAST)
     s = run.summary()
-    assert s["kept_program_motion"], "the ball is on the pure-length path: a search blind to it hits it"
-    assert s["clear"] and s["min_clearance_mm"] >= 10.0
-    # an independent check of the TCP against the ball (closed form)
-    Q, seg, _ = run.problem.samples(run.result.x)
-    P = robot.tcp_positions(np.asarray(Q))
-    assert np.min(np.linalg.norm(P - np.array([0.3906, 0.3389, 0.9926]), axis=1)) - 0.060 >= 0.010
+    assert s["cleared_by_continuation"] and not s["kept_program_motion"]
+    assert s["clear"] and s["min_clearance_mm"] >= 10.0 and _ball_clear(robot, run) >= 0.010
     assert s["length_m"] < s["linear"]
+    continued = s["length_m"]
+    # without the continuation: the segment keeps the program's own motion, and the summary says which
+    import pathopt.optimize as popt
+    monkeypatch.setattr(popt, "CONTINUATION_FACTORS", ())
+    run = optimize_path(robot, q, cell=cell, **FAST)
+    s = run.summary()
+    assert s["kept_program_motion"] and "cleared_by_continuation" not in s
+    assert s["clear"] and s["min_clearance_mm"] >= 10.0 and _ball_clear(robot, run) >= 0.010
+    assert continued < s["length_m"] < s["linear"]
     # every path reported is checked at a step of at most 1 mm of any arm point's motion
     assert 0 < s["max_step_mm"] <= 1.0 and 0 < s["program_clearance"]["max_step_mm"] <= 1.0
     assert all(0 < s["baselines"][k]["max_step_mm"] <= 1.0 for k in ("linear", "cubic"))
