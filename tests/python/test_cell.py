@@ -156,6 +156,10 @@ def _scene(tmp_path, body: str) -> Path:
     ("  - {name: a, mesh: {file: open.stl}, pose: [0, 0, 0]}\n", ["bad.yaml:3", "not closed"]),
     ("  - {name: a, mesh: {file: junk.stl}, pose: [0, 0, 0]}\n", ["bad.yaml:3", "cannot read the mesh"]),
     ("  - {name: a, mesh: {file: missing.stl}, pose: [0, 0, 0]}\n", ["bad.yaml:3", "missing.stl", "does not exist"]),
+    ("  - {name: a, cylinder: {radius: 50, length: 0}, pose: [0, 0, 0]}\n", ["bad.yaml:3", "length", "> 0"]),
+    ("  - {name: a, mesh: {file: empty.stl, scale: -1}, pose: [0, 0, 0]}\n", ["bad.yaml:3", "scale", "> 0"]),
+    ("  - {name: a, box: {}, pose: [0, 0, 0]}\n", ["bad.yaml:3", "box.size", "missing"]),
+    ("  - {name: a, plane: {normal: [0, 0, 0]}}\n", ["bad.yaml:3", "normal", "zero"]),
 ])
 def test_bad_cell_input_is_one_located_line(run_cli, tmp_path, body, needles):
     (tmp_path / "empty.stl").write_text("solid e\nendsolid e\n")
@@ -164,6 +168,20 @@ def test_bad_cell_input_is_one_located_line(run_cli, tmp_path, body, needles):
     (tmp_path / "junk.stl").write_bytes(b"\x01\x02 this is not a mesh \xff" * 3)
     proc = run_cli("length", SET1, "--scene", _scene(tmp_path, body))
     assert_one_line_error(proc, *needles)
+
+
+def test_a_bad_cell_writes_nothing(run_cli, tmp_path):
+    p = _scene(tmp_path, "  - {name: a, sphere: {radius: 0}, pose: [500, 0, 500]}\n")
+    proc = run_cli("optimize", SET1, "--scene", p, "--out", tmp_path / "out", "--maxeval", "5")
+    assert_one_line_error(proc, "bad.yaml:3", "radius")
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_cell_in_millimetres_declared_as_metres_is_refused(run_cli, tmp_path):
+    p = tmp_path / "units.yaml"
+    p.write_text("units: {length: m, angle: deg}\nobstacles:\n  - {name: t, box: {size: [800, 600, 40]}, "
+                 "pose: [600, 0, 300]}\n")
+    assert_one_line_error(run_cli("length", SET1, "--scene", p), "units.yaml:3", "look like millimetres")
 
 
 def test_a_cell_in_metres_declared_as_millimetres_is_refused(run_cli, tmp_path):

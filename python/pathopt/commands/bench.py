@@ -105,7 +105,7 @@ def _cmd_bench_collision(args: argparse.Namespace) -> int:
     print(f"one evaluation (J and dJ/dx) of set 1, irb140 with a 150 mm tool, {r['samples_length']} length samples; "
           f"{r['spheres']} spheres against {r['obstacles']} primitives at {r['clearance_density']} samples per "
           "station interval")
-    print(f"  without the clearance term {1000 * r['without_s']:9.3f} ms")
+    print(f"  without the clearance term {1000 * r['without_s']:9.3f} ms (CPU time of the evaluating thread, best)")
     print(f"  with the clearance term    {1000 * r['with_s']:9.3f} ms")
     print(f"  ratio                      {r['ratio']:9.2f}  (aim <= 2)")
     return 0

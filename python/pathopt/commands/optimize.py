@@ -206,11 +206,19 @@ def _optimize_locked(args: argparse.Namespace, arm, targets, opts: dict, tool_na
     if args._cell is not None:
         print_cell(args._cell, s, "optimised path")
         print(f"  the program's own motion: min clearance {s['program_clearance']['min_clearance_mm']} mm")
-        if s.get("kept_program_motion"):
-            print(f"  segments {', '.join(map(str, s['kept_program_motion']))}: the search could not clear them; "
-                  "they keep the program's own motion")
+        if s.get("cleared_by_continuation"):
+            print(f"  segments {', '.join(s['cleared_by_continuation'])}: below the clearance after the search, "
+                  "cleared by searching them again with a higher clearance weight")
         if not s.get("clear"):
             warn("the result is below the required clearance: `pathopt export` refuses it without --force")
+    if s.get("corridor_mm") is not None:
+        print(f"  corridor {s['corridor_mm']:g} mm around the program's own TCP path: largest TCP deviation "
+              f"{s['corridor_max_deviation_mm']:.2f} mm (every sample checked after the search)")
+    if s.get("kept_program_motion"):
+        why = " and ".join(w for w, on in (("the cell", args._cell is not None),
+                                            ("the corridor", bool(s.get("corridor_outside_after_search")))) if on)
+        print(f"  segments {', '.join(map(str, s['kept_program_motion']))}: the search could not keep them clear of "
+              f"{why or 'the cell'}; they keep the program's own motion")
     v = s["max_limit_violation_deg"]
     print(f"  largest sampled joint-limit violation: {v:.4f} deg"
           + ("" if s["within_limits"] else "  -- THIS PATH LEAVES THE JOINT LIMITS"))
