@@ -490,6 +490,11 @@ struct CollisionModel::Impl {
     // joint j [m/rad]; a frame's motion between two configurations is at most sum_j |dq_j| frame_reach(f, j)
     std::vector<double> frame_reach;
     std::vector<double> obstacle_slop;  // per obstacle: how much the search's SDF may overstate the distance [m]
+    std::vector<double> part_protrusion;  // per part: how far its spheres reach beyond its exact shape [m]
+    // per self frame pair: the joints between its two frames (only they move one relative to the other) and
+    // the farther frame (whose frame_reach bounds that relative motion)
+    std::vector<std::vector<int>> self_joints;
+    std::vector<int> self_far;
 };
 
 int link_frame(const Robot& robot, const std::string& link, const std::string& base_link) {
@@ -643,6 +648,7 @@ CollisionModel::CollisionModel(const Robot& robot, ArmBody body, Scene scene, Sp
             prot = std::max(prot, d);
         }
         rep.protrusion = std::max(prot, 0.0);
+        impl_->part_protrusion.push_back(rep.protrusion);
         fit_report_.push_back(rep);
         impl_->part_geom.push_back(fcl_geometry(part.shape));
         impl_->part_bound.push_back(bound);
@@ -667,9 +673,49 @@ CollisionModel::CollisionModel(const Robot& robot, ArmBody body, Scene scene, Sp
             if (spheres_[sa].part == a)
                 for (int sb : impl_->frame_spheres[body_.parts[b].frame])
                     if (spheres_[sb].part == b) by_frames[{body_.parts[a].frame, body_.parts[b].frame}].push_back({sa, sb});
+    // A frame pair whose sphere-model distance does not change with the joints (a link turning about an axis
+    // through the other's spheres, e.g. a wrist sphere on the forearm's axis) is left to the exact check: in
+    // the search it would be a constant penalty that no path can lower (and the sphere model may well put it
+    // below the clearance where the exact shapes are not). Found on seeded configurations inside the limits.
+    std::vector<Eigen::VectorXd> probes;
+    {
+        std::uint64_t state = 0x9E3779B97F4A7C15ULL;
+        auto uniform = [&]() {
+            state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+            return static_cast<double>(state >> 11) * (1.0 / 9007199254740992.0);
+        };
+        const int n = robot_.dof();
+        for (int k = 0; k < 48; ++k) {
+            Eigen::VectorXd q(n);
+            for (int j = 0; j < n; ++j) {
+                const double lo = std::isfinite(robot_.lower()[j]) ? robot_.lower()[j] : -M_PI;
+                const double hi = std::isfinite(robot_.upper()[j]) ? robot_.upper()[j] : M_PI;
+                q[j] = lo + uniform() * (hi - lo);
+            }
+            probes.push_back(q);
+        }
+    }
+    std::vector<Eigen::Isometry3d> Tp;
     for (auto& [fp, pairs] : by_frames) {
+        double lo = kInf, hi = -kInf;
+        for (const Eigen::VectorXd& q : probes) {
+            frame_poses(q.data(), Tp);
+            double d = kInf;
+            for (const auto& [sa, sb] : pairs)
+                d = std::min(d, (Tp[fp.first] * spheres_[sa].centre - Tp[fp.second] * spheres_[sb].centre).norm() -
+                                    spheres_[sa].radius - spheres_[sb].radius);
+            lo = std::min(lo, d);
+            hi = std::max(hi, d);
+        }
+        if (hi - lo < 1e-3) continue;  // rigid in the sphere model: the exact check alone
         impl_->self_frames.push_back(fp);
         impl_->self_sphere_pairs.push_back(std::move(pairs));
+        const int near = std::min(fp.first, fp.second), far = std::max(fp.first, fp.second);
+        std::vector<int> between;
+        for (int seg = near; seg < far; ++seg)
+            if (joint_of_segment_[seg] >= 0) between.push_back(joint_of_segment_[seg]);
+        impl_->self_joints.push_back(std::move(between));
+        impl_->self_far.push_back(far);
     }
     // obstacles
     const double pad = scene_.clearance + 0.1;
@@ -922,14 +968,15 @@ double clearance_term(const CollisionModel* model, const Corridor* corridor, con
     double total = 0.0, dmin = kInf;
     // Per-thread scratch, reused from call to call: the hot loop never allocates once it has grown.
     struct Scratch {
-        std::vector<double> Qs, G, slack, sslack, mprev, mnext, infl, dI;
+        std::vector<double> Qs, G, slack, sslack, mprev, mnext, infl, dI, rprev, rnext, dIp;
         std::vector<Eigen::Isometry3d> T;
         std::vector<Eigen::Vector3d> Tf, Gf;
     };
     thread_local Scratch scratch;
     Scratch& sc = scratch;  // one thread-local lookup per call
     auto& Qs = sc.Qs; auto& G = sc.G; auto& slack = sc.slack; auto& sslack = sc.sslack; auto& mprev = sc.mprev;
-    auto& mnext = sc.mnext; auto& infl = sc.infl; auto& dI = sc.dI; auto& T = sc.T; auto& Tf = sc.Tf; auto& Gf = sc.Gf;
+    auto& mnext = sc.mnext; auto& infl = sc.infl; auto& dI = sc.dI; auto& rprev = sc.rprev; auto& rnext = sc.rnext;
+    auto& dIp = sc.dIp; auto& T = sc.T; auto& Tf = sc.Tf; auto& Gf = sc.Gf;
     Qs.resize(static_cast<std::size_t>(N) * n);
     G.assign(static_cast<std::size_t>(N) * n, 0.0);
     auto station = [&](int s) { return std::min(s / D, M - 2); };
@@ -954,6 +1001,13 @@ double clearance_term(const CollisionModel* model, const Corridor* corridor, con
         slack.assign(static_cast<std::size_t>(F) * K, -kInf);  // distance bound - creq - motion since [m]
         sslack.assign(SP, -kInf);
         mprev.assign(F, 0.0); mnext.assign(F, 0.0); infl.assign(F, 0.0); dI.assign(F, 0.0);
+        rprev.assign(SP, 0.0); rnext.assign(SP, 0.0); dIp.assign(SP, 0.0);
+        auto relative = [&](const double* qa, const double* qb, int fp) {  // the pair's relative motion bound
+            double m = 0;
+            const double* r = reach + static_cast<std::size_t>(im->self_far[fp]) * n;
+            for (int j : im->self_joints[fp]) m += std::abs(qb[j] - qa[j]) * r[j];
+            return m;
+        };
         T.resize(F); Tf.resize(F); Gf.resize(F);
         auto motion = [&](const double* qa, const double* qb, int f) {
             double m = 0;
@@ -973,12 +1027,17 @@ double clearance_term(const CollisionModel* model, const Corridor* corridor, con
             }
             for (int f = 0; f < F; ++f)
                 for (int kk = 0; kk < K; ++kk) slack[static_cast<std::size_t>(f) * K + kk] -= mprev[f];
-            for (int fp = 0; fp < SP; ++fp) sslack[fp] -= mprev[im->self_frames[fp].first] + mprev[im->self_frames[fp].second];
+            for (int fp = 0; fp < SP; ++fp) {
+                rprev[fp] = rnext[fp];
+                rnext[fp] = s + 1 < N ? relative(q, q + n, fp) : 0.0;
+                sslack[fp] -= rprev[fp];
+            }
             bool posed = false, any = false;
             auto pose = [&]() {
                 if (posed) return;
                 model->frame_poses(q, T);
                 for (int f = 0; f < F; ++f) { Tf[f].setZero(); Gf[f].setZero(); dI[f] = 0.0; }
+                for (int fp = 0; fp < SP; ++fp) dIp[fp] = 0.0;
                 posed = true;
             };
             double cost_here = 0.0;
@@ -1016,21 +1075,25 @@ double clearance_term(const CollisionModel* model, const Corridor* corridor, con
             }
             for (int fp = 0; fp < SP; ++fp) {
                 const auto [fa, fb] = im->self_frames[fp];
-                const double need = creq + infl[fa] + infl[fb];
-                if (sslack[fp] > infl[fa] + infl[fb]) continue;
+                const double pinfl = 0.5 * std::max(rprev[fp], rnext[fp]);  // only the joints between move them apart
+                const double need = creq + pinfl;
+                if (sslack[fp] > pinfl) continue;
                 pose();
                 const double bound = (T[fa] * im->frame_centre[fa] - T[fb] * im->frame_centre[fb]).norm() -
                                      im->frame_radius[fa] - im->frame_radius[fb];
                 sslack[fp] = bound - creq;
-                if (sslack[fp] > infl[fa] + infl[fb]) continue;
+                if (sslack[fp] > pinfl) continue;
                 for (const auto& [sa, sb] : im->self_sphere_pairs[fp]) {
                     const BodySphere &A = model->spheres()[sa], &B = model->spheres()[sb];
                     const Eigen::Vector3d ca = T[fa] * A.centre, cb = T[fb] * B.centre;
                     const Eigen::Vector3d dv = ca - cb;
                     const double len = dv.norm();
                     const double dist = len - A.radius - B.radius;
+                    // Against itself the search asks only what the exact shapes need: the spheres reach up to
+                    // their parts' protrusions beyond them (the exact check holds the clearance itself).
+                    const double need_ab = need - im->part_protrusion[A.part] - im->part_protrusion[B.part];
                     double cost, slope;
-                    hinge(need - dist, o.eta, cost, slope);
+                    hinge(need_ab - dist, o.eta, cost, slope);
                     if (cost == 0) continue;
                     cost_here += cost;
                     if (want_grad && len > 0) {
@@ -1038,7 +1101,7 @@ double clearance_term(const CollisionModel* model, const Corridor* corridor, con
                         const Eigen::Vector3d Ga = -slope * nrm, Gb = slope * nrm;
                         Tf[fa] += ca.cross(Ga); Gf[fa] += Ga;
                         Tf[fb] += cb.cross(Gb); Gf[fb] += Gb;
-                        dI[fa] += slope; dI[fb] += slope;
+                        dIp[fp] += slope;
                         any = true;
                     }
                 }
@@ -1073,6 +1136,21 @@ double clearance_term(const CollisionModel* model, const Corridor* corridor, con
                     for (int j = 0; j < n; ++j) {
                         const double dq = q[j] - qo[j];
                         const double v = dq > 0 ? 0.5 * w * dI[f] * r[j] : dq < 0 ? -0.5 * w * dI[f] * r[j] : 0.0;
+                        gq[j] += v;
+                        go[j] -= v;
+                    }
+                }
+                for (int fp = 0; fp < SP; ++fp) {  // the pair's swept margin through the joints between
+                    if (dIp[fp] == 0.0) continue;
+                    const bool next = rnext[fp] >= rprev[fp];
+                    if ((next ? rnext[fp] : rprev[fp]) == 0.0) continue;
+                    const int other = next ? s + 1 : s - 1;
+                    const double* qo = &Qs[static_cast<std::size_t>(other) * n];
+                    double* go = &G[static_cast<std::size_t>(other) * n];
+                    const double* r = reach + static_cast<std::size_t>(im->self_far[fp]) * n;
+                    for (int j : im->self_joints[fp]) {
+                        const double dq = q[j] - qo[j];
+                        const double v = dq > 0 ? 0.5 * w * dIp[fp] * r[j] : dq < 0 ? -0.5 * w * dIp[fp] * r[j] : 0.0;
                         gq[j] += v;
                         go[j] -= v;
                     }

@@ -166,3 +166,49 @@ def test_a_bad_scene_in_an_experiment_file_is_located(run_cli, tmp_path):
     exp.write_text("robot: irb140\ntargets: set1.csv\nscene: bad.yaml\nmethods:\n  - {name: a, method: anneal}\n")
     assert_one_line_error(run_cli("run", exp, "--out", tmp_path / "o"), "bad.yaml:3", "radius", "> 0")
     assert not (tmp_path / "o").exists()
+
+
+def _cylinder_distance(p, a, b, r):
+    """Closed form: distance of points p (k x 3) to the solid cylinder of axis a -> b and radius r [m]."""
+    ax = (b - a) / np.linalg.norm(b - a)
+    h = 0.5 * np.linalg.norm(b - a)
+    d = p - 0.5 * (a + b)
+    z = d @ ax
+    rho = np.linalg.norm(d - np.outer(z, ax), axis=1)
+    qr, qz = rho - r, np.abs(z) - h
+    outside = np.hypot(np.maximum(qr, 0), np.maximum(qz, 0))
+    return np.where((qr > 0) | (qz > 0), outside, np.maximum(qr, qz))
+
+
+def test_a_urdf_arms_collision_primitives_clear_the_cell(tmp_path):
+    from pathopt.robot_file import robot as load_robot
+    text = (ROOT / "python" / "pathopt" / "data" / "irb140.urdf").read_text()
+    col = {"link_2": '<cylinder radius="0.06" length="0.36"/>', "link_3": '<cylinder radius="0.05" length="0.30"/>',
+           "link_5": '<sphere radius="0.05"/>', "link_6": '<sphere radius="0.04"/>'}
+    origin = {"link_2": '<origin xyz="0 0 0.18"/>', "link_3": '<origin xyz="0.15 0 0" rpy="0 1.5707963267948966 0"/>',
+              "link_5": "", "link_6": ""}
+    for name, geo in col.items():
+        text = text.replace(f'<link name="{name}"/>', f'<link name="{name}"><collision>{origin[name]}<geometry>{geo}'
+                                                      '</geometry></collision></link>')
+    urdf = tmp_path / "arm.urdf"
+    urdf.write_text(text)
+    robot = load_robot(str(urdf))
+    q = np.asarray(pathopt.read_program(str(SET1), robot=robot), dtype=float)
+    cell = build_cell(robot, str(ROOT / "examples" / "cell.yaml"), robot_spec=str(urdf))
+    assert cell.body_source.startswith("the URDF's <collision> elements (4)")
+    assert check_path(cell, *linear_rows(q)).closest.distance >= 0.010
+    free = optimize_path(robot, q, **FAST)
+    assert check_path(cell, *(np.asarray(a) for a in free.problem.samples(free.result.x))).closest.distance < 0.010
+    run = optimize_path(robot, q, cell=cell, **FAST)
+    s = run.summary()
+    assert s["clear"] and s["min_clearance_mm"] >= 10.0 and s["length_m"] < s["linear"]
+    # independent of pathopt.cell: the primitives from the joint origins (FK kernel), closed form, against the ball
+    Q, _, _ = run.problem.samples(run.result.x)
+    O = np.asarray(robot.joint_origins(np.asarray(Q)))
+    ball, r = np.array([0.3906, 0.3389, 0.9926]), 0.060
+    d2 = np.array([_cylinder_distance(ball[None], o[2], o[3], 0.06)[0] for o in O])
+    d3 = np.array([_cylinder_distance(ball[None], o[3], o[3] + 0.30 * (o[5] - o[3]) / np.linalg.norm(o[5] - o[3]),
+                                      0.05)[0] for o in O])
+    d5 = np.linalg.norm(O[:, 5] - ball, axis=1) - 0.05
+    d6 = np.linalg.norm(O[:, 6] - ball, axis=1) - 0.04
+    assert min(d2.min(), d3.min(), d5.min(), d6.min()) - r >= 0.010 - 2e-4  # samples 2e-4 apart at most
