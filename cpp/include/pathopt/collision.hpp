@@ -226,7 +226,12 @@ struct ClearanceTermOptions {
 
 namespace detail {
 //! The clearance term (and corridor term) of one spline piece. S, V: its M stations and velocities; the
-//! samples are at t = i / density of every station interval (and the last station). first_segment: the
+//! samples are at t = i / density of every station interval (and the last station). Each sample keeps the
+//! clearance + margin + half the bound on how far the spheres move to its neighbour samples (so that the
+//! sphere model keeps the clearance between samples too; against the arm itself the bound of the joints
+//! between the two frames, and the requirement less the two parts' sphere protrusions). A frame-obstacle or
+//! frame-frame pair is evaluated only once the motion bound since its last bounding-sphere distance could
+//! reach the requirement (conservative advancement: the same value and gradient as evaluating every pair). first_segment: the
 //! path segment of the piece's first station interval; intervals_per_segment: nodes + 1. Adds the gradient
 //! with respect to S and V to gS and gV when want_grad (scaled by the weights). Returns the weighted term.
 double clearance_term(const CollisionModel* model, const Corridor* corridor, const ClearanceTermOptions& o,
