@@ -590,9 +590,11 @@ class BlendedPath:
         u = np.atleast_1d(np.asarray(u, dtype=float))
         return np.clip(np.searchsorted(self.knots, u, side="right") - 1, 0, self.num_pieces - 1)
 
-    def __call__(self, u, order: int = 0) -> np.ndarray:
+    def __call__(self, u, order: int = 0, pieces=None) -> np.ndarray:
+        """The path (order 0), dq/du (1) or d2q/du2 (2) at ``u``; ``pieces``: the piece of each u (default
+        :meth:`piece_of`, the one starting there at a knot: a stretch's last point belongs to its last piece)."""
         u = np.atleast_1d(np.asarray(u, dtype=float))
-        i = self.piece_of(u)
+        i = self.piece_of(u) if pieces is None else np.asarray(pieces, dtype=int)
         out = np.empty((len(u), self.dof))
         for k in np.unique(i):
             sel = i == k

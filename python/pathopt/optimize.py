@@ -237,6 +237,7 @@ class OptimizationRun:
         out.update(self._time_summary())
         if self.program is not None:
             _program_summary(self, out)
+        _run_lengths(self, out)
         out.update(self.cell_record)
         out.update(extra or {})
         return out
@@ -340,6 +341,23 @@ def _program_summary(run: "OptimizationRun", out: Dict[str, Any]) -> None:
         if run.program_length_m is None and "program_length_m" in out:  # the program's own: its lines counted
             out["program_length_m"] = linear
             out["length_vs_program"] = out["length_m"] / linear
+
+
+def _run_lengths(run: "OptimizationRun", out: Dict[str, Any]) -> None:
+    """Segments that run as the program runs them (pathopt.hold): their TCP length on the program's blended
+    path, so that a run that keeps the program's motion everywhere reports the program's length."""
+    own = (run.hold or {}).get("program_segment_lengths_m")
+    if not own:
+        return
+    segs = [float(v) for v in out["segments"]]
+    for k, v in own.items():
+        segs[int(k) - 1] = float(v)
+    out["segments"] = segs
+    out["length_m"] = float(sum(segs))
+    if run.program_length_m:
+        out["length_vs_program"] = out["length_m"] / run.program_length_m
+    if isinstance(out.get("linear"), (int, float)) and out["linear"] and "length_vs_movej" in out:
+        out["length_vs_movej"] = out["length_m"] / out["linear"]
 
 
 def cartesian_rows(run: "OptimizationRun", k: int, count: int) -> np.ndarray:
@@ -481,6 +499,15 @@ def _optimize_once(robot, targets_rad, progress, baselines, motion, options, sha
             timing = timer.all(result.x)
         elif budget is not None and problem.options.shape == _core.PathShape.PerSegment:
             result, timing, hold = _hold_budget(robot, problem, oo, result, budget, timer, _stretches(motion))
+            if motion is not None:  # whole stretches as the program runs them (pathopt.hold)
+                from pathopt.hold import hold_stretches
+                factor = float(np.sum(budget) / max(float(np.sum(motion.segment_times_s)), 1e-12))
+                x, timing, rec = hold_stretches(robot, problem, result.x, motion, timer.piece, NO_SLOWER_TOLERANCE,
+                                                factor)
+                result = _Result(problem, result, x)
+                hold.update(rec)
+                hold["held"] = bool(all(st["time_s"] <= st["budget_s"] * (1 + NO_SLOWER_TOLERANCE)
+                                        for st in rec["stretches"]))
         elif budget is not None and motion is not None:
             result, timing, hold = _hold_whole(robot, problem, oo, result, budget, timer)
         else:
@@ -544,6 +571,14 @@ class _Timer:
             from pathopt.timing import time_spline_under
             return time_spline_under(pieces[0][0], self.seg, self.robot, self.tcp, self.ori)
         return time_pieces_under(pieces, self.seg, self.robot, self.tcp, self.ori)
+
+    def piece(self, x, s: int):
+        """Segment s of the nodes x timed on its own, rest to rest (a :class:`pathopt.timing.PieceTiming`)."""
+        from pathopt.timing import time_piece, time_pieces_under
+        piece = _segment_piece(self.problem, x, s)
+        if self.motion is None:
+            return time_piece(*piece, self.limits.velocity, self.limits.acceleration)
+        return time_pieces_under([piece], [self.seg[s]], self.robot, [self.tcp[s]], [self.ori[s]]).pieces[0]
 
     def one(self, x, s: int) -> float:
         from pathopt.timing import time_piece, time_pieces_under

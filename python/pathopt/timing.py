@@ -33,7 +33,7 @@ import toppra.interpolator
 
 from pathopt._core import AxisLimits, Error, Interpolation, JointSpline
 
-__all__ = ["BlendedTiming", "PathTiming", "PieceTiming", "Trajectory", "interpolation_pieces", "time_blended",
+__all__ = ["BlendedTiming", "blended_trajectory", "PathTiming", "PieceTiming", "Trajectory", "interpolation_pieces", "time_blended",
            "time_path", "time_piece", "time_pieces", "tcp_speed_caps", "write_trajectory_csv"]
 
 #: Grid intervals per piece, uniform in u [-]. Both methods converge as 1/grid from above (the
@@ -495,6 +495,26 @@ class BlendedTiming:
     t: np.ndarray
     stretches: List[Tuple[float, float]]
     stretch_times: List[float]
+    x: Optional[np.ndarray] = None  #: sdot^2 at each grid point [(u/s)^2] (0 at every stop)
+
+
+def blended_trajectory(path, timing: BlendedTiming, dt: float = DEFAULT_DT) -> Trajectory:
+    """The trajectory of ``path`` (a :class:`pathopt.motion.BlendedPath`) under ``timing`` (of
+    :func:`time_blended`), sampled every ``dt`` [s]: constant sddot per grid interval, as the reference
+    pass times it (t, q [rad], qd [rad/s], qdd [rad/s^2])."""
+    s, x, ts = timing.u, timing.x, timing.t
+    t = _sample_times(float(ts[-1]), dt)
+    sd = np.sqrt(np.maximum(x, 0.0))
+    ds = np.diff(s)
+    acc = np.where(ds > 0, (x[1:] - x[:-1]) / (2.0 * np.where(ds > 0, ds, 1.0)), 0.0)
+    i = np.clip(np.searchsorted(ts, t, side="right") - 1, 0, len(s) - 2)
+    tau = t - ts[i]
+    ss = np.clip(s[i] + sd[i] * tau + 0.5 * acc[i] * tau ** 2, s[i], s[i + 1])
+    sdot = np.maximum(sd[i] + acc[i] * tau, 0.0)
+    piece = np.minimum(path.piece_of(ss), path.piece_of(0.5 * (s[i] + s[i + 1])))  # a knot from the left
+    d1, d2 = path(ss, 1, piece), path(ss, 2, piece)
+    return Trajectory(t=t, q=path(ss, 0, piece), qd=d1 * sdot[:, None],
+                      qdd=d1 * acc[i][:, None] + d2 * (sdot ** 2)[:, None])
 
 
 def time_blended(path, speeds, robot, *, grid_per_piece: int = 200, vmax=None, amax=None,
@@ -514,14 +534,15 @@ def time_blended(path, speeds, robot, *, grid_per_piece: int = 200, vmax=None, a
     stops = list(path.stops)
     result = None
     for _ in range(max(1, duration_rounds)):
-        us, ts, spans, stimes = [], [], [], []
+        us, ts, xs, spans, stimes = [], [], [], [], []
         t0 = 0.0
         for a, b in zip(stops[:-1], stops[1:]):
             first, last = int(path.piece_of(a + 1e-12)[0]), int(path.piece_of(b - 1e-12)[0])
             s = np.concatenate([np.linspace(path.knots[i], path.knots[i + 1], grid_per_piece + 1)[:-1]
                                 for i in range(first, last + 1)] + [np.array([b])])
-            q, dq, ddq = path(s, 0), path(s, 1), path(s, 2)
             piece = path.piece_of(s)
+            piece[-1] = last  # the stop ending the stretch, reached along its last piece (not the next move's)
+            q, dq, ddq = path(s, 0, piece), path(s, 1, piece), path(s, 2, piece)
             V = np.empty((len(s), len(vmax)))
             A = np.empty_like(V)
             tcp = np.full(len(s), np.inf)
@@ -543,13 +564,14 @@ def time_blended(path, speeds, robot, *, grid_per_piece: int = 200, vmax=None, a
             if not np.isfinite(tt[-1]):
                 raise Error("timing: the program's motion could not be timed (a stalled stretch)")
             us.append(s if not us else s[1:])
+            xs.append(x if not xs else x[1:])
             ts.append(tt + t0 if not ts else tt[1:] + t0)
             spans.append((float(a), float(b)))
             stimes.append(float(tt[-1]))
             t0 += float(tt[-1])
         u = np.concatenate(us)
         t = np.concatenate(ts)
-        result = BlendedTiming(u, t, spans, stimes)
+        result = BlendedTiming(u, t, spans, stimes, np.concatenate(xs))
         want = [(k, sp.duration_s) for k, sp in enumerate(speeds) if sp.duration_s is not None and k > 0]
         if not want:
             break
