@@ -445,6 +445,21 @@ def check_gain(result: Result, force: bool = False) -> None:
                          f"(--force to export it anyway)", path=result.path)
 
 
+def check_time(result: Result, force: bool = False) -> None:
+    """Refuse (:class:`pathopt.InputError`) a result slower than the program's own motion (summary.json
+    ``cycle_time_vs_program`` above 1 + the optimiser's no-slower tolerance, 1e-4: "100.0 %") unless
+    ``force``: the exported program would take longer than the one it replaces."""
+    s = result.summary
+    ratio = s.get("cycle_time_vs_program")
+    if force or not isinstance(ratio, (int, float)):
+        return
+    from pathopt._core import MOVEJ_TIME_TOLERANCE
+    if ratio > 1.0 + MOVEJ_TIME_TOLERANCE:
+        raise InputError(f"the optimised path takes {100.0 * ratio:.2f} % of the program's own time "
+                         f"({s.get('cycle_time_s', float('nan')):.4f} s against {s.get('program_time_s', float('nan')):.4f} s): "
+                         f"slower, not exported (--force to export it anyway)", path=result.path)
+
+
 def check_clearance(result: Result, force: bool = False) -> None:
     """Refuse (:class:`pathopt.InputError`) a result of a run with a cell (``--scene``) whose exact check
     found it below the required clearance (summary.json ``clear`` false), unless ``force``."""
@@ -492,6 +507,7 @@ def export(result_dir: Union[str, os.PathLike], format: Optional[str] = None,
             raise InputError("--name: the RAPID module is --module", field="--name")
     result = read_result(result_dir)
     check_gain(result, force)
+    check_time(result, force)
     check_clearance(result, force)
     if format == _source_maker(result.summary) and not motion_only:
         return _export_rewrite(result, Path(result_dir), out, prefix=prefix, name=name, pace=pace, **options)
@@ -607,8 +623,12 @@ def rewrite_source(result: Result, *, prefix: Optional[str] = None, pace: bool =
             if kind == "node":
                 zoned.setdefault(seg, []).append((i, bool(keep[i]), float(radius[i])))
     out: Dict[int, List[Any]] = {}
+    # segments the hold gave back to the program's own motion (pathopt.hold): written as the program has them
+    given_back = {int(v) - 1 for v in (result.summary.get("budget_hold") or {}).get("program_motion_segments", [])}
     for k, sts in nodes.items():
         m = prog.moves[k]
+        if k in given_back:
+            continue
         if m.optimisable:
             if k in zoned and len(zoned[k]) == len(sts):
                 sts = [_replace(st, zone_mm=1000.0 * r) for st, (_, kept, r) in zip(sts, zoned[k]) if kept]
@@ -740,7 +760,8 @@ def add_command(sub) -> None:
                                    "its targets when summary.json names the unchanged source program, the "
                                    "nodes flying by), the sampled joint path as CSV, or a JSON description "
                                    "(stations, spline, metrics). Degrees (URScript: radians). A result no "
-                                   "shorter than the program's own motion is refused without --force.")
+                                   "shorter than the program's own motion, or slower than it (cycle_time_vs_program "
+                                   "above 100.0 %), is refused without --force.")
     e.add_argument("result", metavar="RESULT_DIR", help="folder with stations.csv, samples.csv, summary.json")
     e.add_argument("--format", default=None, choices=list(FORMATS),
                    help="default: the source program's own format, written as the source rewritten (every line "
@@ -752,7 +773,7 @@ def add_command(sub) -> None:
                    help="a new program of the joint path only (the stations as joint moves), also in the source's "
                         "own format: no I/O, logic or Cartesian moves of the source")
     e.add_argument("--force", action="store_true",
-                   help="export even a result no shorter than the program's own (joint-linear) motion")
+                   help="export even a result no shorter or slower than the program's own motion")
     e.add_argument("--prefix", default=None,
                    help="station names: PREFIX + target number, nodes PREFIX<n>_<k> (default: the program's "
                         "names, else po)")

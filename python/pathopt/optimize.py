@@ -344,20 +344,20 @@ def _program_summary(run: "OptimizationRun", out: Dict[str, Any]) -> None:
 
 
 def _run_lengths(run: "OptimizationRun", out: Dict[str, Any]) -> None:
-    """Segments that run as the program runs them (pathopt.hold): their TCP length on the program's blended
-    path, so that a run that keeps the program's motion everywhere reports the program's length."""
+    """Segments that run as the program runs them (given back by pathopt.hold): ``run_segments_m`` and
+    ``run_length_m`` count them on the program's blended path (the motion as it runs; ``segments`` and
+    ``length_m`` stay the path through the stations), and ``length_vs_program`` is of that length, so that a
+    run that keeps the program's motion everywhere reports the program's length."""
     own = (run.hold or {}).get("program_segment_lengths_m")
     if not own:
         return
     segs = [float(v) for v in out["segments"]]
     for k, v in own.items():
         segs[int(k) - 1] = float(v)
-    out["segments"] = segs
-    out["length_m"] = float(sum(segs))
+    out["run_segments_m"] = segs
+    out["run_length_m"] = float(sum(segs))
     if run.program_length_m:
-        out["length_vs_program"] = out["length_m"] / run.program_length_m
-    if isinstance(out.get("linear"), (int, float)) and out["linear"] and "length_vs_movej" in out:
-        out["length_vs_movej"] = out["length_m"] / out["linear"]
+        out["length_vs_program"] = out["run_length_m"] / run.program_length_m
 
 
 def cartesian_rows(run: "OptimizationRun", k: int, count: int) -> np.ndarray:
@@ -463,17 +463,30 @@ def optimize_path(robot: _core.Robot, targets_rad, *, progress: Optional[Callabl
             motion = program_motion(program, robot)
     guard = dict(cell=cell, corridor_mm=corridor_mm, allow_program_contact=allow_program_contact)
     run = _optimize_once(robot, targets_rad, progress, baselines, motion, options, guard=guard)
-    if (motion is not None and run.hold and not run.hold.get("held", True)
+    if (motion is not None and run.hold and (not run.hold.get("held", True) or run.hold.get("program_motion_segments"))
             and options.get("shape", "per_segment") == "per_segment"
             and len(motion.moves) > 2 and all(not m.zone.fine for m in motion.moves[1:-1])
             and not fixed_segments(targets_rad)):  # one spline through all reshapes the program's own segments too
-        # every via target is flown by in the program and stopping at them cannot keep its time: the path
-        # flies through them too (one spline, at rest at the ends)
+        # every via target is flown by in the program and stopping at them cannot keep its time (segments given
+        # back to the program's motion, or not held): the path flies through them too (one spline, at rest at
+        # the ends), kept where it holds and is shorter
         fly = _optimize_once(robot, targets_rad, progress, baselines, motion, options, shape="global", guard=guard)
-        if fly.hold.get("held") or fly.timing.cycle_time_s < run.timing.cycle_time_s:
-            fly.hold["per_segment_not_held"] = run.hold
+        if fly.hold.get("held") and (not run.hold.get("held", True) or _length_of(fly) < _length_of(run)) or (
+                not run.hold.get("held", True) and fly.timing.cycle_time_s < run.timing.cycle_time_s):
+            fly.hold["per_segment"] = {k: run.hold.get(k) for k in ("held", "program_motion_segments", "stretches")}
+            fly.hold["per_segment"]["length_m"] = _length_of(run)
             return fly
     return run
+
+
+def _length_of(run: "OptimizationRun") -> float:
+    """The run's TCP length as summary.json reports it [m] (segments run as the program runs them counted on
+    its blended path)."""
+    own = (run.hold or {}).get("program_segment_lengths_m") or {}
+    segs = [float(v) for v in run.result.best.segments]
+    for k, v in own.items():
+        segs[int(k) - 1] = float(v)
+    return float(sum(segs))
 
 
 def _optimize_once(robot, targets_rad, progress, baselines, motion, options, shape=None,

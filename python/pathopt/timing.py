@@ -517,6 +517,21 @@ def blended_trajectory(path, timing: BlendedTiming, dt: float = DEFAULT_DT) -> T
                       qdd=d1 * acc[i][:, None] + d2 * (sdot ** 2)[:, None])
 
 
+class _PieceGrid(dict):
+    """Grid fractions of one piece of a blended path, by interval count: cosine-spaced, dense at both ends,
+    where a line meets a blend whose curvature brakes it (a uniform grid brakes the whole last interval of
+    the line: a small zone then timed slower than a stop)."""
+
+    def __missing__(self, n: int) -> np.ndarray:
+        g = 0.5 * (1.0 - np.cos(np.pi * np.arange(n + 1) / n))
+        g[0], g[-1] = 0.0, 1.0
+        self[n] = g
+        return g
+
+
+_PIECE_GRID = _PieceGrid()
+
+
 def time_blended(path, speeds, robot, *, grid_per_piece: int = 200, vmax=None, amax=None,
                  duration_rounds: int = 4) -> BlendedTiming:
     """Time ``path`` (a :class:`pathopt.motion.BlendedPath`: pieces over u in [i, i + 1], rest at each of
@@ -538,7 +553,7 @@ def time_blended(path, speeds, robot, *, grid_per_piece: int = 200, vmax=None, a
         t0 = 0.0
         for a, b in zip(stops[:-1], stops[1:]):
             first, last = int(path.piece_of(a + 1e-12)[0]), int(path.piece_of(b - 1e-12)[0])
-            s = np.concatenate([np.linspace(path.knots[i], path.knots[i + 1], grid_per_piece + 1)[:-1]
+            s = np.concatenate([path.knots[i] + (path.knots[i + 1] - path.knots[i]) * _PIECE_GRID[grid_per_piece][:-1]
                                 for i in range(first, last + 1)] + [np.array([b])])
             piece = path.piece_of(s)
             piece[-1] = last  # the stop ending the stretch, reached along its last piece (not the next move's)

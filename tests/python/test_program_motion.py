@@ -149,8 +149,13 @@ def test_a_program_run_is_held_to_its_own_time(tmp_path):
     s = run.summary()
     assert s["program_time_s"] == pytest.approx(m.time_s) and s["program_length_m"] == pytest.approx(m.length_m)
     assert s["cycle_time_vs_program"] <= 1.0001 and s["budget_hold"]["held"]
-    # stopping at the via targets cannot keep the time of a program that flies by them: the path flies too
-    assert s["shape"] == "global" and not s["budget_hold"]["per_segment_not_held"]["held"]
+    # stopping at the via targets cannot keep the time of a program that flies by them: the per-segment run,
+    # held stretch by stretch, gives its segments back to the program's motion (its blends, its length); the
+    # path flying through the targets (one spline) holds the time but passes through the targets the program
+    # cuts: longer, so the program's own motion is kept, and never reported longer or slower than it
+    assert s["budget_hold"]["program_motion_segments"] == [1, 2, 3]
+    assert s["run_length_m"] == pytest.approx(m.length_m, rel=1e-3) and s["length_vs_program"] == pytest.approx(1.0, rel=1e-3)
+    assert s["cycle_time_vs_program"] == pytest.approx(1.0)
     # every segment under the move's own limits: the leading axis at 0.8 rad/s
     v = np.abs(run.timing.trajectory.qd).max()
     assert v <= 0.8 * (1 + 1e-3)

@@ -30,7 +30,10 @@ def test_optimise_and_export_changes_only_the_optimised_segments(tmp_path, run_c
     folder, name, options, reader = CASES[maker]
     for f in (DATA / folder).iterdir():
         shutil.copy(f, tmp_path / f.name)
-    r = run_cli("optimize", name, *options, "--maxeval", "60", "--nodes", "1", "--density", "4", "--out", "o")
+    # the pure length path (no time budget: every optimisable segment reshaped, slower than the program's
+    # blended motion), exported with --force: the rewrite's own behaviour, whatever the hold would give back
+    r = run_cli("optimize", name, *options, "--maxeval", "60", "--nodes", "1", "--density", "4", "--time-budget",
+                "none", "--out", "o")
     assert r.returncode == 0, r.stderr
     r = run_cli("export", "o", "--force")
     assert r.returncode == 0, r.stderr
