@@ -39,6 +39,8 @@ void bind_problem(py::module_& m) {
                        "per segment and joint, the time term's factor on the axis speeds in (0, 1] (empty: 1)")
         .def_readwrite("segment_acc_scale", &ProblemOptions::segment_acc_scale,
                        "per segment and joint, the time term's factor on the axis accelerations in (0, 1] (empty: 1)")
+        .def_readwrite("segment_tcp_speed", &ProblemOptions::segment_tcp_speed,
+                       "per segment, the time term's cap on the TCP speed [m/s] (inf: none; empty: none)")
         .def_readwrite("vel_scale", &ProblemOptions::vel_scale, "axis speeds scaled by this, in (0, 1]")
         .def_readwrite("acc_scale", &ProblemOptions::acc_scale, "axis accelerations scaled by this, in (0, 1]")
         .def_readwrite("fixed_segments", &ProblemOptions::fixed_segments,

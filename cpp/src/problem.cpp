@@ -144,6 +144,17 @@ void Problem::init_time_term() {
             inv_v_(s, j) = 1.0 / (limits_.velocity[j] * fv);
             inv_a_(s, j) = 1.0 / (limits_.acceleration[j] * fa);
         }
+    inv_tcp_ = Eigen::VectorXd::Zero(S);
+    if (options_.segment_tcp_speed.size()) {
+        if (options_.segment_tcp_speed.size() != S)
+            throw Error("segment_tcp_speed: " + std::to_string(options_.segment_tcp_speed.size()) + " caps for " +
+                        std::to_string(S) + " segments", "segment_tcp_speed");
+        for (int s = 0; s < S; ++s) {
+            const double v = options_.segment_tcp_speed[s];
+            if (!(v > 0.0)) throw Error("segment_tcp_speed: every cap must be > 0 m/s (inf: none)", "segment_tcp_speed");
+            inv_tcp_[s] = std::isfinite(v) ? 1.0 / v : 0.0;
+        }
+    }
     // Hermite basis of p' and p'' at t = i / Dt.
     for (Eigen::VectorXd* b : {&e00_, &e10_, &e01_, &e11_}) b->resize(Dt + 1);
     for (int i = 0; i <= Dt; ++i) {
@@ -324,17 +335,43 @@ Evaluation Problem::evaluate_piece(int piece, const double* x, double* grad, det
     const int segs_here = per_segment ? 1 : nseg;
     ev.segments = Eigen::VectorXd::Zero(segs_here);
     const long rows_per_segment = static_cast<long>(z + 1) * D;
+    // TCP speed caps of the time term, on the length's chords: chord r of segment seg spans dsigma = 1 / D
+    // station intervals, so the TCP speed there is about |dP| D A(sigma) with A = dsigma/dt of the law at
+    // the chord's middle (interpolated on the law's own grid); its squared excess over 1 - time_margin of
+    // the cap, integrated over sigma (sum / D), joins C; the chord weight 1 + w_time dC/d|dP| carries its
+    // gradient through the length's own adjoint.
+    const bool tcp_term = has_time_term() && inv_tcp_.size() && inv_tcp_.maxCoeff() > 0.0;
+    Eigen::VectorXd tcp_max = Eigen::VectorXd::Zero(segs_here);
+    double tcp_pen = 0.0;
+    const int Dt = options_.time_density;
+    const long law_per = static_cast<long>(z + 1) * Dt + 1;
+    const double lim_t = 1.0 - options_.time_margin;
+    auto tcp_factor = [&](int ls, long i) -> double {  // D A(sigma) / v_tcp at local chord i of local segment ls
+        const int seg = per_segment ? piece : ls;
+        const double f = (static_cast<double>(i) + 0.5) * Dt / D;
+        const long i0 = std::min(static_cast<long>(f), law_per - 2);
+        const double w = f - static_cast<double>(i0);
+        const double* la = law_a_.data() + seg * law_per;
+        return D * ((1.0 - w) * la[i0] + w * la[i0 + 1]) * inv_tcp_[seg];
+    };
     // Length and its gradient with respect to the samples, segment by segment.
     const double* Pd = ws.P.data();  // N x 3, row-major
-    double prev[3] = {0.0, 0.0, 0.0};  // unit chord entering the current sample
+    double prev[3] = {0.0, 0.0, 0.0};  // unit chord entering the current sample (times its weight)
     for (int ls = 0; ls < segs_here; ++ls) {
         const long r0 = ls * rows_per_segment, r1 = std::min(Ns - 1, r0 + rows_per_segment);
+        const bool capped = tcp_term && inv_tcp_[per_segment ? piece : ls] > 0.0;
         double len_sum = 0.0;
         if (!want_grad) {
             for (long r = r0; r < r1; ++r) {
                 const double* a = Pd + 3 * r;
                 const double dx = a[3] - a[0], dy = a[4] - a[1], dz = a[5] - a[2];
-                len_sum += std::sqrt(dx * dx + dy * dy + dz * dz);
+                const double len = std::sqrt(dx * dx + dy * dy + dz * dz);
+                len_sum += len;
+                if (capped) {
+                    const double rt = len * tcp_factor(ls, r - r0);
+                    tcp_max[ls] = std::max(tcp_max[ls], rt);
+                    if (rt > lim_t) tcp_pen += (rt - lim_t) * (rt - lim_t) / D;
+                }
             }
         } else {
             for (long r = r0; r < r1; ++r) {
@@ -342,7 +379,16 @@ Evaluation Problem::evaluate_piece(int piece, const double* x, double* grad, det
                 const double dx = a[3] - a[0], dy = a[4] - a[1], dz = a[5] - a[2];
                 const double len = std::sqrt(dx * dx + dy * dy + dz * dz);
                 len_sum += len;
-                const double inv = len > 0.0 ? 1.0 / len : 0.0;
+                double weight = 1.0;
+                if (capped) {
+                    const double k = tcp_factor(ls, r - r0), rt = len * k;
+                    tcp_max[ls] = std::max(tcp_max[ls], rt);
+                    if (rt > lim_t) {
+                        tcp_pen += (rt - lim_t) * (rt - lim_t) / D;
+                        weight += options_.w_time * 2.0 * (rt - lim_t) * k / D;
+                    }
+                }
+                const double inv = len > 0.0 ? weight / len : 0.0;
                 const double u0 = dx * inv, u1 = dy * inv, u2 = dz * inv;
                 const double g0 = prev[0] - u0, g1 = prev[1] - u1, g2 = prev[2] - u2;  // dL/dP_r
                 const double* Jr = ws.J.row(r).data();
@@ -443,8 +489,7 @@ Evaluation Problem::evaluate_piece(int piece, const double* x, double* grad, det
     // Time term: the sampled speed and acceleration of each segment run by its timing law.
     if (has_time_term()) {
         const int segs = per_segment ? 1 : nseg;
-        const int Dt = options_.time_density;
-        const long per = static_cast<long>(z + 1) * Dt + 1;
+        const long per = law_per;
         const double lim = 1.0 - options_.time_margin;
         const double g2 = want_grad && options_.w_time > 0 ? 2.0 * options_.w_time / Dt : 0.0;
         ev.segment_durations = Eigen::VectorXd::Zero(segs);
@@ -505,8 +550,10 @@ Evaluation Problem::evaluate_piece(int piece, const double* x, double* grad, det
                 i0 += count;
             }
             ev.time_penalty += pen / Dt;
-            ev.segment_durations[ls] = std::max(rv_max, std::sqrt(ra_max));  // the law's time factor, for now
+            // the law's time factor, for now (the TCP cap's ratio scales with the law's speed, as the axes' do)
+            ev.segment_durations[ls] = std::max({rv_max, std::sqrt(ra_max), tcp_max[ls]});
         }
+        ev.time_penalty += tcp_pen;
         // Per segment its own law, scaled on its own; the global law is one, scaled as a whole.
         const double whole = per_segment ? 0.0 : ev.segment_durations.maxCoeff();
         for (int ls = 0; ls < segs; ++ls) {

@@ -30,11 +30,11 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-__all__ = ["hold_stretches", "kept_run_motion", "MAX_EXHAUSTIVE"]
+__all__ = ["ExportModel", "as_exported", "assemble", "hold_stretches", "kept_run_motion", "node_zone", "MAX_EXHAUSTIVE"]
 
 #: Up to this many free segments in a stretch every subset is tried; above, a greedy descent from all
 #: reshaped (dropping, one at a time, the segment whose loss costs the least length per second gained) [-].
-MAX_EXHAUSTIVE = 10
+MAX_EXHAUSTIVE = 3
 #: Grid intervals per piece of a kept run's timing: the program's own motion is timed on the same grid
 #: (:func:`pathopt.motion.program_motion`), so a run that keeps a whole stretch takes exactly its time [-].
 KEPT_GRID = 200
@@ -80,126 +80,194 @@ def _runs(keep: Sequence[bool], a: int, b: int) -> List[Tuple[int, int]]:
     return out
 
 
-def hold_stretches(robot, problem, x: np.ndarray, motion, piece_timing, tolerance: float, budget_factor: float = 1.0) -> Tuple[np.ndarray, Any, Dict[str, Any]]:
-    """Choose, per stretch of the program's motion, the reshaped segments that keep its time (see the
-    module's doc). ``x``: the held nodes of the per-segment search; ``piece_timing(x, s)``: a
-    :class:`pathopt.timing.PieceTiming` of segment s reshaped (rest to rest); ``tolerance``: the relative
-    slack of "at most" [-]; ``budget_factor``: each stretch's budget is the program's time for it times this
-    (1: the default budget, the program's own time; 1.1 for 110 %) [-]. Returns (nodes: the given-back free segments on their straight joint lines,
-    the :class:`pathopt.timing.PathTiming` of the path as it runs, a record)."""
-    from pathopt.timing import PathTiming, PieceTiming, Trajectory, blended_trajectory
+def node_zone(maker: Optional[str], radius_m: float):
+    """The :class:`pathopt.motion.Zone` a node exported with the derived radius ``radius_m`` [m] reads back
+    as, per maker's writer: RAPID the largest predefined zonedata at most the radius (``fine`` below z0),
+    URScript ``r=`` the radius, FANUC ``CNT100``, KRL ``C_PTP`` with the radius in mm as the PDAT's
+    APO_DIST (read as a percentage); elsewhere the radius itself."""
+    from pathopt.motion import RAPID_ZONES_MM, Zone
+    mm = 1000.0 * max(0.0, radius_m)
+    if maker == "rapid":
+        fits = [v for v in RAPID_ZONES_MM.values() if v <= mm + 1e-9]
+        return Zone(None, True) if not fits else Zone(None, False, max(fits) / 1000.0)
+    if maker == "fanuc":
+        return Zone(None, False, fraction=1.0)
+    if maker == "krl":
+        return Zone(None, False, fraction=min(round(mm, 3), 100.0) / 100.0)
+    return Zone(None, True) if mm <= 0 else Zone(None, False, radius_m)
+
+
+class ExportModel:
+    """The exported program's own motion, stretch by stretch, as :func:`pathopt.motion.program_motion` will
+    model it when ``pathopt length`` reads the export back: the targets with the program's speeds and zones,
+    the kept nodes (:func:`pathopt.motion.node_zones`, the export's own choice) of every reshaped segment as
+    joint moves at the speed of their segment's end move, flying by on their derived zones."""
+
+    def __init__(self, robot, motion, stations: np.ndarray, z: int, maker: Optional[str]):
+        from pathopt.motion import node_zones
+        self.robot, self.motion, self.z, self.maker = robot, motion, z, maker
+        self.stations = np.asarray(stations, dtype=float)
+        is_target = [i % (z + 1) == 0 for i in range(len(self.stations))]
+        self.radius, self.keep = node_zones(robot, self.stations, is_target)
+        self._cache: Dict[Tuple[int, int, Tuple[int, ...]], Any] = {}
+
+    def stretch(self, A: int, B: int, R: Sequence[int]):
+        """(path, timing, target indices in the path) of targets A..B with the segments R reshaped, at rest
+        at A and B."""
+        from dataclasses import replace
+        from pathopt.motion import BlendedPath, Zone, chords, zone_radii
+        from pathopt.timing import time_blended
+        key = (A, B, tuple(sorted(R)))
+        if key in self._cache:
+            return self._cache[key]
+        z, mv = self.z, self.motion.moves
+        Q, speeds, zones, at = [self.stations[A * (z + 1)]], [mv[A].speed], [Zone(None, True)], [0]
+        for k in range(A, B):
+            if k in R:
+                for i in range(k * (z + 1) + 1, (k + 1) * (z + 1)):
+                    if self.keep[i]:
+                        Q.append(self.stations[i])
+                        speeds.append(replace(mv[k + 1].speed, duration_s=None))
+                        zones.append(node_zone(self.maker, float(self.radius[i])))
+            Q.append(self.stations[(k + 1) * (z + 1)])
+            speeds.append(mv[k + 1].speed)
+            zones.append(Zone(None, True) if k + 1 == B else mv[k + 1].zone)
+            at.append(len(Q) - 1)
+        Q = np.asarray(Q)
+        path = BlendedPath(self.robot, Q, zone_radii(zones, chords(self.robot, Q)))
+        out = (path, time_blended(path, speeds, self.robot, grid_per_piece=KEPT_GRID), at)
+        self._cache[key] = out
+        return out
+
+    def figures(self, A: int, B: int, R: Sequence[int]) -> Tuple[float, np.ndarray, np.ndarray]:
+        """(time [s], per-segment times [s], per-segment TCP lengths [m]) of :meth:`stretch`."""
+        path, timing, at = self.stretch(A, B, R)
+        u = [path.target_u[i] for i in at]
+        t = np.interp(u, timing.u, timing.t)
+        lengths = np.array([_length_between(self.robot, path, u[m], u[m + 1]) for m in range(len(u) - 1)])
+        return float(timing.t[-1]), np.diff(t), lengths
+
+
+def hold_stretches(robot, problem, x: np.ndarray, motion, piece_timing, tolerance: float, budget_factor: float = 1.0,
+                   maker: Optional[str] = None) -> Tuple[np.ndarray, Any, Dict[str, Any]]:
+    """Choose, per stretch of the program's motion, the reshaped segments that keep its time, timed as the
+    export runs them (:class:`ExportModel`: the targets flown by on the program's zones, the nodes on their
+    derived zones, so that ``pathopt length`` of the export reads back the time reported here). ``x``: the
+    held nodes of the per-segment search; ``piece_timing``: unused (kept for the caller's signature);
+    ``tolerance``: the relative slack of "at most" [-]; ``budget_factor``: each stretch's budget is the
+    program's time for it times this (1: the default budget, the program's own time) [-]; ``maker``: the
+    program's maker (how its writer writes the nodes' zones). Per stretch every subset of up to
+    MAX_EXHAUSTIVE candidates is tried (the one saving the most length within the budget is kept), above
+    that a descent from all reshaped dropping the segment most over its share. Returns (nodes: the
+    given-back free segments on their straight joint lines, the :class:`pathopt.timing.PathTiming` of the
+    path as the export runs it, a record)."""
     S, z, n = problem.num_segments, problem.options.nodes, problem.robot.dof
-    q = np.asarray(problem.targets, dtype=float)
     x = np.array(x, dtype=float)
     x_line = np.asarray(problem.initial_nodes(), dtype=float)
-    own = np.asarray(problem.evaluate(x).segments, dtype=float)
-    line = np.asarray(problem.evaluate(x_line).segments, dtype=float)
     prog_t = np.asarray(motion.segment_times_s, dtype=float)
     stops = [k for k, m in enumerate(motion.moves) if m.zone.fine]
     free = [not problem.is_fixed(k) for k in range(S)]
-    reshaped_t: Dict[int, Any] = {}
-    kept: Dict[Tuple[int, int], Tuple[Any, Any]] = {}
-
-    def seg_time(k: int) -> float:
-        if k not in reshaped_t:
-            reshaped_t[k] = piece_timing(x, k)
-        return reshaped_t[k].duration
-
-    def run_time(i: int, j: int) -> float:
-        if (i, j) not in kept:
-            kept[(i, j)] = kept_run_motion(robot, motion, q, i, j)
-        return float(kept[(i, j)][1].t[-1])
-
-    keep_prog = [not f for f in free]  # True: the segment runs as the program runs it
+    model = ExportModel(robot, motion, np.asarray(problem.stations(x)), z, maker)
+    line_model = ExportModel(robot, motion, np.asarray(problem.stations(x_line)), z, maker)
+    chosen: List[Tuple[int, int, Tuple[int, ...]]] = []
     stretches = []
     for A, B in zip(stops[:-1], stops[1:]):
         T = float(prog_t[A:B].sum())
-        cand = [k for k in range(A, B) if free[k] and own[k] < line[k]]  # reshaping gains length
-        for k in range(A, B):
-            if free[k] and k not in cand:
-                keep_prog[k] = True
-
-        def time_of(R) -> float:
-            mask = list(keep_prog)
-            for k in range(A, B):
-                if free[k]:
-                    mask[k] = k not in R
-            total = sum(seg_time(k) for k in R)
-            for i, j in _runs(mask, A, B):
-                total += T if (i, j) == (A, B) else run_time(i, j)
-            return total
-
         cap = T * budget_factor * (1.0 + tolerance)
-        best: Tuple[float, Tuple[int, ...]] = (0.0, ())
+        _, _, own_len = line_model.figures(A, B, ())  # the program's own motion of the stretch
+        base = float(own_len.sum())
+        cand = [k for k in range(A, B) if free[k] and motion.moves[k + 1].speed.duration_s is None]
+        best: Tuple[float, Tuple[int, ...], float] = (0.0, (), T)
+        tried: List[Dict[str, Any]] = []
+
+        def consider(R: Tuple[int, ...]) -> Tuple[float, np.ndarray]:
+            nonlocal best
+            t, seg_t, lens = model.figures(A, B, R)
+            gain = base - float(lens.sum())
+            tried.append({"reshaped_segments": [k + 1 for k in R], "time_s": t, "length_saved_m": gain})
+            if t <= cap and gain > best[0] + 1e-9:
+                best = (gain, R, t)
+            return t, seg_t
+
         if len(cand) <= MAX_EXHAUSTIVE:
             for r in range(len(cand), 0, -1):
                 for R in itertools.combinations(cand, r):
-                    gain = float(sum(line[k] - own[k] for k in R))
-                    if gain > best[0] + 1e-12 and time_of(R) <= cap:
-                        best = (gain, R)
+                    consider(R)
         else:
             R = list(cand)
-            while R and time_of(R) > cap:
-                now = time_of(R)
-                scored = []
-                for k in R:
-                    rest = [m for m in R if m != k]
-                    dt = now - time_of(rest)
-                    scored.append(((line[k] - own[k]) / max(dt, 1e-9), k))
-                R.remove(min(scored)[1])
-            best = (float(sum(line[k] - own[k] for k in R)), tuple(R))
-        R = set(best[1])
-        for k in cand:
-            keep_prog[k] = k not in R
-        stretches.append({"targets": [A + 1, B + 1], "program_time_s": T, "budget_s": T * budget_factor, "time_s": time_of(tuple(sorted(R))),
-                          "reshaped_segments": sorted(k + 1 for k in R)})
-    given_back = [k for k in range(S) if free[k] and keep_prog[k]]
+            while R:
+                t, seg_t = consider(tuple(R))
+                if t <= cap:
+                    break
+                over = [(seg_t[k - A] - prog_t[k] * budget_factor, k) for k in R]
+                R.remove(max(over)[1])
+        chosen.append((A, B, best[1]))
+        stretches.append({"targets": [A + 1, B + 1], "program_time_s": T, "budget_s": T * budget_factor,
+                          "time_s": best[2], "length_saved_m": best[0], "reshaped_segments": [k + 1 for k in best[1]],
+                          "tried": tried})
+    reshaped = {k for _, _, R in chosen for k in R}
+    given_back = [k for k in range(S) if free[k] and k not in reshaped]
     for k in given_back:
         sl = slice(k * z * n, (k + 1) * z * n)
         x[sl] = x_line[sl]
-    # the path as it runs: reshaped pieces rest to rest, kept runs as the program runs them
+    timing, lengths = assemble(robot, model, chosen)
+    record = {"stretches": stretches,
+              "program_motion_segments": [k + 1 for k in given_back],
+              # each segment as the export runs it: its TCP length on the blended path [m]
+              "program_segment_lengths_m": {str(k + 1): v for k, v in sorted(lengths.items())},
+              "rule": ("timed as the export runs: per stretch between the program's stops, the targets flown by "
+                       "on the program's zones, the reshaped segments' nodes on their derived zones; of the "
+                       "reshaped segments, the subset that saves the most TCP length within the stretch's budget "
+                       "(none: the program's own motion)")}
+    return x, timing, record
+
+
+def assemble(robot, model: ExportModel, chosen: Sequence[Tuple[int, int, Tuple[int, ...]]]):
+    """The :class:`pathopt.timing.PathTiming` of the path as the export runs it, stretch by stretch
+    (``chosen``: (first target, last target, reshaped segments) of each), one piece per segment (its time
+    between the passing of its targets), and each segment's TCP length on the blended path [m]."""
+    from pathopt.timing import PathTiming, PieceTiming, Trajectory, blended_trajectory
     pieces: List[Any] = []
     parts: List[Trajectory] = []
     lengths: Dict[int, float] = {}
     t0 = 0.0
-
-    def add(tr: Trajectory, duration: float) -> None:
-        nonlocal t0
-        keep = slice(1, None) if parts else slice(None)
-        parts.append(Trajectory(tr.t[keep] + t0, tr.q[keep], tr.qd[keep], tr.qdd[keep]))
-        t0 += duration
-
-    k = 0
-    while k < S:
-        if not keep_prog[k]:
-            pt = reshaped_t.get(k) or piece_timing(x, k)
-            pieces.append(pt)
-            add(pt.trajectory, pt.duration)
-            k += 1
-            continue
-        j = k
-        while j < S and keep_prog[j] and (j == k or j not in stops):
-            j += 1
-        path, timing = kept[(k, j)] if (k, j) in kept else kept_run_motion(robot, motion, q, k, j)
+    for A, B, R in chosen:
+        path, timing, at = model.stretch(A, B, R)
+        _, seg_t, lens = model.figures(A, B, R)
         tr = blended_trajectory(path, timing)
-        t_at = np.interp(path.target_u, timing.u, timing.t)
-        for m in range(j - k):
-            lengths[k + m] = _length_between(robot, path, path.target_u[m], path.target_u[m + 1])
+        t_at = np.concatenate([[0.0], np.cumsum(seg_t)])
+        for m in range(B - A):
+            lengths[A + m] = float(lens[m])
             lo, hi = t_at[m], t_at[m + 1]
             sel = (tr.t >= lo - 1e-12) & (tr.t <= hi + 1e-12)
-            piece_tr = Trajectory(tr.t[sel] - lo, tr.q[sel], tr.qd[sel], tr.qdd[sel])
-            pieces.append(PieceTiming(float(hi - lo), float("nan"), float(hi - lo), "reference", KEPT_GRID, piece_tr))
-        add(tr, float(timing.t[-1]))
-        k = j
+            pieces.append(PieceTiming(float(hi - lo), float("nan"), float(hi - lo), "reference", KEPT_GRID,
+                                      Trajectory(tr.t[sel] - lo, tr.q[sel], tr.qd[sel], tr.qdd[sel])))
+        keep = slice(1, None) if parts else slice(None)
+        parts.append(Trajectory(tr.t[keep] + t0, tr.q[keep], tr.qd[keep], tr.qdd[keep]))
+        t0 += float(timing.t[-1])
     whole = Trajectory(*(np.concatenate([getattr(p, f) for p in parts]) for f in ("t", "q", "qd", "qdd")))
-    timing = PathTiming(pieces, np.asarray(robot.max_velocity, dtype=float),
-                        np.asarray(robot.max_acceleration, dtype=float), whole)
-    record = {"stretches": stretches,
-              "program_motion_segments": [k + 1 for k in given_back],
-              # each segment run as the program runs it: its TCP length on the program's blended path [m]
-              "program_segment_lengths_m": {str(k + 1): v for k, v in sorted(lengths.items())},
-              "rule": ("per stretch between the program's stops: the reshaped segments run rest to rest, every "
-                       "run of segments kept or given back runs as the program runs it (its blends), at rest "
-                       "only at the run's ends; of the choices whose stretch time holds, the one that saves the "
-                       "most TCP length")}
-    return x, timing, record
+    return PathTiming(pieces, np.asarray(robot.max_velocity, dtype=float),
+                      np.asarray(robot.max_acceleration, dtype=float), whole), lengths
+
+
+def as_exported(robot, problem, x: np.ndarray, motion, tolerance: float, budget_factor: float = 1.0,
+                maker: Optional[str] = None) -> Tuple[Any, Dict[str, Any]]:
+    """Every free segment of ``x`` reshaped (a path flying through its targets, global shape), timed as the
+    export runs it (:class:`ExportModel`): (its PathTiming, a record with ``held``: every stretch within its
+    budget, the stretches and the segments' lengths on the blended path)."""
+    S, z = problem.num_segments, problem.options.nodes
+    stops = [k for k, m in enumerate(motion.moves) if m.zone.fine]
+    prog_t = np.asarray(motion.segment_times_s, dtype=float)
+    model = ExportModel(robot, motion, np.asarray(problem.stations(x)), z, maker)
+    chosen = [(A, B, tuple(k for k in range(A, B) if not problem.is_fixed(k))) for A, B in zip(stops[:-1], stops[1:])]
+    stretches = []
+    held = True
+    for A, B, R in chosen:
+        T = float(prog_t[A:B].sum())
+        t = model.figures(A, B, R)[0]
+        held = held and t <= T * budget_factor * (1.0 + tolerance)
+        stretches.append({"targets": [A + 1, B + 1], "program_time_s": T, "budget_s": T * budget_factor, "time_s": t,
+                          "reshaped_segments": [k + 1 for k in R]})
+    timing, lengths = assemble(robot, model, chosen)
+    return timing, {"held_as_exported": bool(held), "stretches": stretches,
+                    "program_segment_lengths_m": {str(k + 1): v for k, v in sorted(lengths.items())}}

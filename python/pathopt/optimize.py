@@ -471,8 +471,17 @@ def optimize_path(robot: _core.Robot, targets_rad, *, progress: Optional[Callabl
         # back to the program's motion, or not held): the path flies through them too (one spline, at rest at
         # the ends), kept where it holds and is shorter
         fly = _optimize_once(robot, targets_rad, progress, baselines, motion, options, shape="global", guard=guard)
-        if fly.hold.get("held") and (not run.hold.get("held", True) or _length_of(fly) < _length_of(run)) or (
-                not run.hold.get("held", True) and fly.timing.cycle_time_s < run.timing.cycle_time_s):
+        if fly.hold.get("held") and fly.timing is not None:
+            # timed as its export runs (the targets on the program's zones, the nodes on their derived ones)
+            from pathopt.hold import as_exported
+            budget = fly.segment_budget_s
+            factor = float(np.sum(budget) / max(float(np.sum(motion.segment_times_s)), 1e-12))
+            timing, rec = as_exported(fly.robot, fly.problem, np.asarray(fly.result.x), motion, NO_SLOWER_TOLERANCE,
+                                      factor, maker=getattr(program, "maker", None))
+            if rec["held_as_exported"]:
+                fly.timing = timing
+                fly.hold.update(rec)
+        if fly.hold.get("held_as_exported") and (not run.hold.get("held", True) or _length_of(fly) < _length_of(run)):
             fly.hold["per_segment"] = {k: run.hold.get(k) for k in ("held", "program_motion_segments", "stretches")}
             fly.hold["per_segment"]["length_m"] = _length_of(run)
             return fly
@@ -516,7 +525,7 @@ def _optimize_once(robot, targets_rad, progress, baselines, motion, options, sha
                 from pathopt.hold import hold_stretches
                 factor = float(np.sum(budget) / max(float(np.sum(motion.segment_times_s)), 1e-12))
                 x, timing, rec = hold_stretches(robot, problem, result.x, motion, timer.piece, NO_SLOWER_TOLERANCE,
-                                                factor)
+                                                factor, maker=getattr(program, "maker", None))
                 result = _Result(problem, result, x)
                 hold.update(rec)
                 hold["held"] = bool(all(st["time_s"] <= st["budget_s"] * (1 + NO_SLOWER_TOLERANCE)
@@ -695,6 +704,8 @@ def _hold_budget(robot: _core.Robot, problem: _core.Problem, oo: Any, result: An
             if po.segment_vel_scale.size:
                 po.segment_vel_scale = np.asarray(problem.options.segment_vel_scale)[s:s + 1]
                 po.segment_acc_scale = np.asarray(problem.options.segment_acc_scale)[s:s + 1]
+            if po.segment_tcp_speed.size:
+                po.segment_tcp_speed = np.asarray(problem.options.segment_tcp_speed)[s:s + 1]
             po.fixed_segments = np.zeros(0, dtype=np.int32)  # the segment on its own (a free one)
             sub = _core.Problem(robot, problem.targets[s:s + 2], po)
             so = _sub_options(oo, S)
@@ -857,22 +868,28 @@ def _problem(robot: _core.Robot, targets_rad, options: Dict[str, Any], motion: A
             if len(seg) != len(q) - 1:
                 raise _core.Error(f"the program's motion has {len(seg) + 1} targets, the problem {len(q)}")
             rest = np.array([_movej_time(q[k + 1] - q[k], *seg[k]) for k in range(len(seg))])
-            # A move whose TCP or reorientation cap slows its straight line: the term sees it as its axes
-            # slowed by the same factor f (speeds x f, accelerations x f^2), the reference timing checks
-            # the caps themselves
+            # A move's TCP speed cap is in the time term itself (segment_tcp_speed: a shorter TCP path under
+            # it is a faster one); a reorientation cap that slows its straight line is seen by the term as
+            # its axes slowed by the same factor f (speeds x f, accelerations x f^2); the reference timing
+            # checks both caps themselves
             f = np.ones(len(seg))
             capped = [k for k, m in enumerate(motion.moves[1:]) if m.speed.tcp_mps is not None
                       or m.speed.ori_rad_s is not None]
             if capped:
                 from pathopt.timing import time_pieces_under
                 line = _core.JointSpline(_core.Interpolation.Linear, q)
+                axes = rest.copy()
                 for k in capped:
-                    t = time_pieces_under([(line, float(k), float(k + 1))], [seg[k]], robot,
-                                          [motion.moves[k + 1].speed.tcp_mps],
-                                          [motion.moves[k + 1].speed.ori_rad_s]).cycle_time_s
-                    if t > rest[k] > 0:
-                        f[k] = rest[k] / t
-                        rest[k] = t
+                    sp = motion.moves[k + 1].speed
+                    piece = [(line, float(k), float(k + 1))]
+                    t = time_pieces_under(piece, [seg[k]], robot, [sp.tcp_mps], [sp.ori_rad_s]).cycle_time_s
+                    t_ori = (time_pieces_under(piece, [seg[k]], robot, [None], [sp.ori_rad_s]).cycle_time_s
+                             if sp.ori_rad_s is not None else axes[k])
+                    if t_ori > axes[k] > 0:
+                        f[k] = axes[k] / t_ori
+                    rest[k] = max(rest[k], t)
+            po.segment_tcp_speed = np.array([m.speed.tcp_mps if m.speed.tcp_mps is not None else np.inf
+                                             for m in motion.moves[1:]], dtype=float)
             budget = program_budget(s["time_budget"], motion, rest)
             if shape is not None:
                 s["shape"] = shape

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <cstring>
 #include <random>
 #include <thread>
@@ -135,6 +136,60 @@ TEST(Problem, TimeTermGradientMatchesFiniteDifferencesGlobal) {
     const Eigen::VectorXd x = perturbed(p, 0.1, 6);
     ASSERT_GT(p.evaluate(x).time_penalty, 0.0);
     EXPECT_LT(max_rel_fd_error(p, x), 1e-6);
+}
+
+//! timed_set1 with a TCP speed cap of `cap` m/s on every other segment (the others uncapped).
+Problem tcp_capped_set1(PathShape shape, double cap) {
+    ProblemOptions o = small_options(shape);
+    o.nodes = 3;
+    o.density = 12;
+    o.w_time = 50.0;
+    o.time_margin = 0.01;
+    const Robot arm = Robot::irb140();
+    const auto q = set1_targets_rad();
+    o.segment_times = movej_times(q, axis_limits(arm));
+    o.segment_tcp_speed = Eigen::VectorXd::Constant(q.rows() - 1, std::numeric_limits<double>::infinity());
+    for (Eigen::Index s = 0; s < o.segment_tcp_speed.size(); s += 2) o.segment_tcp_speed[s] = cap;
+    return Problem(arm, q, o);
+}
+
+TEST(Problem, TcpSpeedCapGradientMatchesFiniteDifferences) {
+    for (PathShape shape : {PathShape::PerSegment, PathShape::Global}) {
+        const Problem capped = tcp_capped_set1(shape, 0.5);  // well under set 1's TCP speeds in MoveJ's time
+        const Problem free = tcp_capped_set1(shape, std::numeric_limits<double>::infinity());
+        const Eigen::VectorXd x = perturbed(capped, 0.1, 7);
+        const Evaluation a = capped.evaluate(x), b = free.evaluate(x);
+        ASSERT_GT(a.time_penalty, b.time_penalty);  // the cap binds
+        EXPECT_LT(max_rel_fd_error(capped, x), 1e-6);
+    }
+}
+
+TEST(Problem, TcpSpeedCapLengthensTheDurationOfACappedSegmentOnly) {
+    const Problem capped = tcp_capped_set1(PathShape::PerSegment, 0.5);
+    const Problem free = tcp_capped_set1(PathShape::PerSegment, std::numeric_limits<double>::infinity());
+    const Eigen::VectorXd x = capped.initial_nodes();
+    const Evaluation a = capped.evaluate(x), b = free.evaluate(x);
+    const Robot arm = Robot::irb140();
+    for (int s = 0; s < capped.num_segments(); ++s) {
+        if (s % 2) {
+            EXPECT_DOUBLE_EQ(a.segment_durations[s], b.segment_durations[s]);
+            continue;
+        }
+        // the straight line's peak TCP speed under the law, over the cap, is the duration's factor
+        EXPECT_GT(a.segment_durations[s], b.segment_durations[s]);
+    }
+    // no path runs its TCP length faster than the cap allows: a capped segment takes at least length / cap
+    for (int s = 0; s < capped.num_segments(); s += 2) EXPECT_GE(a.segment_durations[s], a.segments[s] / 0.5 * (1 - 1e-3));
+}
+
+TEST(Problem, TcpSpeedCapRefusesBadCaps) {
+    ProblemOptions o = small_options(PathShape::PerSegment);
+    const Robot arm = Robot::irb140();
+    o.segment_times = movej_times(set1_targets_rad(), axis_limits(arm));
+    o.segment_tcp_speed = Eigen::VectorXd::Constant(2, 1.0);
+    EXPECT_THROW(Problem(arm, set1_targets_rad(), o), Error);
+    o.segment_tcp_speed = Eigen::VectorXd::Zero(set1_targets_rad().rows() - 1);
+    EXPECT_THROW(Problem(arm, set1_targets_rad(), o), Error);
 }
 
 TEST(Problem, TheStraightLineUnderTheTimeTermTakesMoveJsTime) {

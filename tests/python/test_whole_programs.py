@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import pathopt
+from pathopt import InputError
 from pathopt import programs
 from pathopt.export import export, read_result
 from pathopt.optimize import optimize_path, write_results
@@ -158,7 +159,9 @@ def pick_result(tmp_path_factory):
     shutil.copy(PICK, src)
     arm = pathopt.robot("irb140")
     targets = pathopt.read_program(src, arm)
-    run = optimize_path(arm, targets, **FAST)
+    # the pure length path (no time budget): the program's own time would give its segments back (its zoned
+    # targets next to kept Cartesian moves cannot be stopped at within its time, pathopt.hold)
+    run = optimize_path(arm, targets, time_budget="none", **FAST)
     folder = write_results(run, base / "res", extra=provenance(src))
     return src, folder, run
 
@@ -193,7 +196,11 @@ def test_only_optimisable_segments_move_and_cartesian_ones_count_their_line(pick
 
 def test_export_is_the_source_with_only_the_declarations_and_node_moves_added(pick_result, tmp_path, run_cli):
     src, folder, run = pick_result
-    out = export(folder, out=tmp_path / "pick_cell.mod")
+    # the pure length path is slower than the program's blended motion: refused without force, one line
+    with pytest.raises(InputError, match="of the program's own time .* slower, not exported"):
+        export(folder, out=tmp_path / "pick_cell.mod")
+    assert not (tmp_path / "pick_cell.mod").exists()
+    out = export(folder, out=tmp_path / "pick_cell.mod", force=True)
     old, new = src.read_text().splitlines(), out.read_text().splitlines()
     ops = difflib.SequenceMatcher(a=old, b=new, autojunk=False).get_opcodes()
     inserted = [(i1, new[j1:j2]) for tag, i1, i2, j1, j2 in ops if tag != "equal"]
@@ -224,7 +231,7 @@ def test_export_is_the_source_with_only_the_declarations_and_node_moves_added(pi
     assert [m.name for m in back.moves] == own[:1] + names[:2] + own[1:2] + names[2:4] + own[2:10] + names[4:] + own[10:]
     np.testing.assert_allclose([m.q_deg for m in back.moves if m.name in names], q, rtol=0, atol=5.1e-7)
     # the command line's default export is the same file, said so
-    r = run_cli("export", folder, "--out", tmp_path / "cli.mod")
+    r = run_cli("export", folder, "--out", tmp_path / "cli.mod", "--force")
     assert r.returncode == 0 and "the source rewritten" in r.stdout and r.stderr == ""
     assert (tmp_path / "cli.mod").read_bytes() == out.read_bytes()
 
@@ -239,13 +246,13 @@ def test_a_changed_source_is_refused_with_both_hashes(pick_result, tmp_path, run
     (folder2 / "summary.json").write_text(json.dumps(s))
     (folder2 / "manifest.json").unlink(missing_ok=True)
     now = hashlib.sha256(changed.read_bytes()).hexdigest()
-    r = run_cli("export", folder2, "--out", tmp_path / "out.mod", "--no-manifest")
+    r = run_cli("export", folder2, "--out", tmp_path / "out.mod", "--no-manifest", "--force")
     from cli_checks import assert_one_line_error
     assert_one_line_error(r, f"{changed}: the source program changed since the optimisation (sha256 {now} now, "
                              f"{s['source']['sha256']} in summary.json)")
     assert not (tmp_path / "out.mod").exists()
     # a conversion to another maker stays possible, and says that it is motion-only
-    r = run_cli("export", folder2, "--format", "urscript", "--out", tmp_path / "out.script", "--no-manifest")
+    r = run_cli("export", folder2, "--format", "urscript", "--out", tmp_path / "out.script", "--no-manifest", "--force")
     assert r.returncode == 0 and "motion-only conversion of pick_cell.mod to urscript" in r.stderr
     assert "motion-only conversion" in (tmp_path / "out.script").read_text()
 
@@ -253,7 +260,8 @@ def test_a_changed_source_is_refused_with_both_hashes(pick_result, tmp_path, run
 def test_python_api_and_command_line_give_the_same_result(pick_result, tmp_path, run_cli):
     src, folder, run = pick_result
     r = run_cli("optimize", src, "--out", tmp_path / "cli", "--method", "nlopt:LD_LBFGS", "--nodes", "2",
-                "--density", "8", "--maxeval", "200", "--global-starts", "0", "--coarse-density", "0", "--quiet")
+                "--density", "8", "--maxeval", "200", "--global-starts", "0", "--coarse-density", "0",
+                "--time-budget", "none", "--quiet")
     assert r.returncode == 0, r.stderr
     assert "tool tGripper (tooldata tGripper, line 4)" in r.stdout
     assert (tmp_path / "cli" / "stations.csv").read_bytes() == (folder / "stations.csv").read_bytes()
@@ -395,7 +403,7 @@ def test_joint_program_changed_source_refused_and_motion_only_conversion(joint_r
     (folder2 / "summary.json").write_text(json.dumps(s))
     (folder2 / "manifest.json").unlink(missing_ok=True)
     now = hashlib.sha256(changed.read_bytes()).hexdigest()
-    r = run_cli("export", folder2, "--out", tmp_path / "out.mod", "--no-manifest")
+    r = run_cli("export", folder2, "--out", tmp_path / "out.mod", "--no-manifest", "--force")
     assert_one_line_error(r, f"{changed}: the source program changed since the optimisation (sha256 {now} now, "
                              f"{s['source']['sha256']} in summary.json)")
     assert not (tmp_path / "out.mod").exists()

@@ -33,7 +33,8 @@ std::string to_string(PathShape shape);
 //! MoveJ's profile for that segment); for the global shape, in their sum by one law flying through the
 //! targets (speed piecewise linear in time through each segment's mean speed, at rest at the ends).
 //! C integrates, over the path parameter (time_density samples per station interval), the squared excess
-//! of every joint's sampled |q'(t)| / v and |q''(t)| / a over 1 - time_margin. With C = 0 the path runs in
+//! of every joint's sampled |q'(t)| / v and |q''(t)| / a over 1 - time_margin, and (segment_tcp_speed)
+//! over the length's own samples the TCP speed's |dP/dt| / v_tcp. With C = 0 the path runs in
 //! segment_times under the limits (at the samples), so a time-optimal parameterisation is at least as fast.
 //! The nodes shape the path and its parameterisation together, so the fixed law restricts nothing but the
 //! spline's freedom.
@@ -57,6 +58,11 @@ struct ProblemOptions {
     //! (the program's own speed of each move: KRL Vel %, FANUC n %, UR movej's v; empty: 1 everywhere) [-].
     RowMatrixXd segment_vel_scale;
     RowMatrixXd segment_acc_scale;
+    //! Per segment, a cap on the TCP speed of the time term (ABB v_tcp of a joint move, a Cartesian move's
+    //! programmed speed; +inf: none; empty: none anywhere) [m/s]. The TCP speed at each chord of the sampled
+    //! path, |dP| / dsigma x dsigma/dt of the segment's law, is held under it like every axis speed: a shorter
+    //! TCP path under the cap is a faster one, and the search knows it.
+    Eigen::VectorXd segment_tcp_speed;
     double vel_scale = 1.0;    //!< the robot's axis speeds are scaled by this, in (0, 1] [-]
     double acc_scale = 1.0;    //!< the robot's axis accelerations are scaled by this, in (0, 1] [-]
     //! Segments whose nodes stay on the straight joint-space line between their targets (a program's own
@@ -185,6 +191,7 @@ private:
     Eigen::VectorXd e00_, e10_, e01_, e11_, f00_, f10_, f01_, f11_;
     AxisLimits limits_;
     RowMatrixXd inv_v_, inv_a_;  // per segment and joint: 1 / the term's speed and acceleration limits
+    Eigen::VectorXd inv_tcp_;    // per segment: 1 / the TCP speed cap [s/m]; 0: none
     Eigen::VectorXd law_a_, law_c_;
     Eigen::VectorXd law_time_;  // time the law spends in each segment [s]
 };

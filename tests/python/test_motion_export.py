@@ -1,0 +1,115 @@
+"""Issue 20, whole programs: every run ends at most at the program's own time (stretch by stretch, as the
+export runs it), the export refuses a slower result, and the exported program's own modelled time (read
+back by ``pathopt length``) is the time the optimiser reported."""
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import pathopt
+from pathopt.bench import set1_rapid_module
+from cli_checks import assert_one_line_error
+
+ROOT = Path(__file__).resolve().parents[2]
+UR = """\
+def prog():
+  movej([0.0, -1.6, 1.5, -1.4, -1.6, 0.0], a=1.4, v=0.8)
+  movej([0.6, -1.2, 1.2, -1.5, -1.5, 0.4], a=1.4, v=0.8, r=0.05)
+  movej([1.2, -1.5, 1.6, -1.7, -1.6, 0.8], a=1.4, v=0.8, r=0.05)
+  movej([1.6, -1.1, 1.0, -1.3, -1.4, 1.0], a=1.4, v=0.8)
+end
+"""
+FAST = ("--method", "nlopt:LD_LBFGS", "--nodes", "3", "--density", "12", "--maxeval", "300", "--global-starts", "0",
+        "--coarse-density", "0", "--quiet")
+
+
+def _summary(folder):
+    return json.loads((Path(folder) / "summary.json").read_text())
+
+
+@pytest.mark.parametrize("name, robot", [("zoned.mod", "irb140"),     # a maker with zones (RAPID z50, set 1's first 4)
+                                         ("fine.script", "ur5e")])    # a maker with fine (UR, every r=0)
+def test_the_export_reads_back_the_time_the_optimiser_reported(tmp_path, run_cli, name, robot):
+    if name == "zoned.mod":
+        from pathopt import default_targets
+        text = set1_rapid_module("z50", targets_deg=default_targets().degrees[:4], name="Zoned")
+    else:
+        text = UR.replace(", r=0.05", "")
+    src = tmp_path / name
+    src.write_text(text)
+    r = run_cli("optimize", src, "--robot", robot, "--out", tmp_path / "o", *FAST)
+    assert r.returncode == 0, r.stderr
+    s = _summary(tmp_path / "o")
+    assert s["budget_hold"]["held"] and s["cycle_time_vs_program"] <= 1.0001
+    r = run_cli("export", tmp_path / "o", "--out", tmp_path / ("e" + src.suffix))
+    assert r.returncode == 0, r.stderr
+    r = run_cli("length", tmp_path / ("e" + src.suffix), "--robot", robot, "--json")
+    assert r.returncode == 0, r.stderr
+    back = json.loads(r.stdout)
+    # the exported program's own modelled time: within 1 % of the optimiser's figure, and never over the
+    # program's own time (the promise the export carries)
+    assert back["program_time_s"] == pytest.approx(s["cycle_time_s"], rel=0.01)
+    assert back["program_time_s"] <= s["program_time_s"] * 1.001
+    assert len(back["moves"]) > 4  # nodes were written: the run reshaped something
+
+
+def test_export_refuses_a_result_slower_than_the_program(tmp_path, run_cli):
+    src = tmp_path / "zoned.script"
+    src.write_text(UR)
+    # the pure length path (no time budget) stops at the targets the program flies by: slower
+    r = run_cli("optimize", src, "--robot", "ur5e", "--time-budget", "none", "--out", tmp_path / "o", *FAST)
+    assert r.returncode == 0, r.stderr
+    s = _summary(tmp_path / "o")
+    assert s["cycle_time_vs_program"] > 1.0001
+    out = tmp_path / "e.script"
+    r = run_cli("export", tmp_path / "o", "--out", out)
+    assert_one_line_error(r, f"{100 * s['cycle_time_vs_program']:.2f} % of the program's own time",
+                          "slower, not exported (--force to export it anyway)")
+    assert not out.exists()
+    r = run_cli("export", tmp_path / "o", "--out", out, "--force")
+    assert r.returncode == 0 and out.exists(), r.stderr
+
+
+def test_a_whole_program_with_kept_segments_ends_within_its_own_time(tmp_path, run_cli):
+    # RAPID with MoveL, I/O, a branch and zoned targets next to the kept segments (it was 101 %)
+    if not hasattr(pathopt, "ik_all"):
+        pytest.skip("Cartesian targets need the inverse kinematics")
+    src = tmp_path / "abb_pick.mod"
+    shutil.copy(ROOT / "examples" / "programs" / "abb_pick.mod", src)
+    r = run_cli("optimize", src, "--out", tmp_path / "o", *FAST)
+    assert r.returncode == 0, r.stderr
+    s = _summary(tmp_path / "o")
+    h = s["budget_hold"]
+    assert h["held"] and s["cycle_time_vs_program"] <= 1.0001
+    for st in h["stretches"]:  # every stretch between the program's stops within its time
+        assert st["time_s"] <= st["program_time_s"] * 1.0001
+    # a segment given back keeps the program's motion: its nodes on the straight joint line, counted on the
+    # program's blended path (a run that gives everything back is the program: 100 % of its length)
+    free = [k + 1 for k in range(len(s["moves"]) - 1) if k not in s["fixed_segments"]]
+    reshaped = sorted(k for st in h["stretches"] for k in st["reshaped_segments"])
+    assert sorted(h["program_motion_segments"] + reshaped) == free
+    if not reshaped:
+        assert s["length_vs_program"] == pytest.approx(1.0, rel=1e-3)
+    assert s["length_vs_program"] <= 1.0 + 1e-3
+    # the trajectory as it runs: no axis over the robot's speed
+    arm = pathopt.robot("irb140")
+    tr = np.loadtxt(tmp_path / "o" / "trajectory.csv", delimiter=",", skiprows=1)
+    qd = np.abs(tr[:, 7:13])
+    assert np.all(qd <= np.degrees(arm.max_velocity) * (1 + 2e-3))
+
+
+@pytest.mark.parametrize("name, text, robot, needle", [
+    ("fast.script", UR.replace("v=0.8, r=0.05)\n  movej([1.2", "v=9, r=0.05)\n  movej([1.2"), "ur5e",
+     "fast.script:3: v: v=9 rad/s is beyond the robot's"),
+    ("zero.mod", set1_rapid_module("z50").replace("jt3, v1000", "jt3, v1000\\V:=0"), "irb140",
+     "zero.mod:16: speeddata: a TCP speed of 0 mm/s: must be > 0"),
+], ids=["ur-v-beyond", "rapid-v-zero"])
+def test_more_bad_speeds_are_one_line_errors(tmp_path, run_cli, name, text, robot, needle):
+    f = tmp_path / name
+    f.write_text(text)
+    assert_one_line_error(run_cli("length", f, "--robot", robot), needle)
+    out = tmp_path / "o"
+    assert_one_line_error(run_cli("optimize", f, "--robot", robot, "--out", out, "--maxeval", "20"), needle)
+    assert not out.exists()
