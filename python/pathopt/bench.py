@@ -13,7 +13,7 @@ import os
 import subprocess
 import sys
 import time
-from typing import Any, Callable, Dict, Optional
+from typing import Any, Callable, Dict, List, Optional
 
 import numpy as np
 
@@ -208,3 +208,93 @@ def bench_program_motion(robot_name: str = "irb140", *, speed: str = "v1000", zo
                                 "held": s.get("budget_hold", {}).get("held", True),
                                 "evaluations": s["evaluations"], "seconds": time.perf_counter() - t0})
     return out
+
+
+#: The makers of :func:`bench_random_programs`, each with its preset robot and the program file's ending.
+RANDOM_MAKERS = (("rapid", "irb140", ".mod"), ("krl", "kr6-r900", ".src"), ("fanuc", "irb140", ".ls"),
+                 ("urscript", "ur5e", ".script"))
+
+
+def random_program(maker: str, robot, rng: np.random.Generator, targets: int = 6) -> str:
+    """A program of ``maker`` with ``targets`` joint moves to random joint targets of ``robot`` (inside 80 %
+    of each axis's range, at most 1.2 rad about its middle), each move at a random speed and each via target with a random zone (fine or
+    flown by), as that maker writes them: RAPID ``MoveAbsJ`` at v300..v2000 with fine/z10/z50/z100, KRL
+    ``PTP {A1 ..}`` with ``$VEL_AXIS`` 40..100 % and ``C_PTP`` at ``$APO.CPTP`` 30..100 %, FANUC ``J`` at
+    40..100 % with FINE/CNT30/CNT100, URScript ``movej`` at v 0.5..1.05 rad/s with r 0/0.02/0.05 m."""
+    lo, hi = np.asarray(robot.lower), np.asarray(robot.upper)
+    mid, half = 0.5 * (lo + hi), np.minimum(0.4 * (hi - lo), 1.2)  # at most +-69 deg about the middle
+    q = np.degrees(mid + half * rng.uniform(-1.0, 1.0, size=(targets, robot.dof)))
+    fly = [0 < k < targets - 1 and rng.uniform() < 0.7 for k in range(targets)]
+    pick = lambda seq: seq[int(rng.integers(len(seq)))]  # noqa: E731
+    lines: List[str] = []
+    if maker == "rapid":
+        lines = ["MODULE Random", "  PROC main()"]
+        for k, row in enumerate(q):
+            z = pick(["z10", "z50", "z100"]) if fly[k] else "fine"
+            axes = ",".join(f"{v:.3f}" for v in row)
+            lines.append(f"    MoveAbsJ [[{axes}],[9E9,9E9,9E9,9E9,9E9,9E9]], {pick(['v300', 'v500', 'v1000', 'v2000'])}, "
+                         f"{z}, tool0;")
+        lines += ["  ENDPROC", "ENDMODULE"]
+    elif maker == "krl":
+        lines = ["DEF RANDOM( )"]
+        for k, row in enumerate(q):
+            v = pick([40, 60, 80, 100])
+            lines += [f"  $VEL_AXIS[{j + 1}]={v}" for j in range(robot.dof)]
+            if fly[k]:
+                lines.append(f"  $APO.CPTP={pick([30, 60, 100])}")
+            axes = ", ".join(f"A{j + 1} {v:.3f}" for j, v in enumerate(row))
+            lines.append(f"  PTP {{{axes}}}" + (" C_PTP" if fly[k] else ""))
+        lines.append("END")
+    elif maker == "fanuc":
+        mn = [f"{k + 1:>4}:J P[{k + 1}] {pick([40, 70, 100])}% {pick(['CNT30', 'CNT100']) if fly[k] else 'FINE'}    ;"
+              for k in range(targets)]
+        pos = []
+        for k, row in enumerate(q):
+            j = [f"J{i + 1}= {v:9.3f} deg" for i, v in enumerate(row)]
+            pos += [f"P[{k + 1}]{{", "   GP1:", "\tUF : 0, UT : 1,", "\t" + ",\t".join(j[:3]) + ",",
+                    "\t" + ",\t".join(j[3:]), "};"]
+        lines = ["/PROG  RANDOM", "/ATTR", "/MN"] + mn + ["/POS"] + pos + ["/END"]
+    elif maker == "urscript":
+        lines = ["def random():"]
+        for k, row in enumerate(np.radians(q)):
+            r = pick([0.02, 0.05]) if fly[k] else 0.0
+            axes = ", ".join(f"{v:.5f}" for v in row)
+            lines.append(f"  movej([{axes}], a=1.4, v={pick([0.5, 0.8, 1.05])}" + (f", r={r})" if r else ")"))
+        lines.append("end")
+    else:
+        raise ValueError(f"unknown maker {maker!r}")
+    return "\n".join(lines) + "\n"
+
+
+def bench_random_programs(*, seed: int = 1, per_maker: int = 2, targets: int = 6, maxeval: int = 3000,
+                          folder: Optional[str] = None) -> List[Dict[str, Any]]:
+    """Random programs of every maker (:func:`random_program`, seeded: the same programs and, under the
+    evaluation budget ``maxeval``, the same results for the same seed), each optimised under its own motion
+    with optimize's defaults: per program its length and time against the program's own motion."""
+    import tempfile
+
+    import pathopt
+    from pathopt import programs
+
+    rng = np.random.default_rng(seed)
+    rows: List[Dict[str, Any]] = []
+    with tempfile.TemporaryDirectory() as tmp:
+        where = folder or tmp
+        for maker, robot_name, ending in RANDOM_MAKERS:
+            robot = pathopt.robot(robot_name)
+            for i in range(per_maker):
+                path = os.path.join(where, f"random_{maker}_{i + 1}{ending}")
+                with open(path, "w", encoding="utf-8") as f:
+                    f.write(random_program(maker, robot, rng, targets))
+                t0 = time.perf_counter()
+                run = optimize_path(robot, pathopt.read_program(path, robot), maxeval=maxeval, threads=1)
+                s = run.summary()
+                rows.append({"maker": maker, "robot": robot_name, "file": os.path.basename(path),
+                             "zoned_targets": sum(1 for m in run.program.moves[1:-1] if m.zone and not m.fine),
+                             "program_time_s": s["program_time_s"], "program_length_m": s["program_length_m"],
+                             "cycle_time_s": s["cycle_time_s"], "length_vs_program": s["length_vs_program"],
+                             "cycle_time_vs_program": s["cycle_time_vs_program"], "shape": s["shape"],
+                             "held": s.get("budget_hold", {}).get("held", True),
+                             "given_back": s.get("budget_hold", {}).get("program_motion_segments", []),
+                             "seconds": time.perf_counter() - t0})
+    return rows

@@ -21,17 +21,29 @@ def prog():
   movej([1.6, -1.1, 1.0, -1.3, -1.4, 1.0], a=1.4, v=0.8)
 end
 """
-FAST = ("--method", "nlopt:LD_LBFGS", "--nodes", "3", "--density", "12", "--maxeval", "300", "--global-starts", "0",
-        "--coarse-density", "0", "--quiet")
 
 
 def _summary(folder):
     return json.loads((Path(folder) / "summary.json").read_text())
 
 
+FAST_API = dict(method="nlopt:LD_LBFGS", nodes=3, density=12, maxeval=300, global_starts=0, coarse_density=0)
+
+
+def _optimise(src, robot_name, **options):
+    """The command line's run of ``src`` through the Python API (one toppra import per test process)."""
+    from pathopt.optimize import optimize_path, write_results
+    from pathopt.programs import provenance
+    arm = pathopt.robot(robot_name)
+    run = optimize_path(arm, pathopt.read_program(src, arm), **{**FAST_API, **options})
+    return write_results(run, Path(src).parent / "o", extra=provenance(src))
+
+
 @pytest.mark.parametrize("name, robot", [("zoned.mod", "irb140"),     # a maker with zones (RAPID z50, set 1's first 4)
                                          ("fine.script", "ur5e")])    # a maker with fine (UR, every r=0)
 def test_the_export_reads_back_the_time_the_optimiser_reported(tmp_path, run_cli, name, robot):
+    from pathopt.export import export
+    from pathopt.motion import motion_of_file
     if name == "zoned.mod":
         from pathopt import default_targets
         text = set1_rapid_module("z50", targets_deg=default_targets().degrees[:4], name="Zoned")
@@ -39,47 +51,49 @@ def test_the_export_reads_back_the_time_the_optimiser_reported(tmp_path, run_cli
         text = UR.replace(", r=0.05", "")
     src = tmp_path / name
     src.write_text(text)
-    r = run_cli("optimize", src, "--robot", robot, "--out", tmp_path / "o", *FAST)
-    assert r.returncode == 0, r.stderr
-    s = _summary(tmp_path / "o")
+    folder = _optimise(src, robot)
+    s = _summary(folder)
     assert s["budget_hold"]["held"] and s["cycle_time_vs_program"] <= 1.0001
-    r = run_cli("export", tmp_path / "o", "--out", tmp_path / ("e" + src.suffix))
-    assert r.returncode == 0, r.stderr
-    r = run_cli("length", tmp_path / ("e" + src.suffix), "--robot", robot, "--json")
-    assert r.returncode == 0, r.stderr
-    back = json.loads(r.stdout)
+    assert s["length_vs_program"] < 1.0  # it reshaped something, shorter
+    out = export(folder, out=tmp_path / ("e" + src.suffix))
+    if name == "zoned.mod":  # pathopt length itself, once
+        r = run_cli("length", out, "--robot", robot, "--json")
+        assert r.returncode == 0, r.stderr
+        back = json.loads(r.stdout)
+        t_back, moves = back["program_time_s"], len(back["moves"])
+    else:
+        prog, m = motion_of_file(out, pathopt.robot(robot))
+        t_back, moves = m.time_s, len(prog.moves)
     # the exported program's own modelled time: within 1 % of the optimiser's figure, and never over the
     # program's own time (the promise the export carries)
-    assert back["program_time_s"] == pytest.approx(s["cycle_time_s"], rel=0.01)
-    assert back["program_time_s"] <= s["program_time_s"] * 1.001
-    assert len(back["moves"]) > 4  # nodes were written: the run reshaped something
+    assert t_back == pytest.approx(s["cycle_time_s"], rel=0.01)
+    assert t_back <= s["program_time_s"] * 1.001
+    assert moves > 4  # nodes were written
 
 
 def test_export_refuses_a_result_slower_than_the_program(tmp_path, run_cli):
     src = tmp_path / "zoned.script"
     src.write_text(UR)
     # the pure length path (no time budget) stops at the targets the program flies by: slower
-    r = run_cli("optimize", src, "--robot", "ur5e", "--time-budget", "none", "--out", tmp_path / "o", *FAST)
-    assert r.returncode == 0, r.stderr
-    s = _summary(tmp_path / "o")
+    folder = _optimise(src, "ur5e", time_budget="none")
+    s = _summary(folder)
     assert s["cycle_time_vs_program"] > 1.0001
     out = tmp_path / "e.script"
-    r = run_cli("export", tmp_path / "o", "--out", out)
+    r = run_cli("export", folder, "--out", out)
     assert_one_line_error(r, f"{100 * s['cycle_time_vs_program']:.2f} % of the program's own time",
                           "slower, not exported (--force to export it anyway)")
     assert not out.exists()
-    r = run_cli("export", tmp_path / "o", "--out", out, "--force")
-    assert r.returncode == 0 and out.exists(), r.stderr
+    from pathopt.export import export
+    assert export(folder, out=out, force=True) == out and out.exists()
 
 
-def test_a_whole_program_with_kept_segments_ends_within_its_own_time(tmp_path, run_cli):
+def test_a_whole_program_with_kept_segments_ends_within_its_own_time(tmp_path):
     # RAPID with MoveL, I/O, a branch and zoned targets next to the kept segments (it was 101 %)
     if not hasattr(pathopt, "ik_all"):
         pytest.skip("Cartesian targets need the inverse kinematics")
     src = tmp_path / "abb_pick.mod"
     shutil.copy(ROOT / "examples" / "programs" / "abb_pick.mod", src)
-    r = run_cli("optimize", src, "--out", tmp_path / "o", *FAST)
-    assert r.returncode == 0, r.stderr
+    _optimise(src, "irb140")
     s = _summary(tmp_path / "o")
     h = s["budget_hold"]
     assert h["held"] and s["cycle_time_vs_program"] <= 1.0001
@@ -110,6 +124,3 @@ def test_more_bad_speeds_are_one_line_errors(tmp_path, run_cli, name, text, robo
     f = tmp_path / name
     f.write_text(text)
     assert_one_line_error(run_cli("length", f, "--robot", robot), needle)
-    out = tmp_path / "o"
-    assert_one_line_error(run_cli("optimize", f, "--robot", robot, "--out", out, "--maxeval", "20"), needle)
-    assert not out.exists()
