@@ -796,8 +796,14 @@ def _cmd_bench_program_motion(args: argparse.Namespace) -> int:
         raise InputError(f"must be >= 0, got {args.maxtime}", field="--maxtime")
     if args.write is not None and not os.path.isdir(args.write):
         raise InputError("is not a folder", path=args.write, field="--write")
+    if args.random < 0:
+        raise InputError(f"must be >= 0, got {args.random}", field="--random")
     r = bench_program_motion(args.robot, speed=args.speed, zone=args.zone, maxeval=args.maxeval,
                              maxtime=args.maxtime, folder=args.write)
+    if args.random:
+        from pathopt.bench import bench_random_programs
+        r["random"] = bench_random_programs(seed=args.seed, per_maker=args.random, maxeval=args.maxeval or 3000,
+                                            folder=args.write)
     if args.json:
         print(json.dumps(r, indent=2))
         return 0
@@ -810,6 +816,14 @@ def _cmd_bench_program_motion(args: argparse.Namespace) -> int:
         print(f"  {what:<18} {row['program_time_s']:11.4f} {row['program_length_m']:11.4f} {row['cycle_time_s']:13.4f} "
               f"{row['length_m']:8.4f} {100 * row['length_vs_program']:7.2f}% {100 * row['cycle_time_vs_program']:7.3f}%"
               f"  {row['shape']}{'' if row['held'] else '  (NOT held)'}")
+    if r.get("random"):
+        print(f"Random programs (seed {args.seed}, {args.maxeval or 3000} evaluations each): against each program's "
+              "own motion")
+        print(f"  {'program':<26} {'robot':<9} {'zoned':>5} {'program [s]':>11} {'length':>8} {'time':>8}  given back")
+        for row in r["random"]:
+            print(f"  {row['file']:<26} {row['robot']:<9} {row['zoned_targets']:>5} {row['program_time_s']:11.4f} "
+                  f"{100 * row['length_vs_program']:7.2f}% {100 * row['cycle_time_vs_program']:7.3f}%  "
+                  f"{row['given_back'] or '-'}{'' if row['held'] else '  (NOT held)'}")
     return 0
 
 # --------------------------------------------------------------------------------------------
@@ -912,6 +926,10 @@ def build_parser() -> argparse.ArgumentParser:
     pm.add_argument("--maxeval", type=int, default=0, help="evaluation budget of each run (default: optimize's)")
     pm.add_argument("--maxtime", type=float, default=0.0, help="seconds of each run's search (default: optimize's)")
     pm.add_argument("--write", default=None, metavar="DIR", help="write the two modules into DIR")
+    pm.add_argument("--random", type=int, default=2, metavar="N",
+                    help="also N random programs of each maker (RAPID, KRL, FANUC, UR) with mixed speeds and zones "
+                         "(default 2; 0: none)")
+    pm.add_argument("--seed", type=int, default=1, help="seed of the random programs (default 1)")
     pm.add_argument("--json", action="store_true", help="print one JSON object")
     pm.set_defaults(func=_cmd_bench_program_motion)
     sc = bsub.add_parser("scaling", help="cost against program size: 10, 91 and 1000 targets",

@@ -124,3 +124,22 @@ def test_more_bad_speeds_are_one_line_errors(tmp_path, run_cli, name, text, robo
     f = tmp_path / name
     f.write_text(text)
     assert_one_line_error(run_cli("length", f, "--robot", robot), needle)
+
+
+def test_random_programs_of_every_maker_are_seeded_and_read_with_mixed_speeds_and_zones(tmp_path):
+    from pathopt.bench import RANDOM_MAKERS, random_program
+    from pathopt.motion import motion_of_file
+    for maker, robot_name, ending in RANDOM_MAKERS:
+        arm = pathopt.robot(robot_name)
+        a, b, c = (random_program(maker, arm, np.random.default_rng(seed), 8) for seed in (3, 3, 4))
+        assert a == b and a != c  # the same seed, the same program
+        f = tmp_path / f"r_{maker}{ending}"
+        f.write_text(a)
+        prog, m = motion_of_file(f, arm)
+        assert len(prog.moves) == 8 and prog.maker == maker
+        zoned = [mm.zone_m > 0 for mm in m.moves]
+        assert not zoned[0] and not zoned[-1] and any(zoned)  # at rest at the ends, some targets flown by
+        assert m.time_s > 0 and m.length_m > 0
+        limits = {(tuple(np.round(mm.speed.axis_limits(arm.max_velocity, arm.max_acceleration)[0], 9)), mm.speed.tcp_mps)
+                  for mm in m.moves[1:]}
+        assert len(limits) > 1  # mixed speeds
