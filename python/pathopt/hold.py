@@ -50,7 +50,8 @@ def kept_run_motion(robot, motion, q: np.ndarray, a: int, b: int):
     zones = [m.zone for m in motion.moves[a:b + 1]]
     zones[0], zones[-1] = Zone(zones[0].text, True), Zone(zones[-1].text, True)
     speeds = [m.speed for m in motion.moves[a:b + 1]]
-    path = BlendedPath(robot, sub, zone_radii(zones, chords(robot, sub)))
+    curves = {k - a: c for k, c in getattr(motion, "curves", {}).items() if a <= k < b}
+    path = BlendedPath(robot, sub, zone_radii(zones, chords(robot, sub)), curves)
     return path, time_blended(path, speeds, robot, grid_per_piece=KEPT_GRID)
 
 
@@ -122,7 +123,10 @@ class ExportModel:
             return self._cache[key]
         z, mv = self.z, self.motion.moves
         Q, speeds, zones, at = [self.stations[A * (z + 1)]], [mv[A].speed], [Zone(None, True)], [0]
+        curves: Dict[int, Any] = {}
         for k in range(A, B):
+            if k in getattr(self.motion, "curves", {}) and k not in R:  # a Cartesian move, as the program runs it
+                curves[len(Q) - 1] = self.motion.curves[k]
             if k in R:
                 for i in range(k * (z + 1) + 1, (k + 1) * (z + 1)):
                     if self.keep[i]:
@@ -134,7 +138,7 @@ class ExportModel:
             zones.append(Zone(None, True) if k + 1 == B else mv[k + 1].zone)
             at.append(len(Q) - 1)
         Q = np.asarray(Q)
-        path = BlendedPath(self.robot, Q, zone_radii(zones, chords(self.robot, Q)))
+        path = BlendedPath(self.robot, Q, zone_radii(zones, chords(self.robot, Q)), curves)
         out = (path, time_blended(path, speeds, self.robot, grid_per_piece=KEPT_GRID), at)
         self._cache[key] = out
         return out

@@ -44,7 +44,9 @@ must not overlap), so blends never overlap. The program's own motion (:func:`pro
 straight joint line of every move with each zoned corner replaced by a parabola in joint space (ABB's
 corner paths are parabolas) from where the TCP enters the zone to where it leaves it, tangent to both
 lines: velocity continuous through it, timed time-optimally under each move's limits, at rest at the
-first and last targets and at every fine one.
+first and last targets and at every fine one. A Cartesian move (MoveL/LIN/L/movel, MoveC/CIRC/C/movec) is
+its joint path with the TCP on its line or arc (the inverse kinematics, :func:`cartesian_curves`), timed
+with the TCP at its programmed speed along it, not the straight joint line.
 """
 from __future__ import annotations
 
@@ -488,14 +490,15 @@ def zone_radii(zones: Sequence[Zone], chord: np.ndarray) -> np.ndarray:
     return out
 
 
-def _entry_fraction(robot, qa: np.ndarray, qb: np.ndarray, radius: float) -> float:
+def _entry_fraction(robot, qa: np.ndarray, qb: np.ndarray, radius: float, along=None) -> float:
     """The fraction f in [0, 1/2] along the joint line from qa (the target) toward qb where the TCP is
-    first ``radius`` [m] away from the TCP at qa (bisection on the sampled line; 1/2 at most)."""
+    first ``radius`` [m] away from the TCP at qa (bisection on the sampled line; 1/2 at most).
+    ``along(f)``: the move's joint path at fraction f from qa instead of the line (a Cartesian move's)."""
     if radius <= 0:
         return 0.0
+    at = along if along is not None else (lambda f: qa[None, :] + np.atleast_1d(f)[:, None] * (qb - qa)[None, :])
     f = np.linspace(0.0, 0.5, 257)
-    Q = qa[None, :] + f[:, None] * (qb - qa)[None, :]
-    p = np.asarray(robot.tcp_positions(np.ascontiguousarray(Q)))
+    p = np.asarray(robot.tcp_positions(np.ascontiguousarray(at(f))))
     d = np.linalg.norm(p - p[0], axis=1)
     above = np.nonzero(d >= radius)[0]
     if len(above) == 0:
@@ -504,7 +507,7 @@ def _entry_fraction(robot, qa: np.ndarray, qb: np.ndarray, radius: float) -> flo
     lo, hi = f[i - 1], f[i]
     for _ in range(30):
         mid = 0.5 * (lo + hi)
-        pm = np.asarray(robot.tcp_positions(np.ascontiguousarray((qa + mid * (qb - qa))[None, :])))[0]
+        pm = np.asarray(robot.tcp_positions(np.ascontiguousarray(at(np.array([mid])))))[0]
         if np.linalg.norm(pm - p[0]) >= radius:
             hi = mid
         else:
@@ -512,40 +515,87 @@ def _entry_fraction(robot, qa: np.ndarray, qb: np.ndarray, radius: float) -> flo
     return float(hi)
 
 
+#: Samples of a Cartesian move's joint path the blended path's cubic passes through (at most) [-].
+CURVE_SAMPLES = 64
+
+
+def cartesian_curves(program, robot) -> Dict[int, object]:
+    """Per Cartesian segment k of ``program`` (its end move linear or circular, its IK clean): a natural
+    cubic :class:`pathopt.JointSpline` through its joint path sampled uniformly along the TCP's line (arc),
+    over u in [0, samples - 1]: the move as the controller runs it (the TCP on its line), for
+    :class:`BlendedPath`. {} where there is none or the IK is not available."""
+    try:
+        from pathopt.programs.cartesian import program_motion as cartesian_motion
+        from pathopt._core import Interpolation, JointSpline
+        segs = cartesian_motion(program, robot)
+    except Exception:  # noqa: BLE001 - no IK for this robot: the joint lines stand in
+        return {}
+    out: Dict[int, object] = {}
+    for k, sm in segs.items():
+        if sm.problems:
+            continue
+        m = int(min(CURVE_SAMPLES, max(8, len(sm.q))))
+        out[k] = JointSpline(Interpolation.Cubic, np.ascontiguousarray(sm.at(np.linspace(0.0, 1.0, m))))
+    return out
+
+
 class BlendedPath:
     """The program's joint path through ``q`` (N x dof [rad]) with a parabolic blend at every target of
-    radius > 0: pieces, alternately the (rest of a) straight line of a move and a blend (a quadratic
-    Bezier from the entry point through the target as control point to the exit point, tangent to both
-    lines). Piece i spans u in [knots[i], knots[i + 1]], its length chosen so that dq/du is continuous
-    at every knot inside a stretch (the blend's end speeds 2 |C - A| and 2 |B - C| meet the lines'),
-    so that a timing continuous in du/dt is continuous in joint velocity. ``piece_moves[i]``: the
-    moves (index of the target each ends at) whose limits apply, a blend belonging to both of its
-    moves; ``stops``: u of every fine target (at rest there); ``target_u``: u of each target (a
-    blended one at its blend's middle)."""
+    radius > 0: pieces, alternately the (rest of a) move and a blend (a quadratic Bezier from the entry
+    point through the target as control point to the exit point, tangent to both lines). A move is the
+    straight joint line, or for segment k in ``curves`` (a Cartesian move: :func:`cartesian_curves`) its
+    joint path with the TCP on its line. Piece i spans u in [knots[i], knots[i + 1]], its length chosen
+    so that dq/du is continuous at every knot inside a stretch (the blend's end speeds 2 |C - A| and
+    2 |B - C| meet the moves'), so that a timing continuous in du/dt is continuous in joint velocity.
+    ``piece_moves[i]``: the moves (index of the target each ends at) whose limits apply, a blend
+    belonging to both of its moves; ``stops``: u of every fine target (at rest there); ``target_u``: u of
+    each target (a blended one at its blend's middle)."""
 
-    def __init__(self, robot, q: np.ndarray, radii: np.ndarray):
+    def __init__(self, robot, q: np.ndarray, radii: np.ndarray, curves: Optional[Dict[int, object]] = None):
         q = np.asarray(q, dtype=float)
         N = len(q)
         self.q = q
+        self.curves = dict(curves or {})
         enter = np.zeros(N)  # fraction of move k-1 (from target k backward) where the blend at k starts
         leave = np.zeros(N)  # fraction of move k (from target k forward) where it ends
+
+        def along(k: int, backward: bool):
+            c = self.curves.get(k)
+            if c is None:
+                return None
+            U = float(c.num_segments)
+            return lambda f: np.asarray(c.evaluate(np.clip((1.0 - np.atleast_1d(f) if backward
+                                                            else np.atleast_1d(f)) * U, 0.0, U), 0))
         for k in range(1, N - 1):
             if radii[k] > 0:
-                enter[k] = _entry_fraction(robot, q[k], q[k - 1], radii[k])
-                leave[k] = _entry_fraction(robot, q[k], q[k + 1], radii[k])
+                enter[k] = _entry_fraction(robot, q[k], q[k - 1], radii[k], along(k - 1, True))
+                leave[k] = _entry_fraction(robot, q[k], q[k + 1], radii[k], along(k, False))
         self.kinds: List[str] = []
         self.data: List[Tuple[np.ndarray, ...]] = []
         self.piece_moves: List[Tuple[int, ...]] = []
         stop_piece = [0]          # piece index where each stop is (before piece i)
         target_piece: List[float] = [0.0]
         for k in range(N - 1):
-            a = q[k] + leave[k] * (q[k + 1] - q[k])
-            b = q[k + 1] + enter[k + 1] * (q[k] - q[k + 1])
-            self.kinds.append("line")
-            self.data.append((a, b))
+            f0, f1 = leave[k], 1.0 - enter[k + 1]
+            if k in self.curves:
+                c = self.curves[k]
+                U = float(c.num_segments)
+                a = np.asarray(c.evaluate(np.array([f0 * U]), 0))[0]
+                b = np.asarray(c.evaluate(np.array([f1 * U]), 0))[0]
+                self.kinds.append("curve")
+                self.data.append((c, f0 * U, f1 * U))
+            else:
+                a = q[k] + f0 * (q[k + 1] - q[k])
+                b = q[k + 1] + enter[k + 1] * (q[k] - q[k + 1])
+                self.kinds.append("line")
+                self.data.append((a, b))
             self.piece_moves.append((k + 1,))
             if k + 1 < N - 1 and radii[k + 1] > 0 and enter[k + 1] > 0 and leave[k + 1] > 0:
-                exit_ = q[k + 1] + leave[k + 1] * (q[k + 2] - q[k + 1])
+                nxt = self.curves.get(k + 1)
+                if nxt is not None:
+                    exit_ = np.asarray(nxt.evaluate(np.array([leave[k + 1] * float(nxt.num_segments)]), 0))[0]
+                else:
+                    exit_ = q[k + 1] + leave[k + 1] * (q[k + 2] - q[k + 1])
                 self.kinds.append("blend")
                 self.data.append((b, q[k + 1], exit_))
                 self.piece_moves.append((k + 1, k + 2))
@@ -575,6 +625,10 @@ class BlendedPath:
         if self.kinds[i] == "line":
             a, b = self.data[i]
             return float(np.linalg.norm(b - a))
+        if self.kinds[i] == "curve":
+            c, s0, s1 = self.data[i]
+            s = s0 if end == 0 else s1
+            return float(np.linalg.norm(np.asarray(c.evaluate(np.array([s]), 1))[0]) * (s1 - s0))
         a, c, b = self.data[i]
         return float(np.linalg.norm(2 * (c - a) if end == 0 else 2 * (b - c)))
 
@@ -605,6 +659,11 @@ class BlendedPath:
                 a, b = self.data[k]
                 out[sel] = a + tt * (b - a) if order == 0 else (
                     np.broadcast_to((b - a) / L, (m, self.dof)) if order == 1 else 0.0)
+            elif self.kinds[k] == "curve":
+                c, s0, s1 = self.data[k]
+                U = float(c.num_segments)
+                s = np.clip(s0 + tt[:, 0] * (s1 - s0), 0.0, np.nextafter(U, 0.0) if order else U)
+                out[sel] = np.asarray(c.evaluate(s, int(order))) * ((s1 - s0) / L) ** order
             else:
                 a, c, b = self.data[k]
                 if order == 0:
@@ -637,6 +696,8 @@ class ProgramMotion:
     segment_times_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
     stretches: List[Tuple[int, int]] = field(default_factory=list)  #: (first, last) target of each fly-by stretch
     stretch_times_s: List[float] = field(default_factory=list)
+    #: per Cartesian segment k, its joint path with the TCP on its line (:func:`cartesian_curves`)
+    curves: Dict[int, object] = field(default_factory=dict)
 
     def to_moves_json(self, program) -> List[dict]:
         out = []
@@ -660,7 +721,9 @@ def program_motion(program, robot, *, q_rad: Optional[np.ndarray] = None, speeds
     q = np.asarray(program.targets.q if q_rad is None else q_rad, dtype=float)
     ch = chords(robot, q)
     radii = zone_radii(zones, ch)
-    path = BlendedPath(robot, q, radii)
+    curves = (cartesian_curves(program, robot) if q_rad is None and any(m.kind in ("linear", "circular")
+                                                                        for m in program.moves[1:]) else {})
+    path = BlendedPath(robot, q, radii, curves)
     timing = time_blended(path, speeds, robot, grid_per_piece=grid_per_piece)
     # time at each target's u
     t_at = np.interp(path.target_u, timing.u, timing.t)
@@ -668,7 +731,7 @@ def program_motion(program, robot, *, q_rad: Optional[np.ndarray] = None, speeds
     moves = [MoveMotion(speeds[k], zones[k], float(radii[k]), float(per_move[k])) for k in range(len(q))]
     length = _path_length(robot, path)
     return ProgramMotion(moves, float(timing.t[-1]), length, path, np.diff(t_at), timing.stretches,
-                         timing.stretch_times)
+                         timing.stretch_times, curves)
 
 
 def _path_length(robot, path: BlendedPath, per_piece: int = 320) -> float:

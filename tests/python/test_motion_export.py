@@ -143,3 +143,33 @@ def test_random_programs_of_every_maker_are_seeded_and_read_with_mixed_speeds_an
         limits = {(tuple(np.round(mm.speed.axis_limits(arm.max_velocity, arm.max_acceleration)[0], 9)), mm.speed.tcp_mps)
                   for mm in m.moves[1:]}
         assert len(limits) > 1  # mixed speeds
+
+
+MOVEL = """MODULE M
+  CONST robtarget pA:=[[500,-200,400],[0,0,1,0],[-1,0,-1,0],[9E9,9E9,9E9,9E9,9E9,9E9]];
+  CONST robtarget pB:=[[500,200,600],[0,0,1,0],[0,0,0,0],[9E9,9E9,9E9,9E9,9E9,9E9]];
+  PROC main()
+    MoveJ pA, v1000, fine, tool0;
+    MoveL pB, v200, fine, tool0;
+  ENDPROC
+ENDMODULE
+"""
+
+
+def test_a_cartesian_move_runs_its_tcp_line_at_its_speed(tmp_path):
+    if not hasattr(pathopt, "ik_all"):
+        pytest.skip("Cartesian targets need the inverse kinematics")
+    from pathopt import programs
+    from pathopt.motion import program_motion
+    arm = pathopt.robot("irb140")
+    f = tmp_path / "m.mod"
+    f.write_text(MOVEL)
+    m = program_motion(programs.read(f, robot=arm), arm)
+    P = m.path
+    assert P.kinds == ["curve"]  # the IK'd line, not the straight joint line
+    p = np.asarray(arm.tcp_positions(np.ascontiguousarray(P(np.linspace(0.0, P.u_end, 400)))))
+    d = p[-1] - p[0]
+    off = np.linalg.norm(np.cross(p - p[0], d), axis=1) / np.linalg.norm(d)
+    assert off.max() < 1e-4 and m.length_m == pytest.approx(np.linalg.norm(d), rel=1e-4)
+    # the TCP at most 200 mm/s along its 447 mm line, and little more (a short ramp at each end)
+    assert np.linalg.norm(d) / 0.2 <= m.time_s < 1.05 * np.linalg.norm(d) / 0.2
