@@ -617,8 +617,14 @@ def rewrite_source(result: Result, *, prefix: Optional[str] = None, pace: bool =
     zoned: Dict[int, List[Any]] = {}
     if result.robot is not None and len(result.stations) > 2:
         from dataclasses import replace as _replace
-        from pathopt.motion import node_zones
-        radius, keep = node_zones(result.robot, np.radians(result.stations), [k == "target" for k in result.kinds])
+        from pathopt.hold import export_node_zones
+        from pathopt.motion import chords, speeds_and_zones, zone_radii
+        try:  # the program's own zones (after its caps): a zoned target keeps its whole zone (pathopt.hold)
+            own = zone_radii(speeds_and_zones(prog, result.robot)[1], chords(result.robot, np.radians(target_q)))
+        except InputError:
+            own = None
+        radius, keep = export_node_zones(result.robot, np.radians(result.stations),
+                                         [k == "target" for k in result.kinds], own)
         for i, (kind, seg) in enumerate(zip(result.kinds, result.station_segments)):
             if kind == "node":
                 zoned.setdefault(seg, []).append((i, bool(keep[i]), float(radius[i])))

@@ -30,7 +30,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-__all__ = ["ExportModel", "as_exported", "assemble", "hold_stretches", "kept_run_motion", "node_zone", "MAX_EXHAUSTIVE"]
+__all__ = ["ExportModel", "as_exported", "export_node_zones", "assemble", "hold_stretches", "kept_run_motion", "node_zone", "MAX_EXHAUSTIVE"]
 
 #: Up to this many free segments in a stretch every subset is tried; above, a greedy descent from all
 #: reshaped (dropping, one at a time, the segment whose loss costs the least length per second gained) [-].
@@ -98,6 +98,36 @@ def node_zone(maker: Optional[str], radius_m: float):
     return Zone(None, True) if mm <= 0 else Zone(None, False, radius_m)
 
 
+def export_node_zones(robot, stations_rad: np.ndarray, is_target: Sequence[bool],
+                      target_radii: Optional[Sequence[float]] = None) -> Tuple[np.ndarray, np.ndarray]:
+    """(radius per station [m], keep mask) of an export's nodes: :func:`pathopt.motion.node_zones`, after
+    dropping every node closer than twice a zoned target's own radius (``target_radii``, per target [m],
+    the program's zones after its caps) to that target, so that the target keeps its whole zone in the
+    export (a zoned target is a via point: the exported path flies by within its zone as the program does,
+    instead of a blend shrunk to half the distance to a node beside it)."""
+    from pathopt.motion import node_zones
+    Q = np.asarray(stations_rad, dtype=float)
+    is_target = np.asarray(is_target, dtype=bool)
+    drop = np.zeros(len(Q), dtype=bool)
+    if target_radii is not None and np.any(np.asarray(target_radii) > 0):
+        P = np.asarray(robot.tcp_positions(np.ascontiguousarray(Q)))
+        idx = np.nonzero(is_target)[0]
+        for t, i in enumerate(idx):
+            r = float(target_radii[t]) if t < len(target_radii) else 0.0
+            if r <= 0:
+                continue
+            lo = idx[t - 1] + 1 if t > 0 else i
+            hi = idx[t + 1] if t + 1 < len(idx) else i + 1
+            for j in range(lo, hi):
+                if not is_target[j] and np.linalg.norm(P[j] - P[i]) < 2.0 * r:
+                    drop[j] = True
+    sub = np.nonzero(~drop)[0]
+    r_sub, k_sub = node_zones(robot, Q[sub], is_target[sub])
+    radius, keep = np.zeros(len(Q)), np.zeros(len(Q), dtype=bool)
+    radius[sub], keep[sub] = r_sub, k_sub
+    return radius, keep
+
+
 class ExportModel:
     """The exported program's own motion, stretch by stretch, as :func:`pathopt.motion.program_motion` will
     model it when ``pathopt length`` reads the export back: the targets with the program's speeds and zones,
@@ -105,11 +135,11 @@ class ExportModel:
     joint moves at the speed of their segment's end move, flying by on their derived zones."""
 
     def __init__(self, robot, motion, stations: np.ndarray, z: int, maker: Optional[str]):
-        from pathopt.motion import node_zones
         self.robot, self.motion, self.z, self.maker = robot, motion, z, maker
         self.stations = np.asarray(stations, dtype=float)
         is_target = [i % (z + 1) == 0 for i in range(len(self.stations))]
-        self.radius, self.keep = node_zones(robot, self.stations, is_target)
+        self.radius, self.keep = export_node_zones(robot, self.stations, is_target,
+                                                   [m.zone_m for m in motion.moves])
         self._cache: Dict[Tuple[int, int, Tuple[int, ...]], Any] = {}
 
     def stretch(self, A: int, B: int, R: Sequence[int]):
