@@ -619,10 +619,13 @@ def rewrite_source(result: Result, *, prefix: Optional[str] = None, pace: bool =
         from dataclasses import replace as _replace
         from pathopt.hold import export_node_zones
         from pathopt.motion import chords, speeds_and_zones, zone_radii
-        try:  # the program's own zones (after its caps): a zoned target keeps its whole zone (pathopt.hold)
-            own = zone_radii(speeds_and_zones(prog, result.robot)[1], chords(result.robot, np.radians(target_q)))
-        except InputError:
-            own = None
+        own = None
+        if (result.summary.get("budget_hold") or {}).get("stretches"):
+            # a result timed as its export runs (pathopt.hold): a zoned target keeps its whole zone, as timed
+            try:
+                own = zone_radii(speeds_and_zones(prog, result.robot)[1], chords(result.robot, np.radians(target_q)))
+            except InputError:
+                own = None
         radius, keep = export_node_zones(result.robot, np.radians(result.stations),
                                          [k == "target" for k in result.kinds], own)
         for i, (kind, seg) in enumerate(zip(result.kinds, result.station_segments)):

@@ -149,13 +149,15 @@ def test_a_program_run_is_held_to_its_own_time(tmp_path):
     s = run.summary()
     assert s["program_time_s"] == pytest.approx(m.time_s) and s["program_length_m"] == pytest.approx(m.length_m)
     assert s["cycle_time_vs_program"] <= 1.0001 and s["budget_hold"]["held"]
-    # stopping at the via targets cannot keep the time of a program that flies by them: the per-segment run,
-    # held stretch by stretch, gives its segments back to the program's motion (its blends, its length); the
-    # path flying through the targets (one spline) holds the time but passes through the targets the program
-    # cuts: longer, so the program's own motion is kept, and never reported longer or slower than it
-    assert s["budget_hold"]["program_motion_segments"] == [1, 2, 3]
-    assert s["run_length_m"] == pytest.approx(m.length_m, rel=1e-3) and s["length_vs_program"] == pytest.approx(1.0, rel=1e-3)
-    assert s["cycle_time_vs_program"] == pytest.approx(1.0)
+    # held stretch by stretch as the export runs (pathopt.hold): a segment whose reshaped path cannot keep the
+    # stretch's time or is longer than the program's blended one is given back to the program's motion; the
+    # run is never reported longer or slower than the program
+    h = s["budget_hold"]
+    reshaped = [k for st in h["stretches"] for k in st["reshaped_segments"]]
+    assert sorted(h["program_motion_segments"] + reshaped) == [1, 2, 3] and h["program_motion_segments"]
+    assert s["length_vs_program"] <= 1.0 + 1e-9 and s["run_length_m"] <= m.length_m * (1 + 1e-9)
+    if not reshaped:
+        assert s["length_vs_program"] == pytest.approx(1.0, rel=1e-3)
     # every segment under the move's own limits: the leading axis at 0.8 rad/s
     v = np.abs(run.timing.trajectory.qd).max()
     assert v <= 0.8 * (1 + 1e-3)
