@@ -352,22 +352,17 @@ def check_out_dir(out: PathLike, *, kind: str = "result", inputs: Iterable[PathL
         return path
     if kind == "result":
         ours, foreign = _foreign_files(path)
-        if not ours:
-            n = _count_entries(path)
-            raise InputError(f"not a pathopt result folder ({n:,} file{'s' if n != 1 else ''}); choose an empty or "
-                             "new folder", path=shown, field=field)
-        if foreign:
-            raise InputError(f"holds {_names(foreign)}, which pathopt did not write: the result replaces the folder "
-                             "whole; move them or choose another folder", path=shown, field=field)
-        return path
-    foreign = study_foreign(path)
-    if foreign is None:
+        why = "which pathopt did not write: the result replaces the folder whole"
+    else:
+        foreign = study_foreign(path)
+        ours = foreign is not None
+        why = "which pathopt did not write (or which changed since): the run writes these"
+    if not ours:
         n = _count_entries(path)
         raise InputError(f"not a pathopt result folder ({n:,} file{'s' if n != 1 else ''}); choose an empty or new "
                          "folder", path=shown, field=field)
     if foreign:
-        raise InputError(f"holds {_names(foreign)}, which pathopt did not write (or which changed since): the run "
-                         "writes these; move them or choose another folder", path=shown, field=field)
+        raise InputError(f"holds {_names(foreign)}, {why}; move them or choose another folder", path=shown, field=field)
     return path
 
 
