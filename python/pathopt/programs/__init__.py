@@ -15,6 +15,10 @@ Each module has ``parse(text, path, **options) -> Program``, ``rewrite(program, 
 text}`` (the source with the optimised moves replaced, :func:`rewrite_text`) and ``write(stations,
 ...) -> str`` (a motion-only program in that maker's form). :func:`read` picks the module by the
 file's ending. Degrees in :class:`Move` (the file boundary), radians in ``Program.targets.q``.
+
+The model (:class:`Move`, :class:`Program`, ...) lives in :mod:`pathopt.programs.model`, the text
+helpers in :mod:`pathopt.programs.text`, what the KRL, FANUC and URScript readers share in
+``_cartesian``; the maker modules import those, never this package, which re-exports them.
 """
 from __future__ import annotations
 
