@@ -164,10 +164,18 @@ def test_interrupt_keeps_the_best_so_far(tmp_path, signame):
 
     src = _set1(tmp_path)
     out = tmp_path / "res"
+    # How long this machine, as loaded as it is now, takes to import and time the baselines: the same
+    # run with one evaluation. The signal comes that long plus 2 s after the start, well into the search.
+    started = time.monotonic()
+    warm = subprocess.run([sys.executable, "-m", "pathopt", "optimize", str(src), "--robot", "irb140-paper",
+                           "--maxeval", "1", "--coarse-density", "0", "--out", str(tmp_path / "warm"), "--quiet"],
+                          capture_output=True, text=True, timeout=300)
+    assert warm.returncode == 0, warm.stderr
+    setup_s = time.monotonic() - started
     proc = subprocess.Popen([sys.executable, "-m", "pathopt", "optimize", str(src), "--robot", "irb140-paper",
                              "--maxtime", "120", "--coarse-density", "0", "--out", str(out), "--quiet"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(4.0)  # import, baselines, then well into the search
+    time.sleep(setup_s + 2.0)  # import, baselines, then well into the search
     proc.send_signal(getattr(signal, signame))
     stdout, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 130, stderr
