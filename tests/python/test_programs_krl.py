@@ -364,3 +364,12 @@ ENDDAT
     new = out["s8.src"].splitlines()
     assert new[7].startswith(";FOLD PTP N1_1 CONT Vel=40 % ") and new[13] == ";ENDFOLD" and new[14].startswith(
         ";FOLD SPTP P2")
+
+
+@pytest.mark.parametrize("written, mps", [("0.5 m/s", 0.5), ("2 m/s", 2.0), ("v500", 0.5), ("v=0.25", 0.25),
+                                          ("500mm/sec", 0.5), ("30cm/min", 0.005), ("50%", None), (None, None)])
+def test_the_tcp_speed_of_a_cartesian_move_is_read_as_each_reader_writes_it(written, mps):
+    from pathopt.programs.cartesian import tcp_speed_mps
+
+    got = tcp_speed_mps(written)
+    assert got == (None if mps is None else pytest.approx(mps))

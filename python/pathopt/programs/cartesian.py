@@ -182,6 +182,7 @@ _TCP_SPEED_FORMS = tuple((re.compile(p, re.IGNORECASE), per_mps) for p, per_mps 
     (r"\A(\d+(?:\.\d+)?)\s*mm/sec\Z", 1000.0),        # FANUC
     (r"\A(\d+(?:\.\d+)?)\s*cm/min\Z", 6000.0),        # FANUC
     (r"\Av\s*=\s*(\d+(?:\.\d+)?)\Z", 1.0),            # URScript v= [m/s]
+    (r"\A(\d+(?:\.\d+)?)\s*m/s\Z", 1.0),              # KRL: the reader writes a CP speed as "0.5 m/s"
 ))
 
 
