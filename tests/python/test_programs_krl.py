@@ -1,6 +1,5 @@
 """KUKA KRL whole programs (issue 19): every move with its span and block, $config.dat, FOLDs, control
 flow, Cartesian targets by S and T, the rewrite that inserts the nodes and changes nothing else."""
-import math
 import re
 import shutil
 from pathlib import Path
@@ -13,78 +12,15 @@ from cli_checks import assert_one_line_error
 from pathopt import programs
 from pathopt.programs import Station, krl
 from program_diff import inserted_lines
+from program_texts import line_of
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "programs" / "krl"
 
-# Joint moves only (no robot needed): FOLDs, a LOOP, an IF, a call, a label, I/O and waits between moves.
-SRC = """\
-&ACCESS RVP
-&REL 1
-DEF CELL( )
-;FOLD INI;%{PE}
-  ;FOLD BASISTECH INI
-    GLOBAL INTERRUPT DECL 3 WHEN $STOPMESS==TRUE DO IR_STOPM ( )
-    INTERRUPT ON 3
-    BAS (#INITMOV,0 )
-  ;ENDFOLD (BASISTECH INI)
-;ENDFOLD (INI)
-;FOLD PTP HOME Vel=100 % DEFAULT;%{PE}%MKUKATPBASIS,%CMOVE,%VPTP,%P 1:PTP, 2:HOME, 3:, 5:100, 7:DEFAULT
-$BWDSTART=FALSE
-PDAT_ACT=PDEFAULT
-FDAT_ACT=FHOME
-BAS(#PTP_PARAMS,100)
-$H_POS=XHOME
-PTP XHOME
-;ENDFOLD
-LOOP
-  ;FOLD PTP P1 CONT Vel=80 % PDAT1 Tool[1]:GRIPPER Base[0];%{PE}
-  $BWDSTART=FALSE
-  PDAT_ACT=PPDAT1
-  FDAT_ACT=FP1
-  BAS(#PTP_PARAMS,80)
-  PTP XP1 C_PTP
-  ;ENDFOLD
-  $OUT[17]=TRUE   ; gripper
-  WAIT SEC 0.5
-  PTP XP2
-  WAIT FOR $IN[3]
-  IF $IN[4]==TRUE THEN
-    PTP XP3 C_PTP
-  ELSE
-    PTP {A1 40, A2 -60, A3 80, A4 0, A5 40, A6 0}
-  ENDIF
-  PTP XP2
-  GRIP_CHECK()
-  PTP XP1
-  M1:
-  PTP XHOME
-ENDLOOP
-END
-"""
-DAT = """\
-&ACCESS RVP
-&REL 1
-DEFDAT CELL
-DECL E6AXIS XP1={A1 10.0,A2 -70.0,A3 90.0,A4 0.0,A5 50.0,A6 0.0,E1 0.0,E2 0.0,E3 0.0,E4 0.0,E5 0.0,E6 0.0}
-DECL FDAT FP1={TOOL_NO 1,BASE_NO 0,IPO_FRAME #BASE,POINT2[] " "}
-DECL PDAT PPDAT1={VEL 80,ACC 100,APO_DIST 100}
-DECL E6AXIS XP2={A1 25.0,A2 -50.0,A3 70.0,A4 5.0,A5 60.0,A6 10.0,E1 0.0,E2 0.0,E3 0.0,E4 0.0,E5 0.0,E6 0.0}
-DECL E6AXIS XP3={A1 35.0,A2 -40.0,A3 60.0,A4 -5.0,A5 70.0,A6 20.0,E1 0.0,E2 0.0,E3 0.0,E4 0.0,E5 0.0,E6 0.0}
-ENDDAT
-"""
-CONFIG = """\
-&ACCESS RV
-DEFDAT  $CONFIG
-;FOLD BASISTECH GLOBALS
-DECL GLOBAL E6AXIS XHOME={A1 0.0,A2 -90.0,A3 90.0,A4 0.0,A5 0.0,A6 0.0,E1 0.0,E2 0.0,E3 0.0,E4 0.0,E5 0.0,E6 0.0}
-DECL GLOBAL PDAT PDEFAULT={VEL 100.0,ACC 100.0,APO_DIST 100.0}
-DECL GLOBAL FDAT FHOME={TOOL_NO 0,BASE_NO 0,IPO_FRAME #BASE,POINT2[] " "}
-;ENDFOLD
-TOOL_DATA[1]={X 0.0,Y 0.0,Z 180.0,A 0.0,B 0.0,C 0.0}
-TOOL_NAME[1,]="GRIPPER"
-BASE_DATA[1]={X 600.0,Y -200.0,Z 300.0,A 30.0,B 0.0,C 0.0}
-ENDDAT
-"""
+# krl-cell/: joint moves only (no robot needed): FOLDs, a LOOP, an IF, a call, a label, I/O and waits between moves.
+CELL = DATA.parent / "krl-cell"
+SRC = (CELL / "CELL.src").read_text()
+DAT = (CELL / "CELL.dat").read_text()
+CONFIG = (CELL / "$config.dat").read_text()
 
 
 def cell(tmp_path, src=SRC, dat=DAT, config=CONFIG):
@@ -93,10 +29,6 @@ def cell(tmp_path, src=SRC, dat=DAT, config=CONFIG):
     if config is not None:
         (tmp_path / "$config.dat").write_text(config)
     return tmp_path / "CELL.src"
-
-
-def line_of(text, needle, start=1):
-    return next(i for i, line in enumerate(text.splitlines(), start=1) if i >= start and needle in line)
 
 
 def test_every_move_in_order_with_config_dat_points_folds_and_blocks(tmp_path):
@@ -432,3 +364,12 @@ ENDDAT
     new = out["s8.src"].splitlines()
     assert new[7].startswith(";FOLD PTP N1_1 CONT Vel=40 % ") and new[13] == ";ENDFOLD" and new[14].startswith(
         ";FOLD SPTP P2")
+
+
+@pytest.mark.parametrize("written, mps", [("0.5 m/s", 0.5), ("2 m/s", 2.0), ("v500", 0.5), ("v=0.25", 0.25),
+                                          ("500mm/sec", 0.5), ("30cm/min", 0.005), ("50%", None), (None, None)])
+def test_the_tcp_speed_of_a_cartesian_move_is_read_as_each_reader_writes_it(written, mps):
+    from pathopt.programs.cartesian import tcp_speed_mps
+
+    got = tcp_speed_mps(written)
+    assert got == (None if mps is None else pytest.approx(mps))
