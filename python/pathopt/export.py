@@ -428,6 +428,21 @@ def check_gain(result: Result, force: bool = False) -> None:
                          f"(--force to export it anyway)", path=result.path)
 
 
+def check_time(result: Result, force: bool = False) -> None:
+    """Refuse (:class:`pathopt.InputError`) a result slower than the program's own motion (summary.json
+    ``cycle_time_vs_program`` above 1 + the optimiser's no-slower tolerance, 1e-4: "100.0 %") unless
+    ``force``: the exported program would take longer than the one it replaces."""
+    s = result.summary
+    ratio = s.get("cycle_time_vs_program")
+    if force or not isinstance(ratio, (int, float)):
+        return
+    from pathopt._core import MOVEJ_TIME_TOLERANCE
+    if ratio > 1.0 + MOVEJ_TIME_TOLERANCE:
+        raise InputError(f"the optimised path takes {100.0 * ratio:.2f} % of the program's own time "
+                         f"({s.get('cycle_time_s', float('nan')):.4f} s against {s.get('program_time_s', float('nan')):.4f} s): "
+                         f"slower, not exported (--force to export it anyway)", path=result.path)
+
+
 def check_clearance(result: Result, force: bool = False) -> None:
     """Refuse (:class:`pathopt.InputError`) a result of a run with a cell (``--scene``) whose exact check
     found it below the required clearance (summary.json ``clear`` false), unless ``force``."""
@@ -475,6 +490,7 @@ def export(result_dir: Union[str, os.PathLike], format: Optional[str] = None,
             raise InputError("--name: the RAPID module is --module", field="--name")
     result = read_result(result_dir)
     check_gain(result, force)
+    check_time(result, force)
     check_clearance(result, force)
     if format == source_maker(result.summary) and not motion_only:
         return _export_rewrite(result, Path(result_dir), out, prefix=prefix, name=name, pace=pace, **options)
@@ -584,14 +600,27 @@ def rewrite_source(result: Result, *, prefix: Optional[str] = None, pace: bool =
     zoned: Dict[int, List[Any]] = {}
     if result.robot is not None and len(result.stations) > 2:
         from dataclasses import replace as _replace
-        from pathopt.motion import node_zones
-        radius, keep = node_zones(result.robot, np.radians(result.stations), [k == "target" for k in result.kinds])
+        from pathopt.hold import export_node_zones
+        from pathopt.motion import chords, speeds_and_zones, zone_radii
+        own = None
+        if (result.summary.get("budget_hold") or {}).get("stretches"):
+            # a result timed as its export runs (pathopt.hold): a zoned target keeps its whole zone, as timed
+            try:
+                own = zone_radii(speeds_and_zones(prog, result.robot)[1], chords(result.robot, np.radians(target_q)))
+            except InputError:
+                own = None
+        radius, keep = export_node_zones(result.robot, np.radians(result.stations),
+                                         [k == "target" for k in result.kinds], own)
         for i, (kind, seg) in enumerate(zip(result.kinds, result.station_segments)):
             if kind == "node":
                 zoned.setdefault(seg, []).append((i, bool(keep[i]), float(radius[i])))
     out: Dict[int, List[Any]] = {}
+    # segments the hold gave back to the program's own motion (pathopt.hold): written as the program has them
+    given_back = {int(v) - 1 for v in (result.summary.get("budget_hold") or {}).get("program_motion_segments", [])}
     for k, sts in nodes.items():
         m = prog.moves[k]
+        if k in given_back:
+            continue
         if m.optimisable:
             if k in zoned and len(zoned[k]) == len(sts):
                 sts = [_replace(st, zone_mm=1000.0 * r) for st, (_, kept, r) in zip(sts, zoned[k]) if kept]

@@ -237,6 +237,7 @@ class OptimizationRun:
         out.update(self._time_summary())
         if self.program is not None:
             _program_summary(self, out)
+        _run_lengths(self, out)
         out.update(self.cell_record)
         out.update(extra or {})
         return out
@@ -342,6 +343,23 @@ def _program_summary(run: "OptimizationRun", out: Dict[str, Any]) -> None:
             out["length_vs_program"] = out["length_m"] / linear
 
 
+def _run_lengths(run: "OptimizationRun", out: Dict[str, Any]) -> None:
+    """Segments that run as the program runs them (given back by pathopt.hold): ``run_segments_m`` and
+    ``run_length_m`` count them on the program's blended path (the motion as it runs; ``segments`` and
+    ``length_m`` stay the path through the stations), and ``length_vs_program`` is of that length, so that a
+    run that keeps the program's motion everywhere reports the program's length."""
+    own = (run.hold or {}).get("program_segment_lengths_m")
+    if not own:
+        return
+    segs = [float(v) for v in out["segments"]]
+    for k, v in own.items():
+        segs[int(k) - 1] = float(v)
+    out["run_segments_m"] = segs
+    out["run_length_m"] = float(sum(segs))
+    if run.program_length_m:
+        out["length_vs_program"] = out["run_length_m"] / run.program_length_m
+
+
 def cartesian_rows(run: "OptimizationRun", k: int, count: int) -> np.ndarray:
     """``count`` rows of Cartesian segment k's joint path, uniform in its line's fraction (first and
     last: the targets) [rad]: what samples.csv and stations.csv hold for it."""
@@ -445,17 +463,39 @@ def optimize_path(robot: _core.Robot, targets_rad, *, progress: Optional[Callabl
             motion = program_motion(program, robot)
     guard = dict(cell=cell, corridor_mm=corridor_mm, allow_program_contact=allow_program_contact)
     run = _optimize_once(robot, targets_rad, progress, baselines, motion, options, guard=guard)
-    if (motion is not None and run.hold and not run.hold.get("held", True)
+    if (motion is not None and run.hold and (not run.hold.get("held", True) or run.hold.get("program_motion_segments"))
             and options.get("shape", "per_segment") == "per_segment"
             and len(motion.moves) > 2 and all(not m.zone.fine for m in motion.moves[1:-1])
             and not fixed_segments(targets_rad)):  # one spline through all reshapes the program's own segments too
-        # every via target is flown by in the program and stopping at them cannot keep its time: the path
-        # flies through them too (one spline, at rest at the ends)
+        # every via target is flown by in the program and stopping at them cannot keep its time (segments given
+        # back to the program's motion, or not held): the path flies through them too (one spline, at rest at
+        # the ends), kept where it holds and is shorter
         fly = _optimize_once(robot, targets_rad, progress, baselines, motion, options, shape="global", guard=guard)
-        if fly.hold.get("held") or fly.timing.cycle_time_s < run.timing.cycle_time_s:
-            fly.hold["per_segment_not_held"] = run.hold
+        if fly.hold.get("held") and fly.timing is not None:
+            # timed as its export runs (the targets on the program's zones, the nodes on their derived ones)
+            from pathopt.hold import as_exported
+            budget = fly.segment_budget_s
+            factor = float(np.sum(budget) / max(float(np.sum(motion.segment_times_s)), 1e-12))
+            timing, rec = as_exported(fly.robot, fly.problem, np.asarray(fly.result.x), motion, NO_SLOWER_TOLERANCE,
+                                      factor, maker=getattr(program, "maker", None))
+            if rec["held_as_exported"]:
+                fly.timing = timing
+                fly.hold.update(rec)
+        if fly.hold.get("held_as_exported") and (not run.hold.get("held", True) or _length_of(fly) < _length_of(run)):
+            fly.hold["per_segment"] = {k: run.hold.get(k) for k in ("held", "program_motion_segments", "stretches")}
+            fly.hold["per_segment"]["length_m"] = _length_of(run)
             return fly
     return run
+
+
+def _length_of(run: "OptimizationRun") -> float:
+    """The run's TCP length as summary.json reports it [m] (segments run as the program runs them counted on
+    its blended path)."""
+    own = (run.hold or {}).get("program_segment_lengths_m") or {}
+    segs = [float(v) for v in run.result.best.segments]
+    for k, v in own.items():
+        segs[int(k) - 1] = float(v)
+    return float(sum(segs))
 
 
 def _optimize_once(robot, targets_rad, progress, baselines, motion, options, shape=None,
@@ -481,6 +521,15 @@ def _optimize_once(robot, targets_rad, progress, baselines, motion, options, sha
             timing = timer.all(result.x)
         elif budget is not None and problem.options.shape == _core.PathShape.PerSegment:
             result, timing, hold = _hold_budget(robot, problem, oo, result, budget, timer, _stretches(motion))
+            if motion is not None:  # whole stretches as the program runs them (pathopt.hold)
+                from pathopt.hold import hold_stretches
+                factor = float(np.sum(budget) / max(float(np.sum(motion.segment_times_s)), 1e-12))
+                x, timing, rec = hold_stretches(robot, problem, result.x, motion, timer.piece, NO_SLOWER_TOLERANCE,
+                                                factor, maker=getattr(program, "maker", None))
+                result = _Result(problem, result, x)
+                hold.update(rec)
+                hold["held"] = bool(all(st["time_s"] <= st["budget_s"] * (1 + NO_SLOWER_TOLERANCE)
+                                        for st in rec["stretches"]))
         elif budget is not None and motion is not None:
             result, timing, hold = _hold_whole(robot, problem, oo, result, budget, timer)
         else:
@@ -605,6 +654,14 @@ class _Timer:
             return time_spline_under(pieces[0][0], self.seg, self.robot, self.tcp, self.ori)
         return time_pieces_under(pieces, self.seg, self.robot, self.tcp, self.ori)
 
+    def piece(self, x, s: int):
+        """Segment s of the nodes x timed on its own, rest to rest (a :class:`pathopt.timing.PieceTiming`)."""
+        from pathopt.timing import time_piece, time_pieces_under
+        piece = _segment_piece(self.problem, x, s)
+        if self.motion is None:
+            return time_piece(*piece, self.limits.velocity, self.limits.acceleration)
+        return time_pieces_under([piece], [self.seg[s]], self.robot, [self.tcp[s]], [self.ori[s]]).pieces[0]
+
     def one(self, x, s: int) -> float:
         from pathopt.timing import time_piece, time_pieces_under
         piece = _segment_piece(self.problem, x, s)
@@ -707,6 +764,8 @@ def _hold_budget(robot: _core.Robot, problem: _core.Problem, oo: Any, result: An
             if po.segment_vel_scale.size:
                 po.segment_vel_scale = np.asarray(problem.options.segment_vel_scale)[s:s + 1]
                 po.segment_acc_scale = np.asarray(problem.options.segment_acc_scale)[s:s + 1]
+            if po.segment_tcp_speed.size:
+                po.segment_tcp_speed = np.asarray(problem.options.segment_tcp_speed)[s:s + 1]
             po.fixed_segments = np.zeros(0, dtype=np.int32)  # the segment on its own (a free one)
             sub = _core.Problem(robot, problem.targets[s:s + 2], po)
             so = _sub_options(oo, S)
@@ -869,22 +928,28 @@ def _problem(robot: _core.Robot, targets_rad, options: Dict[str, Any], motion: A
             if len(seg) != len(q) - 1:
                 raise _core.Error(f"the program's motion has {len(seg) + 1} targets, the problem {len(q)}")
             rest = np.array([_movej_time(q[k + 1] - q[k], *seg[k]) for k in range(len(seg))])
-            # A move whose TCP or reorientation cap slows its straight line: the term sees it as its axes
-            # slowed by the same factor f (speeds x f, accelerations x f^2), the reference timing checks
-            # the caps themselves
+            # A move's TCP speed cap is in the time term itself (segment_tcp_speed: a shorter TCP path under
+            # it is a faster one); a reorientation cap that slows its straight line is seen by the term as
+            # its axes slowed by the same factor f (speeds x f, accelerations x f^2); the reference timing
+            # checks both caps themselves
             f = np.ones(len(seg))
             capped = [k for k, m in enumerate(motion.moves[1:]) if m.speed.tcp_mps is not None
                       or m.speed.ori_rad_s is not None]
             if capped:
                 from pathopt.timing import time_pieces_under
                 line = _core.JointSpline(_core.Interpolation.Linear, q)
+                axes = rest.copy()
                 for k in capped:
-                    t = time_pieces_under([(line, float(k), float(k + 1))], [seg[k]], robot,
-                                          [motion.moves[k + 1].speed.tcp_mps],
-                                          [motion.moves[k + 1].speed.ori_rad_s]).cycle_time_s
-                    if t > rest[k] > 0:
-                        f[k] = rest[k] / t
-                        rest[k] = t
+                    sp = motion.moves[k + 1].speed
+                    piece = [(line, float(k), float(k + 1))]
+                    t = time_pieces_under(piece, [seg[k]], robot, [sp.tcp_mps], [sp.ori_rad_s]).cycle_time_s
+                    t_ori = (time_pieces_under(piece, [seg[k]], robot, [None], [sp.ori_rad_s]).cycle_time_s
+                             if sp.ori_rad_s is not None else axes[k])
+                    if t_ori > axes[k] > 0:
+                        f[k] = axes[k] / t_ori
+                    rest[k] = max(rest[k], t)
+            po.segment_tcp_speed = np.array([m.speed.tcp_mps if m.speed.tcp_mps is not None else np.inf
+                                             for m in motion.moves[1:]], dtype=float)
             budget = program_budget(s["time_budget"], motion, rest)
             if shape is not None:
                 s["shape"] = shape

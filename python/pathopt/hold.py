@@ -1,0 +1,307 @@
+"""Holding a whole program to its own time, stretch by stretch (issue 20).
+
+A program's own motion (:func:`pathopt.motion.program_motion`) stops only at its fine targets; between
+two stops (a *stretch*) it flies by every zoned target on its blends, and its kept segments (a Cartesian
+move, control flow between two moves: ``ProblemOptions.fixed_segments``) run as the program runs them.
+The per-segment search reshapes each free segment on its own, at rest at both of its targets. Where such
+a segment meets a zoned target, stopping there costs time the program does not spend; a run timed that
+way is slower than the program although every reshaped segment holds its own budget.
+
+:func:`hold_stretches` decides, for every stretch, which free segments keep their reshaped path and which
+keep the program's own motion, so that the stretch, timed as it then runs, takes at most the program's
+time for it:
+
+- a reshaped segment runs rest to rest (its own timing: each move's axis limits, TCP and reorientation
+  caps);
+- every maximal run of consecutive segments that keep the program's motion (kept ones and free ones
+  given back) runs as the program runs it, its zoned targets flown by on the program's blends, at rest
+  only at the run's two ends (where it meets a reshaped segment or a stop of the program);
+- among the subsets of reshaped segments whose stretch time holds, the one that saves the most TCP length
+  (the straight joint line's length minus the reshaped one's) is kept; keeping none is the program's own
+  motion and always holds, so every stretch, and the whole run, ends at most at the program's time.
+
+The record says which free segments were given back to the program's motion, per stretch its time and
+the program's. Deterministic: the same inputs give the same choice.
+"""
+from __future__ import annotations
+
+import itertools
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+__all__ = ["ExportModel", "as_exported", "export_node_zones", "assemble", "hold_stretches", "kept_run_motion", "node_zone", "MAX_EXHAUSTIVE"]
+
+#: Up to this many free segments in a stretch every subset is tried; above, a greedy descent from all
+#: reshaped (dropping, one at a time, the segment whose loss costs the least length per second gained) [-].
+MAX_EXHAUSTIVE = 3
+#: Grid intervals per piece of a kept run's timing: the program's own motion is timed on the same grid
+#: (:func:`pathopt.motion.program_motion`), so a run that keeps a whole stretch takes exactly its time [-].
+KEPT_GRID = 200
+
+
+def kept_run_motion(robot, motion, q: np.ndarray, a: int, b: int):
+    """(path, timing) of targets a..b run as the program runs them (its speeds, its zones at the targets
+    inside), at rest at a and at b: a :class:`pathopt.motion.BlendedPath` and its
+    :class:`pathopt.timing.BlendedTiming`."""
+    from pathopt.motion import BlendedPath, Zone, chords, zone_radii
+    from pathopt.timing import time_blended
+    sub = np.asarray(q[a:b + 1], dtype=float)
+    zones = [m.zone for m in motion.moves[a:b + 1]]
+    zones[0], zones[-1] = Zone(zones[0].text, True), Zone(zones[-1].text, True)
+    speeds = [m.speed for m in motion.moves[a:b + 1]]
+    curves = {k - a: c for k, c in getattr(motion, "curves", {}).items() if a <= k < b}
+    path = BlendedPath(robot, sub, zone_radii(zones, chords(robot, sub)), curves)
+    return path, time_blended(path, speeds, robot, grid_per_piece=KEPT_GRID)
+
+
+def _length_between(robot, path, u0: float, u1: float, per_piece: int = 320) -> float:
+    """TCP length of ``path`` (a BlendedPath) between u0 and u1 [m]: ``per_piece`` chords per piece."""
+    k = path.knots
+    first, last = int(path.piece_of(u0 + 1e-12)[0]), int(path.piece_of(u1 - 1e-12)[0])
+    u = np.concatenate([np.linspace(max(k[i], u0), min(k[i + 1], u1), per_piece + 1)[:-1]
+                        for i in range(first, last + 1)] + [np.array([u1])])
+    pieces = np.minimum(path.piece_of(u), last)
+    p = np.asarray(robot.tcp_positions(np.ascontiguousarray(path(u, 0, pieces))))
+    return float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)))
+
+
+def _runs(keep: Sequence[bool], a: int, b: int) -> List[Tuple[int, int]]:
+    """Maximal runs [i, j) of segments in [a, b) with keep[k] true, as (first target, last target)."""
+    out, k = [], a
+    while k < b:
+        if keep[k]:
+            j = k
+            while j < b and keep[j]:
+                j += 1
+            out.append((k, j))
+            k = j
+        else:
+            k += 1
+    return out
+
+
+def node_zone(maker: Optional[str], radius_m: float):
+    """The :class:`pathopt.motion.Zone` a node exported with the derived radius ``radius_m`` [m] reads back
+    as, per maker's writer: RAPID the largest predefined zonedata at most the radius (``fine`` below z0),
+    URScript ``r=`` the radius, FANUC ``CNT100``, KRL ``C_PTP`` with the radius in mm as the PDAT's
+    APO_DIST (read as a percentage); elsewhere the radius itself."""
+    from pathopt.motion import RAPID_ZONES_MM, Zone
+    mm = 1000.0 * max(0.0, radius_m)
+    if maker == "rapid":
+        fits = [v for v in RAPID_ZONES_MM.values() if v <= mm + 1e-9]
+        return Zone(None, True) if not fits else Zone(None, False, max(fits) / 1000.0)
+    if maker == "fanuc":
+        return Zone(None, False, fraction=1.0)
+    if maker == "krl":
+        return Zone(None, False, fraction=min(round(mm, 3), 100.0) / 100.0)
+    return Zone(None, True) if mm <= 0 else Zone(None, False, radius_m)
+
+
+def export_node_zones(robot, stations_rad: np.ndarray, is_target: Sequence[bool],
+                      target_radii: Optional[Sequence[float]] = None) -> Tuple[np.ndarray, np.ndarray]:
+    """(radius per station [m], keep mask) of an export's nodes: :func:`pathopt.motion.node_zones`, after
+    dropping every node closer than twice a zoned target's own radius (``target_radii``, per target [m],
+    the program's zones after its caps) to that target, so that the target keeps its whole zone in the
+    export (a zoned target is a via point: the exported path flies by within its zone as the program does,
+    instead of a blend shrunk to half the distance to a node beside it)."""
+    from pathopt.motion import node_zones
+    Q = np.asarray(stations_rad, dtype=float)
+    is_target = np.asarray(is_target, dtype=bool)
+    drop = np.zeros(len(Q), dtype=bool)
+    if target_radii is not None and np.any(np.asarray(target_radii) > 0):
+        P = np.asarray(robot.tcp_positions(np.ascontiguousarray(Q)))
+        idx = np.nonzero(is_target)[0]
+        for t, i in enumerate(idx):
+            r = float(target_radii[t]) if t < len(target_radii) else 0.0
+            if r <= 0:
+                continue
+            lo = idx[t - 1] + 1 if t > 0 else i
+            hi = idx[t + 1] if t + 1 < len(idx) else i + 1
+            for j in range(lo, hi):
+                if not is_target[j] and np.linalg.norm(P[j] - P[i]) < 2.0 * r:
+                    drop[j] = True
+    sub = np.nonzero(~drop)[0]
+    r_sub, k_sub = node_zones(robot, Q[sub], is_target[sub])
+    radius, keep = np.zeros(len(Q)), np.zeros(len(Q), dtype=bool)
+    radius[sub], keep[sub] = r_sub, k_sub
+    return radius, keep
+
+
+class ExportModel:
+    """The exported program's own motion, stretch by stretch, as :func:`pathopt.motion.program_motion` will
+    model it when ``pathopt length`` reads the export back: the targets with the program's speeds and zones,
+    the kept nodes (:func:`pathopt.motion.node_zones`, the export's own choice) of every reshaped segment as
+    joint moves at the speed of their segment's end move, flying by on their derived zones."""
+
+    def __init__(self, robot, motion, stations: np.ndarray, z: int, maker: Optional[str]):
+        self.robot, self.motion, self.z, self.maker = robot, motion, z, maker
+        self.stations = np.asarray(stations, dtype=float)
+        is_target = [i % (z + 1) == 0 for i in range(len(self.stations))]
+        self.radius, self.keep = export_node_zones(robot, self.stations, is_target,
+                                                   [m.zone_m for m in motion.moves])
+        self._cache: Dict[Tuple[int, int, Tuple[int, ...]], Any] = {}
+
+    def stretch(self, A: int, B: int, R: Sequence[int]):
+        """(path, timing, target indices in the path) of targets A..B with the segments R reshaped, at rest
+        at A and B."""
+        from dataclasses import replace
+        from pathopt.motion import BlendedPath, Zone, chords, zone_radii
+        from pathopt.timing import time_blended
+        key = (A, B, tuple(sorted(R)))
+        if key in self._cache:
+            return self._cache[key]
+        z, mv = self.z, self.motion.moves
+        Q, speeds, zones, at = [self.stations[A * (z + 1)]], [mv[A].speed], [Zone(None, True)], [0]
+        curves: Dict[int, Any] = {}
+        for k in range(A, B):
+            if k in getattr(self.motion, "curves", {}) and k not in R:  # a Cartesian move, as the program runs it
+                curves[len(Q) - 1] = self.motion.curves[k]
+            if k in R:
+                for i in range(k * (z + 1) + 1, (k + 1) * (z + 1)):
+                    if self.keep[i]:
+                        Q.append(self.stations[i])
+                        speeds.append(replace(mv[k + 1].speed, duration_s=None))
+                        zones.append(node_zone(self.maker, float(self.radius[i])))
+            Q.append(self.stations[(k + 1) * (z + 1)])
+            speeds.append(mv[k + 1].speed)
+            zones.append(Zone(None, True) if k + 1 == B else mv[k + 1].zone)
+            at.append(len(Q) - 1)
+        Q = np.asarray(Q)
+        path = BlendedPath(self.robot, Q, zone_radii(zones, chords(self.robot, Q)), curves)
+        out = (path, time_blended(path, speeds, self.robot, grid_per_piece=KEPT_GRID), at)
+        self._cache[key] = out
+        return out
+
+    def figures(self, A: int, B: int, R: Sequence[int]) -> Tuple[float, np.ndarray, np.ndarray]:
+        """(time [s], per-segment times [s], per-segment TCP lengths [m]) of :meth:`stretch`."""
+        path, timing, at = self.stretch(A, B, R)
+        u = [path.target_u[i] for i in at]
+        t = np.interp(u, timing.u, timing.t)
+        lengths = np.array([_length_between(self.robot, path, u[m], u[m + 1]) for m in range(len(u) - 1)])
+        return float(timing.t[-1]), np.diff(t), lengths
+
+
+def hold_stretches(robot, problem, x: np.ndarray, motion, piece_timing, tolerance: float, budget_factor: float = 1.0,
+                   maker: Optional[str] = None) -> Tuple[np.ndarray, Any, Dict[str, Any]]:
+    """Choose, per stretch of the program's motion, the reshaped segments that keep its time, timed as the
+    export runs them (:class:`ExportModel`: the targets flown by on the program's zones, the nodes on their
+    derived zones, so that ``pathopt length`` of the export reads back the time reported here). ``x``: the
+    held nodes of the per-segment search; ``piece_timing``: unused (kept for the caller's signature);
+    ``tolerance``: the relative slack of "at most" [-]; ``budget_factor``: each stretch's budget is the
+    program's time for it times this (1: the default budget, the program's own time) [-]; ``maker``: the
+    program's maker (how its writer writes the nodes' zones). Per stretch every subset of up to
+    MAX_EXHAUSTIVE candidates is tried (the one saving the most length within the budget is kept), above
+    that a descent from all reshaped dropping the segment most over its share. Returns (nodes: the
+    given-back free segments on their straight joint lines, the :class:`pathopt.timing.PathTiming` of the
+    path as the export runs it, a record)."""
+    S, z, n = problem.num_segments, problem.options.nodes, problem.robot.dof
+    x = np.array(x, dtype=float)
+    x_line = np.asarray(problem.initial_nodes(), dtype=float)
+    prog_t = np.asarray(motion.segment_times_s, dtype=float)
+    stops = [k for k, m in enumerate(motion.moves) if m.zone.fine]
+    free = [not problem.is_fixed(k) for k in range(S)]
+    model = ExportModel(robot, motion, np.asarray(problem.stations(x)), z, maker)
+    line_model = ExportModel(robot, motion, np.asarray(problem.stations(x_line)), z, maker)
+    chosen: List[Tuple[int, int, Tuple[int, ...]]] = []
+    stretches = []
+    for A, B in zip(stops[:-1], stops[1:]):
+        T = float(prog_t[A:B].sum())
+        cap = T * budget_factor * (1.0 + tolerance)
+        _, _, own_len = line_model.figures(A, B, ())  # the program's own motion of the stretch
+        base = float(own_len.sum())
+        cand = [k for k in range(A, B) if free[k] and motion.moves[k + 1].speed.duration_s is None]
+        best: Tuple[float, Tuple[int, ...], float] = (0.0, (), T)
+        tried: List[Dict[str, Any]] = []
+
+        def consider(R: Tuple[int, ...]) -> Tuple[float, np.ndarray]:
+            nonlocal best
+            t, seg_t, lens = model.figures(A, B, R)
+            gain = base - float(lens.sum())
+            tried.append({"reshaped_segments": [k + 1 for k in R], "time_s": t, "length_saved_m": gain})
+            if t <= cap and gain > best[0] + 1e-9:
+                best = (gain, R, t)
+            return t, seg_t
+
+        if len(cand) <= MAX_EXHAUSTIVE:
+            for r in range(len(cand), 0, -1):
+                for R in itertools.combinations(cand, r):
+                    consider(R)
+        else:
+            R = list(cand)
+            while R:
+                t, seg_t = consider(tuple(R))
+                if t <= cap:
+                    break
+                over = [(seg_t[k - A] - prog_t[k] * budget_factor, k) for k in R]
+                R.remove(max(over)[1])
+        chosen.append((A, B, best[1]))
+        stretches.append({"targets": [A + 1, B + 1], "program_time_s": T, "budget_s": T * budget_factor,
+                          "time_s": best[2], "length_saved_m": best[0], "reshaped_segments": [k + 1 for k in best[1]],
+                          "tried": tried})
+    reshaped = {k for _, _, R in chosen for k in R}
+    given_back = [k for k in range(S) if free[k] and k not in reshaped]
+    for k in given_back:
+        sl = slice(k * z * n, (k + 1) * z * n)
+        x[sl] = x_line[sl]
+    timing, lengths = assemble(robot, model, chosen)
+    record = {"stretches": stretches,
+              "program_motion_segments": [k + 1 for k in given_back],
+              # each segment as the export runs it: its TCP length on the blended path [m]
+              "program_segment_lengths_m": {str(k + 1): v for k, v in sorted(lengths.items())},
+              "rule": ("timed as the export runs: per stretch between the program's stops, the targets flown by "
+                       "on the program's zones, the reshaped segments' nodes on their derived zones; of the "
+                       "reshaped segments, the subset that saves the most TCP length within the stretch's budget "
+                       "(none: the program's own motion)")}
+    return x, timing, record
+
+
+def assemble(robot, model: ExportModel, chosen: Sequence[Tuple[int, int, Tuple[int, ...]]]):
+    """The :class:`pathopt.timing.PathTiming` of the path as the export runs it, stretch by stretch
+    (``chosen``: (first target, last target, reshaped segments) of each), one piece per segment (its time
+    between the passing of its targets), and each segment's TCP length on the blended path [m]."""
+    from pathopt.timing import PathTiming, PieceTiming, Trajectory, blended_trajectory
+    pieces: List[Any] = []
+    parts: List[Trajectory] = []
+    lengths: Dict[int, float] = {}
+    t0 = 0.0
+    for A, B, R in chosen:
+        path, timing, at = model.stretch(A, B, R)
+        _, seg_t, lens = model.figures(A, B, R)
+        tr = blended_trajectory(path, timing)
+        t_at = np.concatenate([[0.0], np.cumsum(seg_t)])
+        for m in range(B - A):
+            lengths[A + m] = float(lens[m])
+            lo, hi = t_at[m], t_at[m + 1]
+            sel = (tr.t >= lo - 1e-12) & (tr.t <= hi + 1e-12)
+            pieces.append(PieceTiming(float(hi - lo), float("nan"), float(hi - lo), "reference", KEPT_GRID,
+                                      Trajectory(tr.t[sel] - lo, tr.q[sel], tr.qd[sel], tr.qdd[sel])))
+        keep = slice(1, None) if parts else slice(None)
+        parts.append(Trajectory(tr.t[keep] + t0, tr.q[keep], tr.qd[keep], tr.qdd[keep]))
+        t0 += float(timing.t[-1])
+    whole = Trajectory(*(np.concatenate([getattr(p, f) for p in parts]) for f in ("t", "q", "qd", "qdd")))
+    return PathTiming(pieces, np.asarray(robot.max_velocity, dtype=float),
+                      np.asarray(robot.max_acceleration, dtype=float), whole), lengths
+
+
+def as_exported(robot, problem, x: np.ndarray, motion, tolerance: float, budget_factor: float = 1.0,
+                maker: Optional[str] = None) -> Tuple[Any, Dict[str, Any]]:
+    """Every free segment of ``x`` reshaped (a path flying through its targets, global shape), timed as the
+    export runs it (:class:`ExportModel`): (its PathTiming, a record with ``held``: every stretch within its
+    budget, the stretches and the segments' lengths on the blended path)."""
+    S, z = problem.num_segments, problem.options.nodes
+    stops = [k for k, m in enumerate(motion.moves) if m.zone.fine]
+    prog_t = np.asarray(motion.segment_times_s, dtype=float)
+    model = ExportModel(robot, motion, np.asarray(problem.stations(x)), z, maker)
+    chosen = [(A, B, tuple(k for k in range(A, B) if not problem.is_fixed(k))) for A, B in zip(stops[:-1], stops[1:])]
+    stretches = []
+    held = True
+    for A, B, R in chosen:
+        T = float(prog_t[A:B].sum())
+        t = model.figures(A, B, R)[0]
+        held = held and t <= T * budget_factor * (1.0 + tolerance)
+        stretches.append({"targets": [A + 1, B + 1], "program_time_s": T, "budget_s": T * budget_factor, "time_s": t,
+                          "reshaped_segments": [k + 1 for k in R]})
+    timing, lengths = assemble(robot, model, chosen)
+    return timing, {"held_as_exported": bool(held), "stretches": stretches,
+                    "program_segment_lengths_m": {str(k + 1): v for k, v in sorted(lengths.items())}}
