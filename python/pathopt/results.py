@@ -1,5 +1,5 @@
 """The result model below the report and the view: a folder of optimisation results as
-:class:`SetResult`\ s of :class:`TaskResult`\ s, and what both draw them with (colours, thinning,
+:class:`SetResult` objects of :class:`TaskResult` objects, and what both draw them with (colours, thinning,
 the path parameter, joint origins).
 
 Layout read by :func:`load_results`::

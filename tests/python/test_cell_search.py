@@ -149,6 +149,12 @@ def test_scene_in_an_experiment_file_reaches_every_task(tmp_path):
     s = out["summary"]
     assert s["clearance_mm"] == 10.0 and s["clear"] and s["min_clearance_mm"] >= 10.0
     assert s["scene"] == str((tmp_path / "cell.yaml").resolve())
+    # the report says the clearance and where the closest approach is
+    from pathopt.report import write_report
+    report = write_report(tmp_path, figures=False, html=False).read_text()
+    section = report[report.index("### Clearance to the cell"):]
+    row = next(line for line in section.splitlines() if line.startswith("| quick"))
+    assert f"{s['min_clearance_mm']:.4g}"[:4] in row and s["closest"]["obstacle"] in row and s["closest"]["link"] in row
     # the scene's content is part of what a task's result depends on
     fp = e.tasks[0].fingerprint
     (tmp_path / "cell.yaml").write_text((ROOT / "examples" / "cell.yaml").read_text().replace("radius: 60", "radius: 61"))

@@ -17,6 +17,7 @@ from pathopt.report.figures import (
 from pathopt.report.tables import (
     Table,
     beats_cubic_table,
+    clearance_table,
     history_table,
     joints_table,
     markdown_table,
@@ -112,6 +113,9 @@ def write_report(out_dir: Union[str, os.PathLike], *, title: str = "pathopt resu
         seg_times = segment_times_table(s)
         if seg_times.rows:
             tables.insert(1, seg_times)
+        clearance = clearance_table(s)
+        if clearance.rows:
+            tables.append(clearance)
         for tab in tables:
             atomic_write(tdir / f"{tab.name}.csv", tab.csv_text())
         for t in s.tasks:  # CSV only: report.md is not the place for thousands of evaluations

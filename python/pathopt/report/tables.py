@@ -395,6 +395,22 @@ def tasks_table(s: SetResult) -> Table:
                                                                 "evaluations", "seconds", "status", "history"], rows)
 
 
+def clearance_table(s: SetResult) -> Table:
+    """Per task of ``s`` run against a cell (``--scene``, ``scene:``): the exact check's smallest
+    clearance [mm] against the required one, and where the closest approach is (segment, time, link,
+    obstacle); no rows when no task had a cell."""
+    rows = []
+    for t in s.tasks:
+        if t.summary.get("min_clearance_mm") is None:
+            continue
+        c = t.summary.get("closest") or {}
+        rows.append([t.label, t.summary.get("min_clearance_mm"), t.summary.get("clearance_mm"),
+                     bool(t.summary.get("clear")), c.get("segment"), c.get("t_s"), c.get("link"), c.get("obstacle")])
+    return Table(f"clearance_{slug(s.name)}", f"Clearance to the cell, {s.name}",
+                 ["task", "min_clearance_mm", "clearance_mm", "clear", "segment", "t_s", "link", "obstacle"], rows,
+                 note="The exact check (FCL) of every path written; the closest approach of each task.")
+
+
 def history_table(t: TaskResult) -> Table:
     """Table 8: the optimiser's history, one row per recorded evaluation (annealing: per
     iteration): delta [deg], J, L [m], Creg·R, accepted, shorter than the cubic spline."""
