@@ -1,6 +1,6 @@
 """``pathopt run --scheduler ADDRESS``: the tasks of an experiment on a Dask cluster.
 
-The tasks are the local run's (:func:`pathopt.runner.compute_task`, each seeded from its own seed),
+The tasks are the local run's (:func:`pathopt.tasks.compute_task`, each seeded from its own seed),
 submitted through ``dask.distributed.Client``; each returns its result folder's files as text, and
 this client writes them under ``OUT/results`` exactly as the local run does (one unit:
 :func:`pathopt.result_folder.write_folder`) — the workers need no shared disk and write nothing.
@@ -18,6 +18,7 @@ from typing import Any, Dict, List, Optional
 
 from pathopt._io import InputError
 from pathopt.experiment import Experiment, Task
+from pathopt.tasks import RunReport, compute_task, done_line, write_task_folder
 
 __all__ = ["CONNECT_TIMEOUT_S", "check_workers", "connect", "run_on_cluster", "scheduler_address"]
 
@@ -81,12 +82,11 @@ def check_workers(client, field: str = "--scheduler") -> None:
         raise InputError(f"Dask workers that cannot run this pathopt {ours}: {what}", field=field)
 
 
-def run_on_cluster(exp: Experiment, out: Path, todo: List[Task], client, report, display) -> None:
+def run_on_cluster(exp: Experiment, out: Path, todo: List[Task], client, report: RunReport, display) -> None:
     """Run ``todo`` on ``client``'s cluster, writing each finished task's folder under ``out/results``
-    and booking it in ``report`` (a :class:`pathopt.runner.RunReport`) and ``display``."""
+    and booking it in ``report`` (a :class:`pathopt.tasks.RunReport`) and ``display``."""
     from distributed import as_completed
 
-    from pathopt.runner import _done_line, compute_task, write_task_folder
 
     results = out / "results"
     futures: Dict[Any, Task] = {}
@@ -110,7 +110,7 @@ def run_on_cluster(exp: Experiment, out: Path, todo: List[Task], client, report,
             write_task_folder(t, results, r.pop("files"))
             report.done.append(t.key)
             report.summaries[t.key] = r["summary"]
-            display.finished(t.key, _done_line(t.key, r["summary"]))
+            display.finished(t.key, done_line(t.key, r["summary"]))
             fut.release()
     except KeyboardInterrupt:
         report.interrupted = True

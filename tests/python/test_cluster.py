@@ -14,7 +14,7 @@ import pytest
 import pathopt
 from cli_checks import assert_one_line_error
 from pathopt.cluster import check_workers
-from pathopt.runner import output_lock
+from pathopt.result_folder import output_lock
 
 SET1 = pathopt.default_targets().degrees
 

@@ -336,7 +336,7 @@ def test_threads_come_from_the_option_then_the_environment(monkeypatch, tmp_path
     with pytest.raises(pathopt.InputError, match="PATHOPT_THREADS"):
         _problem(arm, q, {})
     # pathopt run's workers get their share of the cores, unless the environment says
-    code = "import os; from pathopt import runner; runner._worker_init(1); print(os.environ['PATHOPT_THREADS'])"
+    code = "import os; from pathopt import pool; pool.worker_init(1); print(os.environ['PATHOPT_THREADS'])"
     env = {k: v for k, v in __import__("os").environ.items() if k != "PATHOPT_THREADS"}
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
     assert out.stdout.strip() == "1", out.stderr
