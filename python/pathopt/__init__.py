@@ -35,6 +35,8 @@ from pathopt.program import read_program
 from pathopt.robot_file import JointSpec, RobotFile, Units, load_robot, parse_robot_yaml, robot
 from pathopt.targets import Targets, check_limits, default_targets, parse_targets, read_targets
 from pathopt.tool_path import ToolPathLength, interpolate, interpolation_name, tool_path_length
+from pathopt.optimize import OptimizationRun, optimize_path
+from pathopt.usecases import optimize_program
 from pathopt.view import view  # the module stays importable as `from pathopt.view import ...`
 
 __all__ = [
@@ -46,6 +48,7 @@ __all__ = [
     "straight_line_bound", "IkSolution", "IkSolver", "ik_all", "ik_near", "ik_solver",
     # Python layer: files (degrees at the boundary), documented helpers
     "InputError", "JointSpec", "RobotFile", "Targets", "ToolPathLength", "Units", "atomic_write",
-    "check_limits", "default_targets", "interpolate", "interpolation_name", "load_robot",
+    "check_limits", "default_targets", "interpolate", "interpolation_name", "load_robot", "OptimizationRun",
+    "optimize_path", "optimize_program",
     "paper_tables", "parse_robot_yaml", "parse_targets", "read_program", "read_targets", "robot", "tool_path_length", "view",
 ]

@@ -82,7 +82,7 @@ def file_problem(path: Union[str, os.PathLike]) -> Optional[str]:
     if stat.S_ISDIR(st.st_mode):
         return "is a folder, not a file"
     if not stat.S_ISREG(st.st_mode):
-        return f"is {_kind(st.st_mode)}, not a regular file"
+        return f"is {file_kind(st.st_mode)}, not a regular file"
     return None
 
 
@@ -94,7 +94,7 @@ _KIND = ((stat.S_ISFIFO, "a FIFO (named pipe)"), (stat.S_ISCHR, "a character dev
          (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket"), (stat.S_ISDIR, "a folder"))
 
 
-def _kind(mode: int) -> str:
+def file_kind(mode: int) -> str:
     for test, name in _KIND:
         if test(mode):
             return name
@@ -127,7 +127,7 @@ def read_bytes(path: Union[str, os.PathLike], what: str, *, limit: int = MAX_FIL
         if stat.S_ISDIR(st.st_mode):
             raise InputError(f"cannot read {what}: is a folder, not a file", path=shown)
         if not stat.S_ISREG(st.st_mode):
-            raise InputError(f"cannot read {what}: is {_kind(st.st_mode)}, not a regular file", path=shown)
+            raise InputError(f"cannot read {what}: is {file_kind(st.st_mode)}, not a regular file", path=shown)
         if st.st_size > limit:
             raise InputError(f"cannot read {what}: {st.st_size:,} bytes, more than the {limit:,} bytes it may "
                              "have", path=shown)

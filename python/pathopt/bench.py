@@ -18,12 +18,12 @@ from typing import Any, Callable, Dict, Optional
 import numpy as np
 
 from pathopt import _core
-from pathopt.optimize import _problem, optimize_path
+from pathopt.optimize import build_problem, optimize_path
 
 
 def _optimize(robot: _core.Robot, q: np.ndarray, **options: Any) -> Dict[str, Any]:
     """The C++ search alone (no baselines, no timing) with pathopt optimize's defaults and ``options``."""
-    _, problem, oo, _, _, _ = _problem(robot, q, options)
+    _, problem, oo, _, _, _ = build_problem(robot, q, options)
     t0 = time.perf_counter()
     r = _core.optimize(problem, oo)
     return {"length_m": r.best.length, "J": r.best.J, "evaluations": r.evaluations,

@@ -32,7 +32,7 @@ from typing import Optional, Sequence
 from pathopt._core import Error, __version__
 from pathopt._io import InputError
 from pathopt.commands import COMMANDS
-from pathopt.options import PROG, check_integers, one_line, robot_options, tool_from_text, warn
+from pathopt.options import PROG, check_integers, one_line, tool_from_text, warn
 
 __all__ = ["main", "build_parser"]
 
@@ -108,19 +108,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         if args.func is None:
             args.subparser.print_help(sys.stderr)
             return 2
-        robot_options.clear()
-        if getattr(args, "tool", None) is not None:
-            robot_options["tool"] = tool_from_text(args.tool)
-        for link in ("base", "tip"):
-            if getattr(args, link, None) is not None:
-                robot_options[link] = getattr(args, link)
+        tool_from_text(getattr(args, "robot_tool", None))  # --tool X,Y,Z[,RX,RY,RZ] refused before any work
         check_integers(args)
         from pathopt.result_folder import manifest_optional
-        try:
-            with manifest_optional(bool(getattr(args, "no_manifest", False))):
-                return args.func(args)
-        finally:
-            robot_options.clear()
+        with manifest_optional(bool(getattr(args, "no_manifest", False))):
+            return args.func(args)
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted: nothing was written (a result folder is replaced only whole)", file=sys.stderr)
         return 130

@@ -46,8 +46,8 @@ from pathopt._io import InputError, file_problem, read_text
 from pathopt.optimize import (BASELINES, DEFAULTS, MAXIMUM, MINIMUM, check_options, check_problem, parse_time_budget,
                               python_key)
 from pathopt.robot_file import _describe, _format_loc, _node_line, load_yaml_mapping, validate_located
-from pathopt.robot_file import robot as load_robot_arg
 from pathopt.targets import Targets, check_limits, parse_targets
+from pathopt.usecases import RobotChoice, load_robot, read_targets_for
 
 __all__ = ["Experiment", "ExperimentFile", "MethodSpec", "TargetSet", "Task", "load_experiment",
            "parse_experiment_yaml", "read_target_sets"]
@@ -298,7 +298,6 @@ def read_target_sets(path: Union[str, os.PathLike], robot: Optional[Robot] = Non
     :func:`pathopt.read_targets` does.
     """
     name = os.fspath(path)
-    from pathopt.program import read_program
     from pathopt.programs import maker_of
     if maker_of(name) is not None or name.lower().endswith(".json"):
         # A robot program (RAPID, KRL, FANUC TP, URScript) or JSON targets: one set, named by the file.
@@ -306,7 +305,7 @@ def read_target_sets(path: Union[str, os.PathLike], robot: Optional[Robot] = Non
         if not _LABEL.match(sid):
             raise InputError(f"the file name gives the set id {sid!r}, not a valid label (letters, digits, '.', "
                              f"'_', '-')", path=name)
-        return [TargetSet(sid, read_program(name, robot))]
+        return [TargetSet(sid, read_targets_for(robot, name)[1])]
     text = read_text(name, "targets")
     sets = _split_sets(text, name, robot)
     if sets is not None:
@@ -408,7 +407,7 @@ def load_experiment(path: Union[str, os.PathLike]) -> Experiment:
             raise InputError(f"unknown robot '{spec.robot}' (presets: {', '.join(Robot.preset_names())}; or a "
                              f"robot YAML file: {robot_spec} {why})", **where("robot"))
     try:
-        robot = load_robot_arg(robot_spec)
+        robot = load_robot(RobotChoice(robot_spec))
     except InputError:
         raise
     except Error as e:

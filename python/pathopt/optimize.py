@@ -463,7 +463,7 @@ def _optimize_once(robot, targets_rad, progress, baselines, motion, options, sha
     program = getattr(targets_rad, "program", None)
     guard = guard or {}
     cell, corridor_mm = guard.get("cell"), guard.get("corridor_mm")
-    s, problem, oo, limits, movej, budget = _problem(robot, targets_rad, options, motion=motion, shape=shape,
+    s, problem, oo, limits, movej, budget = build_problem(robot, targets_rad, options, motion=motion, shape=shape,
                                                      cell=cell, corridor_mm=corridor_mm)
     q = problem.targets
     if cell is not None:  # the program's own motion hitting the cell stops the run (pathopt.cell)
@@ -783,7 +783,7 @@ class _Result:
         return getattr(self._r, name)
 
 
-def _problem(robot: _core.Robot, targets_rad, options: Dict[str, Any], motion: Any = None, cell: Any = None,
+def build_problem(robot: _core.Robot, targets_rad, options: Dict[str, Any], motion: Any = None, cell: Any = None,
              corridor_mm: Optional[float] = None,
              shape: Optional[str] = None):
     """The settings (DEFAULTS with ``options``), the C++ problem and optimiser options, the limits,
@@ -804,7 +804,7 @@ def _problem(robot: _core.Robot, targets_rad, options: Dict[str, Any], motion: A
         if motion is None:
             budget = segment_time_budget(s["time_budget"], movej)
         else:
-            from pathopt.timing import _movej_time
+            from pathopt.timing import movej_time as _movej_time
             seg = segment_limits(motion, limits)
             if len(seg) != len(q) - 1:
                 raise _core.Error(f"the program's motion has {len(seg) + 1} targets, the problem {len(q)}")
@@ -881,7 +881,7 @@ def check_problem(robot: _core.Robot, targets_rad, **options: Any) -> None:
     """Every check :func:`optimize_path` makes before it runs — option ranges, the time budget against
     MoveJ's time, the problem's size — without running anything: raises :class:`pathopt.Error` (an
     :class:`pathopt.InputError`, or a core error whose ``option`` names the option)."""
-    _problem(robot, targets_rad, options)
+    build_problem(robot, targets_rad, options)
 
 
 #: Rows formatted per chunk of a streamed CSV (bounded memory for any program size).
@@ -914,7 +914,7 @@ def _lines(seg: Sequence[int], values: np.ndarray, lead: Sequence[str] = ()) -> 
             yield [f"{k},{','.join(map(repr, r))}" for k, r in zip(s, rows)]
 
 
-def _produce(run: OptimizationRun, extra: Optional[Dict[str, Any]], samples: Optional[str]):
+def result_producer(run: OptimizationRun, extra: Optional[Dict[str, Any]], samples: Optional[str]):
     """The writer of a result folder's files (:func:`pathopt.result_folder.write_folder`'s ``produce``):
     trajectory.csv (timed runs), stations.csv, samples.csv (unless ``none``), history.csv, summary.json,
     each streamed in chunks."""
@@ -955,7 +955,7 @@ def _produce(run: OptimizationRun, extra: Optional[Dict[str, Any]], samples: Opt
             del Q, seg, u
         elif mode == "stations":
             target_idx = [i for i, k in enumerate(kinds) if k == "target"]
-            from pathopt.result_folder import _station_u
+            from pathopt.result_folder import station_u as _station_u
             su = _station_u(target_idx, len(st))
             w.rows("samples.csv", ["segment", "u", *names], _lines(st_seg, np.column_stack([su, st])))
         hist = run.result.history
@@ -989,7 +989,7 @@ def result_files(run: OptimizationRun, extra: Optional[Dict[str, Any]] = None,
     """The text of every file of a result folder, by name (see :func:`write_results`), formatted in
     memory: for a client that receives them from a remote worker (:mod:`pathopt.cluster`)."""
     w = _MemoryWriter()
-    _produce(run, extra, samples)(w)
+    result_producer(run, extra, samples)(w)
     return w.files
 
 
@@ -1014,11 +1014,11 @@ def write_results(run: OptimizationRun, out_dir: Union[str, os.PathLike],
     is merged into summary.json (see :meth:`OptimizationRun.summary`). A file that cannot be written
     (a full disk) is named, and summary.json and stations.csv are written under $TMPDIR instead."""
     from pathopt.result_folder import write_folder
-    return write_folder(out_dir, _produce(run, extra, samples), rescue=_rescue(run, extra))
+    return write_folder(out_dir, result_producer(run, extra, samples), rescue=_rescue(run, extra))
 
 
 def _rescue(run: OptimizationRun, extra: Optional[Dict[str, Any]]):
-    full = _produce(run, extra, "none")
+    full = result_producer(run, extra, "none")
 
     class _Small:
         def __init__(self, w):

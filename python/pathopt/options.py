@@ -14,9 +14,8 @@ from typing import Optional
 
 from pathopt._core import ASSUMED_ACCELERATION_PER_SPEED, Error, Robot
 from pathopt._io import InputError
-from pathopt.program import read_program
-from pathopt.robot_file import robot as load_robot_arg
 from pathopt.tool_path import interpolation_name
+from pathopt.usecases import Job, RobotChoice, job_for, load_robot
 
 PROG = "pathopt"
 
@@ -43,11 +42,6 @@ def positive(value: int, option: str) -> int:
 #: How the outputs say that the accelerations are pathopt's assumption, not the maker's.
 ASSUMED = f"assumed {ASSUMED_ACCELERATION_PER_SPEED:g} x speed/s"
 
-#: --tool [m, rad], --base, --tip of the running command (set by main() before it dispatches), so
-#: that every command reading a robot through command_robot() honours them.
-robot_options: dict = {}
-
-
 def tool_from_text(text: Optional[str]):
     """--tool X,Y,Z[,RX,RY,RZ] (mm, deg, flange frame) as [m, m, m, rad, rad, rad], or None."""
     if text is None:
@@ -63,7 +57,8 @@ def tool_from_text(text: Optional[str]):
 
 
 def add_robot_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--tool", default=None, metavar="X,Y,Z[,RX,RY,RZ]",
+    """--tool (the TCP, into ``args.robot_tool``), --base and --tip: the robot's options (:func:`robot_choice`)."""
+    p.add_argument("--tool", dest="robot_tool", default=None, metavar="X,Y,Z[,RX,RY,RZ]",
                    help="TCP in the flange frame, mm (and deg: fixed axes x, y, z); replaces the robot file's tool")
     p.add_argument("--base", default=None, help="URDF robots: the chain's base link (default base_link)")
     p.add_argument("--tip", default=None, help="URDF robots: the chain's tip link (default tool0)")
@@ -92,7 +87,7 @@ def cell_from_args(args: argparse.Namespace, arm):
     from pathopt.robot_file import robot_collision
     if args.tool_shape is not None:
         parse_tool_shape(args.tool_shape)
-    return build_cell(arm, args.scene, robot_spec=args.robot, base=robot_options.get("base"),
+    return build_cell(arm, args.scene, robot_spec=args.robot, base=getattr(args, "base", None),
                       package_paths=args.package_path, tool_shape=args.tool_shape or _robot_tool_shape(args.robot),
                       collision=robot_collision(args.robot, arm))
 
@@ -178,88 +173,38 @@ def program_options(args: argparse.Namespace) -> dict:
     return {**out, "j23": j23}
 
 
-def robot_record(spec: str) -> dict:
-    """summary.json's record of how the robot was loaded, so that a result folder's readers (view,
-    report) load the same robot: ``robot_spec`` (a preset name or a file's absolute path) and, for a
-    URDF, ``robot_options`` (base and tip links). The tool is in the summary's ``tool``."""
-    out = {"robot_spec": os.path.abspath(spec) if os.path.isfile(spec) else spec}
-    links = {k: v for k, v in robot_options.items() if k in ("base", "tip")}
-    if links:
-        out["robot_options"] = links
-    return out
+def robot_choice(args: argparse.Namespace) -> RobotChoice:
+    """The robot a command asks for: --robot with --tool (mm, deg: :func:`tool_from_text`), --base, --tip."""
+    tool = tool_from_text(getattr(args, "robot_tool", None))
+    return RobotChoice(args.robot, tool=None if tool is None else tuple(tool), base=getattr(args, "base", None),
+                       tip=getattr(args, "tip", None))
 
 
-def command_robot(spec: str) -> Robot:
+def command_robot(args: argparse.Namespace) -> Robot:
     """--robot: a preset name, a YAML or a URDF file (file errors carry their own location), with
-    --tool/--base/--tip of the running command."""
+    --tool/--base/--tip (:func:`pathopt.usecases.load_robot`); other errors name --robot."""
     try:
-        arm = load_robot_arg(spec, **robot_options)
-        if robot_options.get("tool") is not None:
-            check_tool_reach(load_robot_arg(spec, **{k: v for k, v in robot_options.items() if k != "tool"}),
-                              robot_options["tool"])
-        return arm
+        return load_robot(robot_choice(args))
     except InputError:
         raise
     except Error as e:
         raise InputError(str(e), field="--robot") from None
 
 
-def arm_reach(arm: Robot) -> float:
-    """The arm's reach [m]: the farthest flange (tool-less TCP) position from the base over its joint
-    ranges, estimated from the corners and a fixed set of configurations inside them."""
-    import numpy as np
-    lo, hi = np.asarray(arm.lower), np.asarray(arm.upper)
-    rng = np.random.default_rng(0)
-    q = np.vstack([np.zeros(arm.dof), lo + (hi - lo) * rng.random((256, arm.dof))])
-    q = np.clip(q, lo, hi)
-    p = np.asarray(arm.tcp_positions(np.ascontiguousarray(q)))
-    return float(np.max(np.linalg.norm(p, axis=1)))
-
-
-def check_tool_reach(bare: Robot, tool) -> None:
-    """--tool's offset within 10 x the arm's reach (a finite path length for a finite input)."""
-    reach = max(arm_reach(bare), 0.1)
-    d = math.sqrt(sum(v * v for v in tool[:3]))
-    if not d <= 10.0 * reach:
-        raise InputError(f"the TCP is {1000 * d:.6g} mm from the flange, more than 10 x the arm's reach "
-                         f"({1000 * reach:.0f} mm)", field="--tool")
-
-
 def check_interpolation(name: str) -> str:
     try:
-        return interpolation_name(name)
+        return interpolation_name(name.strip().lower())
     except Error as e:
         raise InputError(str(e), field="--interp") from None
 
 
 
 
-def read_command_targets(args: argparse.Namespace):
-    """The robot and the targets of a command, with THE tool resolution (issue 19, item 6; the same
-    as ``read_program`` then ``optimize_path`` in Python): ``--tool``, else the program's own tool
-    (:func:`pathopt.programs.resolve_tool`), else the flange; for a CSV/JSON target file the robot's
-    (file's) tool. Returns (robot with that TCP, targets, program or None); the tool also becomes
-    the TCP of every robot the command loads next (``robot_options``)."""
-    from pathopt.programs import robot_with_tool, tool_option
-    arm = command_robot(args.robot)
-    option = tool_option(tool_from_text(args.tool)) if getattr(args, "tool", None) is not None else None
-    options = program_options(args)
-    targets = read_program(args.targets, robot=arm, **({"tool": option} if option is not None else {}), **options)
-    program = getattr(targets, "program", None)
-    if program is not None:
-        arm = robot_with_tool(arm, program.tool)
-        robot_options["tool"] = list(program.tool.tool()) if program.tool is not None else [0.0] * 6
-    return arm, targets, program
-
-
-
-def program_motion_of(program, arm):
-    """The program's own motion (:func:`pathopt.motion.program_motion`) on ``arm``, or None for plain
-    targets, a robot without axis speeds or fewer than two moves."""
-    if program is None or not arm.max_velocity.size or len(program.moves) < 2:
-        return None
-    from pathopt.motion import program_motion
-    return program_motion(program, arm)
+def read_command_targets(args: argparse.Namespace) -> Job:
+    """The robot and the targets of a command (:func:`pathopt.usecases.read_targets_for`, THE tool
+    resolution: ``--tool``, else the program's own tool, else the flange; for a CSV/JSON target file the
+    robot's, or --tool), with the program reader's options (:func:`program_options`)."""
+    return job_for(robot_choice(args), command_robot(args), args.targets, program_options(args))
 
 
 def print_program(program, out=None) -> None:

@@ -230,13 +230,13 @@ def write_front(front: Sequence[ParetoPoint], out: Union[str, os.PathLike], titl
     """Write the front into ``out`` (an existing pareto folder is replaced): the point folders (``extra``
     merged into each summary.json, each with its manifest), pareto.csv, pareto.png and pareto.svg: one unit
     (:func:`pathopt.result_folder.write_folder`, built beside it and swapped in whole)."""
-    from pathopt.optimize import _produce
+    from pathopt.optimize import result_producer
     from pathopt.result_folder import write_folder
 
     def produce(w) -> None:
         for p in front:
             point = w.sub(f"points/{p.folder}")
-            _produce(p.run, {**(extra or {}), "pareto_point": p.point, "budget": p.budget}, None)(point)
+            result_producer(p.run, {**(extra or {}), "pareto_point": p.point, "budget": p.budget}, None)(point)
             point.finish()
         rows = front_rows(front)
         w.text("pareto.csv", _csv_text(rows))

@@ -179,7 +179,7 @@ def parse_json_targets(text: str, path: str = "<json>", robot: Optional[Robot] =
         q = np.radians(q)
     q.setflags(write=False)
     lines = tuple(where("targets", k) for k in range(len(values)))
-    return Targets(q=q, names=names, lines=lines, path=str(path))
+    return Targets(q=q, lines=lines, path=str(path), joints=names)
 
 
 def _json_type(v) -> str:
@@ -230,7 +230,7 @@ def read_program(path: Union[str, os.PathLike], robot: Optional[Robot] = None, *
         from pathopt.programs import read
         prog = read(name, robot, tool=tool, **options)
         t = prog.targets
-        targets = ProgramTargets(q=t.q, names=t.names, lines=t.lines, path=t.path, program=prog)
+        targets = ProgramTargets(q=t.q, names=t.names, lines=t.lines, path=t.path, joints=t.joints, program=prog)
     elif options:
         raise InputError(f"options {', '.join(sorted(options))} apply to robot programs only (RAPID modules only: "
                          f"proc, external_axes, data_modules; FANUC .ls only: j23)", path=name)

@@ -874,8 +874,8 @@ def _member(folder: Path, name: str, *, required: bool = True) -> Optional[os.st
         raise InputError("a symbolic link: the files of a result folder are its own regular files (pathopt reads "
                          "nothing outside the folder)", path=str(p))
     if not _stat.S_ISREG(st.st_mode):
-        from pathopt._io import _kind
-        raise InputError(f"{_kind(st.st_mode)}, not a regular file: not a pathopt result folder's file", path=str(p))
+        from pathopt._io import file_kind
+        raise InputError(f"{file_kind(st.st_mode)}, not a regular file: not a pathopt result folder's file", path=str(p))
     if st.st_size > MAX_RESULT_FILE_BYTES:
         raise InputError(f"{st.st_size:,} bytes, more than a result folder's file may have "
                          f"({MAX_RESULT_FILE_BYTES:,})", path=str(p))
@@ -1252,7 +1252,7 @@ def read_result(result_dir: PathLike, *, robot: Any = None, manifest: Optional[b
     # samples.csv
     _check_station_bound(st_path, robot, stations, segs, seg_len)
     if mode == "none":
-        samples, sample_segs, u = stations, segs, _station_u(target_idx, len(kinds))
+        samples, sample_segs, u = stations, segs, station_u(target_idx, len(kinds))
     else:
         sm_header, sm = _numeric_table(sm_path, folder, ("segment", "u"))
         if sm_header[2:] != names:
@@ -1339,7 +1339,7 @@ def _check_station_bound(path: Path, robot, stations_deg: np.ndarray, segs: np.n
         a = b
 
 
-def _station_u(target_idx: List[int], m: int) -> np.ndarray:
+def station_u(target_idx: List[int], m: int) -> np.ndarray:
     """Each station's path parameter u (target s at u = s, the stations between uniform)."""
     u = np.empty(m)
     for s, (a, b) in enumerate(zip(target_idx[:-1], target_idx[1:])):

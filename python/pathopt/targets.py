@@ -25,7 +25,7 @@ import numpy as np
 from pathopt._core import Robot
 from pathopt._io import InputError, csv_cells, read_text
 
-__all__ = ["Targets", "RadiansWarning", "check_limits", "default_targets", "looks_like_radians", "parse_targets",
+__all__ = ["Targets", "RadiansWarning", "as_joint_array", "check_limits", "default_targets", "looks_like_radians", "parse_targets",
            "read_targets"]
 
 _JOINT_NAME = re.compile(r"q(\d+)\Z")
@@ -36,14 +36,24 @@ class Targets:
     """Targets read from a file.
 
     ``q``: N x n array of joint angles in RADIANS (read-only), one target per row.
-    ``names``: the header's joint names (``q1..qn``). ``lines``: the 1-based file line of each
-    row of ``q``. ``path``: the file the targets came from. ``np.asarray(targets)`` is ``q``.
+    ``names``: each target's name, as the program writes it (``jHome``, ``P[3]``, ``XP1``); ``t1``..``tN``
+    (the row's number) where the file names none (CSV, JSON, an inline point). ``lines``: the 1-based
+    file line of each row of ``q``. ``path``: the file the targets came from. ``joints``: the joint
+    names (the CSV header, ``q1..qn`` by default). ``np.asarray(targets)`` is ``q``.
     """
 
     q: np.ndarray
-    names: Tuple[str, ...]
-    lines: Tuple[int, ...]
-    path: str
+    names: Tuple[str, ...] = ()
+    lines: Tuple[int, ...] = ()
+    path: str = ""
+    joints: Tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        shape = np.shape(self.q)
+        names = tuple(self.names) + ("",) * (shape[0] - len(self.names))
+        object.__setattr__(self, "names", tuple(name or f"t{k + 1}" for k, name in enumerate(names)))
+        if not self.joints:
+            object.__setattr__(self, "joints", tuple(f"q{j + 1}" for j in range(shape[1] if len(shape) > 1 else 0)))
 
     def __array__(self, dtype=None, copy=None):
         return self.q if dtype is None else self.q.astype(dtype)
@@ -130,14 +140,15 @@ def parse_targets(text: str, path: str = "<targets>", robot: Optional[Robot] = N
                          path=path, line=lines[-1] if lines else header_line, field="targets")
     q = np.radians(np.array(rows, dtype=float))
     q.setflags(write=False)
-    return Targets(q=q, names=header, lines=tuple(lines), path=str(path))
+    return Targets(q=q, lines=tuple(lines), path=str(path), joints=header)
 
 
 def read_targets(path: Union[str, os.PathLike], robot: Optional[Robot] = None) -> Targets:
     """Read a targets CSV file (joint angles in DEGREES) and return :class:`Targets`.
 
     ``Targets.q`` is the N x n numpy array of the targets IN RADIANS (``np.asarray`` of the
-    result gives it too), ``.names`` the header, ``.lines`` each target's file line. With
+    result gives it too), ``.joints`` the header, ``.names`` the targets' (``t1``..``tN``), ``.lines`` each
+    target's file line. With
     ``robot`` (a :class:`pathopt.Robot`) the joint count must match. Joint limits are checked
     separately by :func:`check_limits`.
 
@@ -160,7 +171,8 @@ def default_targets(robot: Optional[Robot] = None) -> Targets:
     return parse_targets(resource.read_text(encoding="utf-8"), "pathopt/data/irb140_set1_targets.csv", robot)
 
 
-def _as_q(targets) -> np.ndarray:
+def as_joint_array(targets) -> np.ndarray:
+    """The N x n joint angles [rad] of :class:`Targets` or an array; refused unless two-dimensional."""
     q = np.asarray(targets.q if isinstance(targets, Targets) else targets, dtype=float)
     if q.ndim != 2:
         raise InputError(f"targets must be an N x n array of joint angles [rad], got shape {q.shape}")
@@ -176,7 +188,7 @@ def check_limits(robot: Robot, targets, path: Optional[str] = None,
     ``targets.lines``; without lines it names "target k", 1-based) and the joint, with its value
     and range IN DEGREES; it counts the other targets outside. Returns None when all are inside.
     """
-    q = _as_q(targets)
+    q = as_joint_array(targets)
     if isinstance(targets, Targets):
         path = targets.path if path is None else path
         lines = targets.lines if lines is None else lines
@@ -190,7 +202,7 @@ def check_limits(robot: Robot, targets, path: Optional[str] = None,
     lower, upper = np.asarray(robot.lower), np.asarray(robot.upper)
     excess = np.maximum(lower - q[k], q[k] - upper)
     j = int(np.argmax(excess))
-    name = targets.names[j] if isinstance(targets, Targets) else f"q{j + 1}"
+    name = targets.joints[j] if isinstance(targets, Targets) else f"q{j + 1}"
     more = len(outside) - 1
     reason = (f"{math.degrees(q[k, j]):g} deg is outside the joint limits "
               f"[{math.degrees(lower[j]):g}, {math.degrees(upper[j]):g}] deg of robot '{robot.name}'"

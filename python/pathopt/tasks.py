@@ -28,10 +28,11 @@ def compute_task(task: Task, events: Any = None, stop: Any = None) -> Dict[str, 
     [m])``. The task function of both the local pool and a Dask cluster."""
     import numpy as np
 
-    from pathopt.optimize import optimize_path, result_files
-    from pathopt.robot_file import robot as load_robot
+    from pathopt.optimize import result_files
+    from pathopt.usecases import Job, RobotChoice, load_robot, optimize_job, program_robot
 
-    arm = load_robot(task.robot_spec)
+    choice = RobotChoice(task.robot_spec)
+    arm = load_robot(choice)
     last = [0.0]
     stopped = [False]
 
@@ -47,12 +48,14 @@ def compute_task(task: Task, events: Any = None, stop: Any = None) -> Dict[str, 
         return True
 
     targets = np.array(task.targets_rad, dtype=float)
-    if getattr(task, "program", None) is not None:  # a robot program: its tool and its own motion, as optimize
+    prog = getattr(task, "program", None)
+    if prog is not None:  # a robot program: its tool and its own motion, as optimize
         from pathopt.program import ProgramTargets
-        prog = task.program
         targets = ProgramTargets(q=targets, names=prog.targets.names, lines=prog.targets.lines,
-                                 path=prog.targets.path, program=prog)
-    run = optimize_path(arm, targets, progress=progress, baselines=task.baselines, **dict(task.options))
+                                 path=prog.targets.path, joints=prog.targets.joints, program=prog)
+    job = Job(robot=program_robot(arm, prog), targets=targets, program=prog, choice=choice,
+              path=prog.targets.path if prog is not None else "")
+    run = optimize_job(job, progress=progress, baselines=task.baselines, **dict(task.options))
     if stopped[0] or (stop is not None and stop.is_set()):
         return {"status": "interrupted"}
     return {"status": "done", "summary": run.summary(task.extra()), "files": result_files(run, task.extra())}

@@ -401,7 +401,7 @@ def time_path(pieces: Sequence[Tuple[JointSpline, float, float]], limits: AxisLi
         return None
 
 
-def _movej_time(delta_rad, vmax, amax) -> float:
+def movej_time(delta_rad, vmax, amax) -> float:
     """Closed-form rest-to-rest time [s] of a straight joint move by ``delta_rad`` [rad] with a
     synchronised trapezoidal profile: the slowest joint's time, d/v + v/a if d >= v^2/a, else
     2 sqrt(d/a). For tests (the C++ core owns the production ``movej_times``)."""

@@ -17,7 +17,7 @@ from pathopt._core import (Interpolation, JointSpline, Robot, axis_limits, joint
                            parse_interpolation, path_length, straight_line_bound)
 from pathopt._io import InputError
 from pathopt.robot_file import robot as _robot
-from pathopt.targets import _as_q
+from pathopt.targets import as_joint_array
 
 __all__ = ["MAX_SEGMENT_SCRATCH_BYTES", "ToolPathLength", "check_density", "interpolate",
            "interpolation_name", "tool_path_length"]
@@ -59,7 +59,7 @@ def interpolate(targets_rad, kind: Union[str, Interpolation] = "cubic") -> Joint
     the paper's natural quintic, "clamped") or an :class:`pathopt.Interpolation`.
     The spline evaluates to radians.
     """
-    return JointSpline(_kind(kind), _as_q(targets_rad))
+    return JointSpline(_kind(kind), as_joint_array(targets_rad))
 
 
 @dataclass(frozen=True)

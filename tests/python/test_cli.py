@@ -27,7 +27,7 @@ def parse_table(stdout):
 
 def test_length_table_reproduces_table6(run_cli, set1, reference):
     table6 = json.loads(reference("paper_tables.json").read_text())["table6_cubic_segments_640"]
-    proc = run_cli("length", set1, "--robot", "irb140-paper", "--density", "640")
+    proc = run_cli("length", set1, "--robot", "irb140-paper", "--density", "640", "--interp", "cubic")
     assert proc.returncode == 0, proc.stderr
     assert proc.stderr == ""
     segments, straight, total = parse_table(proc.stdout)
@@ -40,7 +40,7 @@ def test_length_table_reproduces_table6(run_cli, set1, reference):
 
 
 def test_length_default_robot_is_the_real_irb140(run_cli, set1):
-    proc = run_cli("length", set1)
+    proc = run_cli("length", set1, "--interp", "cubic")
     assert proc.returncode == 0, proc.stderr
     _, _, total = parse_table(proc.stdout)
     assert float(total.group(1)) == pytest.approx(12.6964, abs=5e-5)
@@ -265,3 +265,27 @@ def test_a_converged_search_does_not_say_failed(tmp_path):
                         maxeval=4000, time_budget="none", coarse_density=0)
     assert run.result.status.name != "Failed", run.result.message
     assert "reached" not in run.result.message and "failed" not in run.result.message
+
+
+def test_length_measures_the_programs_own_motion_by_default_and_says_which(run_cli, set1):
+    from pathlib import Path
+    prog = Path(__file__).resolve().parents[2] / "examples" / "programs" / "abb_pick.mod"
+    own = json.loads(run_cli("length", prog, "--json", "--density", "40").stdout)
+    cubic = json.loads(run_cli("length", prog, "--json", "--density", "40", "--interp", "cubic").stdout)
+    assert own["interp"] == "program" and own["interp_chosen_by"].startswith("the default for a robot program")
+    assert cubic["interp"] == "cubic" and cubic["interp_chosen_by"] == "--interp"
+    # the program's own time is the measured path's cycle time; the blended path is not the cubic spline
+    assert own["cycle_time_s"] == own["program_time_s"]
+    assert own["total"] == pytest.approx(own["program_length_m"], rel=5e-3) and abs(own["total"] - cubic["total"]) > 1e-3
+    # the blends cut the zoned corners: shorter than joint-linear through every target, where zones are given
+    linear = json.loads(run_cli("length", prog, "--json", "--density", "40", "--interp", "linear").stdout)
+    assert own["total"] < linear["total"]
+    table = run_cli("length", prog, "--density", "40").stdout
+    assert "the program's own motion: its joint moves at its speeds, blended at its zones (the default" in table
+    # joint targets (CSV): MoveJ by default, the paper's cubic one flag away
+    csv = run_cli("length", set1)
+    assert "linear joint interpolation (the default for joint targets: MoveJ" in csv.stdout
+    _, _, total = parse_table(csv.stdout)
+    assert float(total.group(1)) == pytest.approx(
+        json.loads(run_cli("length", set1, "--interp", "linear", "--json").stdout)["total"], abs=1e-6)
+    assert_one_line_error(run_cli("length", set1, "--interp", "program"), "--interp: the program's own motion needs")

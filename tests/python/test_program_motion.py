@@ -131,11 +131,11 @@ def test_krl_vel_and_fanuc_percent_scale_the_axes(tmp_path):
     p50 = programs.read(_write(tmp_path, "b.ls", LS.format(speed="50%", term="FINE")), robot=arm)
     cnt = programs.read(_write(tmp_path, "c.ls", LS.format(speed="100%", term="CNT100")), robot=arm)
     m100, m50, mc = (program_motion(p, arm) for p in (p100, p50, cnt))
-    from pathopt.timing import _movej_time
+    from pathopt.timing import movej_time
     d = np.radians(np.asarray(p50.moves[1].q_deg) - np.asarray(p50.moves[0].q_deg))
     v, a = np.asarray(arm.max_velocity), np.asarray(arm.max_acceleration)
-    assert m50.moves[1].time_s == pytest.approx(_movej_time(d, 0.5 * v, a), rel=2e-3)  # half the speed
-    assert m100.moves[1].time_s == pytest.approx(_movej_time(d, v, a), rel=2e-3)
+    assert m50.moves[1].time_s == pytest.approx(movej_time(d, 0.5 * v, a), rel=2e-3)  # half the speed
+    assert m100.moves[1].time_s == pytest.approx(movej_time(d, v, a), rel=2e-3)
     assert m50.moves[1].time_s > m100.moves[1].time_s
     assert mc.time_s < m100.time_s and mc.moves[1].zone_m > 0
     sp, _ = speeds_and_zones(p50, arm)

@@ -65,7 +65,8 @@ def test_moveabsj_in_program_order_with_degrees_lines_and_names(tmp_path):
     f = write(tmp_path, MAIN)
     t = pathopt.read_program(f, pathopt.robot("irb140"))
     assert isinstance(t, pathopt.Targets)
-    assert t.names == ("q1", "q2", "q3", "q4", "q5", "q6")
+    assert t.joints == ("q1", "q2", "q3", "q4", "q5", "q6")
+    assert t.names == ("home", "P20", "t3", "later")  # the targets' names as the moves write them; t3 is inline
     assert t.path == str(f)
     expected = np.array([DEG["home"], DEG["p20"], DEG["inline"], DEG["later"]], dtype=float)
     np.testing.assert_allclose(t.degrees, expected, rtol=0, atol=1e-12)
@@ -238,12 +239,12 @@ def test_json_targets_in_degrees_and_radians(tmp_path):
     f = write(tmp_path, text, "t.json")
     t = pathopt.read_program(f)
     np.testing.assert_allclose(t.degrees, [[10, -20.5, 30], [10, 0, 359.5]], atol=1e-12)
-    assert t.names == ("q1", "q2", "q3") and t.path == str(f)
+    assert t.joints == ("q1", "q2", "q3") and t.path == str(f)
     assert t.lines == (5, 7)   # the line where each target's list starts
     f2 = write(tmp_path, '{"unit": "rad",\n "targets": [[0.5, 1],\n  [1.5, 2]]}', "r.json")
     t2 = pathopt.read_program(f2)
     np.testing.assert_allclose(t2.q, [[0.5, 1], [1.5, 2]], rtol=0, atol=0)
-    assert t2.names == ("q1", "q2") and t2.lines == (2, 3)
+    assert t2.joints == ("q1", "q2") and t2.lines == (2, 3)
 
 
 @pytest.mark.parametrize("text, expected", [
@@ -352,16 +353,17 @@ def test_the_modules_tooldata_is_the_tcp(tmp_path, run_cli):
     np.testing.assert_allclose(tool.tool(), [0.01, -0.02, 0.15, 0.0, 0.0, np.pi / 2], atol=1e-6)  # 90 deg about z
     csv = tmp_path / "weld.csv"
     csv.write_text("q1,q2,q3,q4,q5,q6\n0,0,0,0,30,0\n40,10,-20,30,-40,50\n-30,20,10,-60,20,-90\n")
-    from_module = json.loads(run_cli("length", mod, "--json").stdout)
-    from_flag = json.loads(run_cli("length", csv, "--json", "--tool", "10,-20,150,0,0,90").stdout)
-    flange = json.loads(run_cli("length", csv, "--json").stdout)
+    from_module = json.loads(run_cli("length", mod, "--json", "--interp", "cubic").stdout)
+    from_flag = json.loads(run_cli("length", csv, "--json", "--tool", "10,-20,150,0,0,90", "--interp", "cubic").stdout)
+    flange = json.loads(run_cli("length", csv, "--json", "--interp", "cubic").stdout)
     assert from_module["tool_name"] == "tGripper"
     assert from_module["total"] == pytest.approx(from_flag["total"], rel=1e-9) != flange["total"]
     # --tool wins over the module's tool; tool0 or an undeclared tool leave the flange
-    assert json.loads(run_cli("length", mod, "--json", "--tool", "0,0,0").stdout)["total"] == \
+    assert json.loads(run_cli("length", mod, "--json", "--tool", "0,0,0", "--interp", "cubic").stdout)["total"] == \
         pytest.approx(flange["total"], rel=1e-12)
     mod.write_text(TOOL_MODULE.replace("TOOL", "tool0"))
-    assert json.loads(run_cli("length", mod, "--json").stdout)["total"] == pytest.approx(flange["total"], rel=1e-12)
+    assert json.loads(run_cli("length", mod, "--json", "--interp", "cubic").stdout)["total"] == \
+        pytest.approx(flange["total"], rel=1e-12)
 
 
 def test_a_stationary_tool_or_two_tools_are_refused(tmp_path, run_cli):

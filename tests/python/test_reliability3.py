@@ -465,7 +465,7 @@ def test_two_ctrl_cs_still_write_the_interrupted_searchs_best(tmp_path):
 
 
 def test_ctrl_c_while_reading_says_nothing_was_written(tmp_path, monkeypatch):
-    import pathopt.options as cli_mod
+    import pathopt.usecases as cli_mod
 
     def interrupted(*a, **k):
         raise KeyboardInterrupt

@@ -28,7 +28,7 @@ def test_read_targets_converts_degrees_to_radians_and_keeps_lines(tmp_path):
     f = write(tmp_path, GOOD)
     t = pathopt.read_targets(f)
     assert isinstance(t, pathopt.Targets)
-    assert t.names == ("q1", "q2", "q3")
+    assert t.joints == ("q1", "q2", "q3") and t.names == tuple(f"t{k}" for k in range(1, len(t) + 1))
     assert t.lines == (5, 7, 8)
     assert t.path == str(f)
     expected_deg = np.array([[10, -20.5, 30], [-10, 0, 359.5], [5, 5, 5]])
@@ -43,7 +43,7 @@ def test_crlf_and_bom_are_accepted(tmp_path):
     f = tmp_path / "win.csv"
     f.write_bytes(b"\xef\xbb\xbfq1,q2\r\n1,2\r\n3,4\r\n")
     t = pathopt.read_targets(f)
-    assert t.names == ("q1", "q2") and t.lines == (2, 3)
+    assert t.joints == ("q1", "q2") and t.lines == (2, 3)
     np.testing.assert_allclose(t.degrees, [[1, 2], [3, 4]])
 
 
@@ -52,7 +52,7 @@ def test_default_targets_are_the_papers_set_1(reference):
     shared = pathopt.read_targets(reference("irb140_set1_targets.csv"))
     np.testing.assert_array_equal(t.q, shared.q)
     assert t.q.shape == (10, 6)
-    assert t.names == tuple(f"q{i}" for i in range(1, 7))
+    assert t.joints == tuple(f"q{i}" for i in range(1, 7))
     # Table 3, first and last target, degrees
     np.testing.assert_allclose(t.degrees[0], [90.405, -12.224, 44.548, 63.158, -97.397, 332.936], atol=1e-12)
     np.testing.assert_allclose(t.degrees[-1], [67.705, 56.146, -27.395, 21.997, -86.449, -269.829], atol=1e-12)

@@ -49,7 +49,7 @@ def test_presets_assume_five_times_speed_per_second(set1):
 def test_linear_segments_take_the_closed_form_movej_time(set1):
     _, q, vmax, amax = set1
     pt = time_pieces(per_segment(spline("linear", q)), vmax, amax)
-    movej = [timing._movej_time(q[k + 1] - q[k], vmax, amax) for k in range(len(q) - 1)]
+    movej = [timing.movej_time(q[k + 1] - q[k], vmax, amax) for k in range(len(q) - 1)]
     np.testing.assert_allclose(pt.segment_times_s, movej, rtol=5e-4)
     assert pt.cycle_time_s == pytest.approx(9.776, abs=5e-4)
     assert sum(movej) == pytest.approx(9.776, abs=5e-4)
@@ -57,10 +57,10 @@ def test_linear_segments_take_the_closed_form_movej_time(set1):
 
 def test_movej_closed_form_both_branches():
     # 1 rad at 1 rad/s, 1 rad/s^2: exactly v^2/a, trapezoid = triangle = 2 s
-    assert timing._movej_time([1.0], [1.0], [1.0]) == pytest.approx(2.0)
+    assert timing.movej_time([1.0], [1.0], [1.0]) == pytest.approx(2.0)
     # 4 rad: cruise, 4/1 + 1/1 = 5 s; 0.25 rad: triangle, 2 sqrt(0.25) = 1 s; the slowest counts
-    assert timing._movej_time([4.0, 0.25], [1.0, 1.0], [1.0, 1.0]) == pytest.approx(5.0)
-    assert timing._movej_time([-0.25], [1.0], [1.0]) == pytest.approx(1.0)
+    assert timing.movej_time([4.0, 0.25], [1.0, 1.0], [1.0, 1.0]) == pytest.approx(5.0)
+    assert timing.movej_time([-0.25], [1.0], [1.0]) == pytest.approx(1.0)
 
 
 @pytest.mark.parametrize("kind", ["linear", "cubic"])
@@ -79,7 +79,7 @@ def test_cubic_stopping_at_each_target(set1):
     pt = time_pieces(per_segment(spline("cubic", q)), vmax, amax)
     assert pt.cycle_time_s == pytest.approx(10.91, rel=2e-3)
     # no path stopping at both ends beats the straight joint line (CYCLE_TIME.md)
-    movej = [timing._movej_time(q[k + 1] - q[k], vmax, amax) for k in range(len(q) - 1)]
+    movej = [timing.movej_time(q[k + 1] - q[k], vmax, amax) for k in range(len(q) - 1)]
     assert all(t >= m * (1 - 5e-4) for t, m in zip(pt.segment_times_s, movej))
 
 
@@ -142,7 +142,7 @@ def test_zero_motion_piece_takes_no_time(set1):
     lin = spline("linear", np.vstack([q[0], q[0], q[1]]))
     pt = time_pieces(per_segment(lin), vmax, amax)
     assert pt.segment_times_s[0] == 0.0
-    assert pt.cycle_time_s == pytest.approx(timing._movej_time(q[1] - q[0], vmax, amax), rel=5e-4)
+    assert pt.cycle_time_s == pytest.approx(timing.movej_time(q[1] - q[0], vmax, amax), rel=5e-4)
 
 
 def test_a_joint_that_does_not_move_is_no_obstacle(set1):
@@ -150,7 +150,7 @@ def test_a_joint_that_does_not_move_is_no_obstacle(set1):
     q2 = q[:2].copy()
     q2[1, [0, 2, 5]] = q2[0, [0, 2, 5]]  # joints 1, 3 and 6 stay where they are
     p = time_piece(spline("linear", q2), 0, 1, vmax, amax)
-    assert p.duration == pytest.approx(timing._movej_time(q2[1] - q2[0], vmax, amax), rel=5e-4)
+    assert p.duration == pytest.approx(timing.movej_time(q2[1] - q2[0], vmax, amax), rel=5e-4)
 
 
 def test_failed_toppra_falls_back_to_the_reference(set1, monkeypatch):

@@ -145,7 +145,7 @@ def test_cli_tool_is_mm_and_deg_and_lengthens_the_path(run_cli, reference):
     targets = str(reference(SET1))
     lengths = {}
     for tool in (None, "0,0,150", "0,0,150,10,20,30"):
-        args = ["length", targets, "--json"] + ([] if tool is None else ["--tool", tool])
+        args = ["length", targets, "--json", "--interp", "cubic"] + ([] if tool is None else ["--tool", tool])
         proc = run_cli(*args)
         assert proc.returncode == 0, proc.stderr
         lengths[tool] = json.loads(proc.stdout)["total"]
@@ -276,7 +276,7 @@ def test_summary_json_records_the_tool(run_cli, reference, tmp_path):
     np.testing.assert_allclose(t["rpy_deg"], [0, 90, 0], atol=1e-9)
     # the baselines are the tool's: its cubic spline (8 samples per segment, as --density) is what length measures
     proc = run_cli("length", str(reference(SET1)), "--robot", str(URDF), "--tool", "0,0,150", "--density", "8",
-                   "--json")
+                   "--json", "--interp", "cubic")
     assert abs(out["0,0,150,0,90,0"]["cubic"] - json.loads(proc.stdout)["total"]) < 1e-9
     assert out["0,0,150,0,90,0"]["cubic"] > out[None]["cubic"] + 0.5
 

@@ -114,7 +114,7 @@ def _cmd_bench_collision(args: argparse.Namespace) -> int:
 def _cmd_bench_fk(args: argparse.Namespace) -> int:
     samples = positive(args.samples, "--samples")
     repeats = positive(args.repeats, "--repeats")
-    arm = command_robot(args.robot)
+    arm = command_robot(args)
     from pathopt._core import fk_kernel_set, fk_kernel_sets, use_fk_kernels
     if args.kernels is not None:
         if args.kernels not in fk_kernel_sets():
@@ -142,7 +142,7 @@ def _cmd_bench_optimizers(args: argparse.Namespace) -> int:
     from pathopt.optimize import check_options
     import numpy as np
 
-    arm = command_robot(args.robot)
+    arm = command_robot(args)
     targets = default_targets() if args.targets is None else read_targets(args.targets, robot=arm)
     methods = args.methods.split(",") if args.methods else ["anneal"] + [
         "nlopt:" + a for a in _core_nlopt_names()]
@@ -184,7 +184,7 @@ def _cmd_bench_objective(args: argparse.Namespace) -> int:
     from pathopt.bench import bench_optimize
     import numpy as np
 
-    arm = command_robot(args.robot)
+    arm = command_robot(args)
     targets = default_targets() if args.targets is None else read_targets(args.targets, robot=arm)
     r = bench_optimize(arm, np.asarray(targets), positive(args.repeats, "--repeats"))
     if args.json:
@@ -211,7 +211,7 @@ def _cmd_bench_search(args: argparse.Namespace) -> int:
     from pathopt.bench import bench_search
     import numpy as np
 
-    arm = command_robot(args.robot)
+    arm = command_robot(args)
     targets = default_targets() if args.targets is None else read_targets(args.targets, robot=arm)
     if not args.budget > 0 or not args.long > 0:
         raise InputError("must be > 0", field="--budget" if not args.budget > 0 else "--long")

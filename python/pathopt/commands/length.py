@@ -8,10 +8,24 @@ import math
 from pathopt._core import interpolation_names
 from pathopt._io import InputError
 from pathopt.options import (ASSUMED, add_cell_options, add_program_options, add_robot_options, cell_from_args,
-                             check_interpolation, positive, print_cell, print_program, program_motion_of,
+                             check_interpolation, positive, print_cell, print_program,
                              read_command_targets, robot_names, warn)
 from pathopt.targets import check_limits
 from pathopt.tool_path import check_density, tool_path_length
+from pathopt.usecases import PROGRAM_MOTION, program_motion_length, program_motion_samples
+
+
+def _default_why(interp: str, program) -> str:
+    """Why ``pathopt length`` measures ``interp`` when no --interp is given."""
+    if interp == PROGRAM_MOTION:
+        return "the default for a robot program; --interp cubic: the paper's spline"
+    if program is not None:
+        return "the default for a program on a robot without axis speeds; --interp cubic: the paper's spline"
+    return "the default for joint targets: MoveJ, stopping at every target; --interp cubic: the paper's spline"
+
+
+#: How the table names the path it measures.
+_WHAT = {PROGRAM_MOTION: "the program's own motion: its joint moves at its speeds, blended at its zones"}
 
 
 def add_parser(sub) -> None:
@@ -25,8 +39,11 @@ def add_parser(sub) -> None:
     p.add_argument("--robot", default="irb140", help=f"preset ({robots}), YAML or URDF robot file (default irb140)")
     add_robot_options(p)
     add_program_options(p)
-    p.add_argument("--interp", default="cubic",
-                   help=f"joint interpolation: {', '.join(interpolation_names())} (default cubic)")
+    p.add_argument("--interp", default=None,
+                   help=f"{PROGRAM_MOTION} (the program's own motion: its joint moves at its speeds, blended at its "
+                        f"zones), or a joint interpolation through the targets: {', '.join(interpolation_names())} "
+                        f"(cubic: the paper's); default: {PROGRAM_MOTION} for a robot program on a robot with axis "
+                        "speeds, else linear (MoveJ: joint-linear, stopping at every target)")
     p.add_argument("--density", type=int, default=320, help="samples per segment, >= 1 (default 320)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
     add_cell_options(p, search=False)
@@ -37,8 +54,10 @@ def add_parser(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     density = positive(args.density, "--density")
-    interp = check_interpolation(args.interp)
-    arm, targets, program = read_command_targets(args)
+    asked = None if args.interp is None else args.interp.strip().lower()
+    interp = None if asked in (None, PROGRAM_MOTION) else check_interpolation(args.interp)
+    job = read_command_targets(args)
+    arm, targets, program = job.robot, job.targets, job.program
     check_density(density, arm.dof, "--density")
     try:
         check_limits(arm, targets)
@@ -49,9 +68,18 @@ def run(args: argparse.Namespace) -> int:
         warn(f"{e} (proceeding: --allow-out-of-limits)")
     # the program as its controller runs it (speeds, zones, time per move): a refused speed or zone fails
     # here, before anything is printed
-    own = program_motion_of(program, arm)
-    result = tool_path_length(arm, targets, interp, density)
-    own = program_motion_of(program, arm)
+    own = job.motion()
+    if interp is None:  # the program's own motion: asked for, or the default for a program that has one
+        if own is None and asked == PROGRAM_MOTION:
+            raise InputError("the program's own motion needs a robot program (RAPID, KRL, FANUC TP, URScript) "
+                             "and a robot with axis speeds" + ("" if program is None else
+                                                                f" (robot '{arm.name}' has none)"), field="--interp")
+        interp = PROGRAM_MOTION if own is not None else "linear"
+    why = _default_why(interp, program) if asked is None else "--interp"
+    if interp == PROGRAM_MOTION:
+        result = program_motion_length(arm, targets, own, density)
+    else:
+        result = tool_path_length(arm, targets, interp, density)
     cart = {}
     segments = list(result.segments)
     total = result.total
@@ -70,7 +98,9 @@ def run(args: argparse.Namespace) -> int:
         import numpy as np
         from pathopt.cell import check_path, clearance_record, linear_rows
         q = np.asarray(targets, dtype=float)
-        if interp == "linear":
+        if interp == PROGRAM_MOTION:
+            rows, seg, u = program_motion_samples(own, density)
+        elif interp == "linear":
             rows, seg, u = linear_rows(q)
         else:
             from pathopt._core import JointSpline, parse_interpolation
@@ -85,6 +115,7 @@ def run(args: argparse.Namespace) -> int:
         if cell_record is not None:
             out.update(cell_record)
         out["targets"] = targets.path
+        out["interp_chosen_by"] = why
         if program is not None:
             from pathopt.optimize import program_moves
             from pathopt.programs import tool_record
@@ -107,7 +138,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     kind = f"{arm.convention.name.lower()} DH" if arm.is_dh else "URDF"
     print(f"{targets.path}: {len(targets)} targets, robot {arm.name} ({kind}), "
-          f"{interp} interpolation, {density} samples per segment")
+          f"{_WHAT.get(interp, interp + ' joint interpolation')} ({why}), {density} samples per segment")
     if program is not None:
         print_program(program)
     print(f"{'segment':>7}  {'targets':>8}  {'length [m]':>12}  {'straight [m]':>12}")
@@ -117,15 +148,17 @@ def run(args: argparse.Namespace) -> int:
     print(f"{'total':>7}  {'':>8}  {total:12.6f}  {result.straight_line_bound:12.6f}")
     ratio_v = total / result.straight_line_bound if result.straight_line_bound > 0 else math.inf
     ratio = "inf" if not math.isfinite(ratio_v) else f"{ratio_v:.4f}"
-    print(f"straight-line bound {result.straight_line_bound:.6f} m; length / bound = {ratio}")
-    travel = ", ".join(f"{n} {t:.1f}" for n, t in zip(targets.names, result.joint_travel_deg))
+    blends = " (the blends pass the zoned targets by)" if interp == PROGRAM_MOTION else ""
+    print(f"straight-line bound {result.straight_line_bound:.6f} m; length / bound = {ratio}{blends}")
+    travel = ", ".join(f"{n} {t:.1f}" for n, t in zip(targets.joints, result.joint_travel_deg))
     print(f"joint travel [deg]: {travel}")
     viol = result.max_limit_violation_deg
     note = ("the sampled path stays inside the joint limits" if viol == 0.0
             else "the sampled path leaves the joint limits between the targets")
     print(f"largest joint-limit violation of the sampled path: {viol:.2f} deg ({note})")
     if result.cycle_time_s is not None:
-        how = "stopping at every target" if interp == "linear" else "flying through the targets"
+        how = {"linear": "stopping at every target", PROGRAM_MOTION: "each move's speed, zones flown by, stops at "
+               "fine targets"}.get(interp, "flying through the targets")
         assumed = f", accelerations {ASSUMED}" if result.acceleration_assumed else ""
         print(f"cycle time {result.cycle_time_s:.4f} s (time-optimal at the axis limits, {how}{assumed})")
     else:
@@ -140,6 +173,6 @@ def run(args: argparse.Namespace) -> int:
             zone = "fine" if m.zone.fine else f"{1000 * m.zone_m:.1f}"
             print(f"{k + 1:>5}  {mv.move_line:>5}  {str(mv.speed or ''):>14}  {zone:>9}  {m.time_s:9.4f}")
     if cell_record is not None:
-        print_cell(cell, cell_record, f"{interp} path in {args.scene}")
+        print_cell(cell, cell_record, f"{'program motion' if interp == PROGRAM_MOTION else interp} path in {args.scene}")
     return 0
 

@@ -9,8 +9,9 @@ from pathopt._core import Error
 from pathopt._io import InputError
 from pathopt.options import (ASSUMED, add_cell_options, add_program_options, add_robot_options, cell_from_args,
                              check_out_dir, command_inputs, flag, one_line, positive, print_cell, print_program,
-                             program_motion_of, program_options, read_command_targets, robot_names, robot_record, warn)
+                             read_command_targets, robot_names, warn)
 from pathopt.targets import check_limits
+from pathopt.usecases import optimize_job, write_job_result
 
 
 def add_parser(sub) -> None:
@@ -92,8 +93,8 @@ def add_parser(sub) -> None:
 def run(args: argparse.Namespace) -> int:
     from pathopt.optimize import check_options
 
-    arm, targets, program = read_command_targets(args)
-    tool_name = (program.tool.name if program.tool is not None else "tool0") if program is not None else None
+    job = read_command_targets(args)
+    arm, targets = job.robot, job.targets
     if args.allow_out_of_limits:
         try:
             check_limits(arm, targets, path=args.targets)
@@ -124,11 +125,12 @@ def run(args: argparse.Namespace) -> int:
     from pathopt.result_folder import folder_lock
     with folder_lock(args.out):  # one process per output folder, from the search to the swap
         check_out_dir(args.out, command_inputs(args), locked=True)  # again under the lock: nobody changed it
-        return _optimize_locked(args, arm, targets, opts, tool_name)
+        return _optimize_locked(args, job, opts)
 
 
-def _optimize_locked(args: argparse.Namespace, arm, targets, opts: dict, tool_name) -> int:
-    from pathopt.optimize import BASELINES, optimize_path, sample_count, write_results
+def _optimize_locked(args: argparse.Namespace, job, opts: dict) -> int:
+    from pathopt.optimize import BASELINES, sample_count
+    arm, targets = job.robot, job.targets
     from pathopt.result_folder import AUTO_SAMPLES_LIMIT
     if args.method.startswith("nlopt:") and not (args.maxeval or args.maxtime or args.ftol_rel or args.xtol_rel):
         opts["maxtime"] = 5.0  # a budget when none is given
@@ -146,14 +148,12 @@ def _optimize_locked(args: argparse.Namespace, arm, targets, opts: dict, tool_na
 
     # A quintic spline needs three targets: through two, the baselines are linear and cubic.
     baselines = BASELINES if len(targets) >= 3 else tuple(b for b in BASELINES if b != "quintic")
-    own = program_motion_of(getattr(targets, "program", None), arm)
     # From here on Ctrl-C and SIGTERM (any number of them) stop the search, which keeps its best path;
     # that path is timed and written whole, then the command exits 130 saying so.
     with signals_deferred(raise_at_end=False):
         try:
-            run = optimize_path(arm, targets, progress=progress, baselines=baselines, motion=own,
-                               cell=args._cell, corridor_mm=args.corridor,
-                               allow_program_contact=args.allow_program_contact, **opts)
+            run = optimize_job(job, progress=progress, baselines=baselines, cell=args._cell,
+                               corridor_mm=args.corridor, allow_program_contact=args.allow_program_contact, **opts)
         except InputError as e:  # an option refused by its Python name (e.g. time_budget): name the flag
             if e.path is None and e.field in opts:
                 raise InputError(e.reason, field=flag(e.field)) from None
@@ -164,10 +164,8 @@ def _optimize_locked(args: argparse.Namespace, arm, targets, opts: dict, tool_na
             raise InputError(str(e), field=", ".join(flag(name) for name in e.option.split(","))) from None
         if show:
             print(file=sys.stderr)
-        from pathopt.programs import gain_line, provenance
-        write_results(run, args.out, extra={**provenance(args.targets, **program_options(args)),
-                                            **robot_record(args.robot),
-                                            **({"tool_name": tool_name} if tool_name else {})})
+        from pathopt.programs import gain_line
+        write_job_result(run, job, args.out)
     signalled = len(signals_received()) > before
     s = run.summary()
     hold = s.get("budget_hold") or {}

@@ -7,7 +7,7 @@ from typing import Optional
 
 from pathopt._io import InputError
 from pathopt.options import (add_program_options, add_robot_options, command_inputs, flag, print_program,
-                              read_command_targets, robot_record)
+                              read_command_targets)
 from pathopt.pareto import ParetoPoint, front_rows, pareto_front, write_front
 
 
@@ -32,7 +32,8 @@ def run(args) -> int:
     if args.points < 2:
         raise InputError(f"must be at least 2 (MoveJ's time and the pure-length optimum), got {args.points}",
                          field="--points")
-    arm, targets, program = read_command_targets(args)  # one tool resolution, as optimize
+    job = read_command_targets(args)  # one tool resolution, as optimize
+    arm, targets, program = job.robot, job.targets, job.program
     if not arm.max_velocity.size:
         raise InputError(f"robot '{arm.name}' has no max_velocity (axis speeds): a front of length against "
                          "cycle time needs them", field="--robot")
@@ -62,7 +63,7 @@ def run(args) -> int:
         title = f"Length against cycle time: {arm.name}, {set_name} ({len(targets)} targets)"
         try:
             front = pareto_front(arm, targets, args.points, on_point=on_point, **opts)
-            out = write_front(front, args.out, title, extra=robot_record(args.robot))
+            out = write_front(front, args.out, title, extra=job.choice.record())
         except KeyboardInterrupt:
             print(f"pathopt: interrupted: {args.out} not written", file=sys.stderr)
             return 130

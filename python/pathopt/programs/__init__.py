@@ -476,7 +476,7 @@ def targets_of(moves: Sequence[Move], path: str, *, what: str = "targets") -> Ta
                          path=path, line=line, field=what)
     q = np.radians(np.array([m.q_deg for m in moves], dtype=float))
     q.setflags(write=False)
-    return Targets(q=q, names=tuple(f"q{j + 1}" for j in range(6)), lines=tuple(m.line for m in moves),
+    return Targets(q=q, names=tuple(m.name or "" for m in moves), lines=tuple(m.line for m in moves),
                    path=str(path))
 
 
