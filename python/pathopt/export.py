@@ -48,6 +48,7 @@ import numpy as np
 
 from pathopt import result_folder as _result_folder
 from pathopt._io import InputError, atomic_write
+from pathopt.programs.rapid import RESERVED as _RESERVED, check_name as check_rapid_name  # one RAPID name check
 
 __all__ = ["FORMATS", "Result", "export", "read_result", "rapid_module", "program_text", "samples_csv", "path_json",
            "check_rapid_name", "check_gain", "remove_exports", "source_program", "rewrite_source", "motion_only_note"]
@@ -62,13 +63,6 @@ _METRICS = ("robot", "method", "status", "message", "nodes", "density", "length_
             "within_limits", "evaluations", "seconds", "initial", "time_budget", "cycle_time_s",
             "segment_cycle_times_s", "movej_time_s", "length_vs_movej", "cycle_time_vs_movej",
             "max_velocity_deg_s", "max_acceleration_deg_s2", "acceleration_assumed", "timing")
-
-_RESERVED = {w.lower() for w in (
-    "ALIAS AND BACKWARD CASE CONNECT CONST DEFAULT DIV DO ELSE ELSEIF ENDFOR ENDFUNC ENDIF ENDMODULE "
-    "ENDPROC ENDRECORD ENDTEST ENDTRAP ENDWHILE ERROR EXIT FALSE FOR FROM FUNC GOTO IF INOUT LOCAL MOD "
-    "MODULE NOSTEPIN NOT NOVIEW OR PERS PROC RAISE READONLY RECORD RETRY RETURN STEP SYSMODULE TEST THEN "
-    "TO TRAP TRUE TRYNEXT UNDO VAR VIEWONLY WHILE WITH XOR").split()}
-_IDENT = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,31}\Z")
 
 
 #: A result folder read back and checked (:class:`pathopt.result_folder.Result`).
@@ -122,17 +116,6 @@ def read_result(result_dir: Union[str, os.PathLike]) -> Result:
     together (:func:`pathopt.result_folder.read_result`: the manifest, counts, segments, targets, the
     recorded length, the joint limits); :class:`pathopt.InputError` naming the file otherwise."""
     return _result_folder.read_result(result_dir)
-
-
-def check_rapid_name(name: str, what: str) -> str:
-    """``name`` if it is a valid RAPID identifier (a letter, then letters, digits and '_', at most
-    32 characters, not a reserved word), else :class:`pathopt.InputError` naming ``what``."""
-    if not isinstance(name, str) or not _IDENT.match(name):
-        raise InputError(f"'{name}' is not a RAPID identifier (a letter, then letters, digits or '_', "
-                         f"at most 32 characters)", field=what)
-    if name.lower() in _RESERVED:
-        raise InputError(f"'{name}' is a RAPID reserved word", field=what)
-    return name
 
 
 def _check_name(maker: str, name: str, what: str) -> str:
@@ -445,6 +428,21 @@ def check_gain(result: Result, force: bool = False) -> None:
                          f"(--force to export it anyway)", path=result.path)
 
 
+def check_time(result: Result, force: bool = False) -> None:
+    """Refuse (:class:`pathopt.InputError`) a result slower than the program's own motion (summary.json
+    ``cycle_time_vs_program`` above 1 + the optimiser's no-slower tolerance, 1e-4: "100.0 %") unless
+    ``force``: the exported program would take longer than the one it replaces."""
+    s = result.summary
+    ratio = s.get("cycle_time_vs_program")
+    if force or not isinstance(ratio, (int, float)):
+        return
+    from pathopt._core import MOVEJ_TIME_TOLERANCE
+    if ratio > 1.0 + MOVEJ_TIME_TOLERANCE:
+        raise InputError(f"the optimised path takes {100.0 * ratio:.2f} % of the program's own time "
+                         f"({s.get('cycle_time_s', float('nan')):.4f} s against {s.get('program_time_s', float('nan')):.4f} s): "
+                         f"slower, not exported (--force to export it anyway)", path=result.path)
+
+
 def check_clearance(result: Result, force: bool = False) -> None:
     """Refuse (:class:`pathopt.InputError`) a result of a run with a cell (``--scene``) whose exact check
     found it below the required clearance (summary.json ``clear`` false), unless ``force``."""
@@ -492,6 +490,7 @@ def export(result_dir: Union[str, os.PathLike], format: Optional[str] = None,
             raise InputError("--name: the RAPID module is --module", field="--name")
     result = read_result(result_dir)
     check_gain(result, force)
+    check_time(result, force)
     check_clearance(result, force)
     if format == source_maker(result.summary) and not motion_only:
         return _export_rewrite(result, Path(result_dir), out, prefix=prefix, name=name, pace=pace, **options)
@@ -601,14 +600,27 @@ def rewrite_source(result: Result, *, prefix: Optional[str] = None, pace: bool =
     zoned: Dict[int, List[Any]] = {}
     if result.robot is not None and len(result.stations) > 2:
         from dataclasses import replace as _replace
-        from pathopt.motion import node_zones
-        radius, keep = node_zones(result.robot, np.radians(result.stations), [k == "target" for k in result.kinds])
+        from pathopt.hold import export_node_zones
+        from pathopt.motion import chords, speeds_and_zones, zone_radii
+        own = None
+        if (result.summary.get("budget_hold") or {}).get("stretches"):
+            # a result timed as its export runs (pathopt.hold): a zoned target keeps its whole zone, as timed
+            try:
+                own = zone_radii(speeds_and_zones(prog, result.robot)[1], chords(result.robot, np.radians(target_q)))
+            except InputError:
+                own = None
+        radius, keep = export_node_zones(result.robot, np.radians(result.stations),
+                                         [k == "target" for k in result.kinds], own)
         for i, (kind, seg) in enumerate(zip(result.kinds, result.station_segments)):
             if kind == "node":
                 zoned.setdefault(seg, []).append((i, bool(keep[i]), float(radius[i])))
     out: Dict[int, List[Any]] = {}
+    # segments the hold gave back to the program's own motion (pathopt.hold): written as the program has them
+    given_back = {int(v) - 1 for v in (result.summary.get("budget_hold") or {}).get("program_motion_segments", [])}
     for k, sts in nodes.items():
         m = prog.moves[k]
+        if k in given_back:
+            continue
         if m.optimisable:
             if k in zoned and len(zoned[k]) == len(sts):
                 sts = [_replace(st, zone_mm=1000.0 * r) for st, (_, kept, r) in zip(sts, zoned[k]) if kept]

@@ -13,9 +13,6 @@ PACKAGE = Path(__file__).resolve().parents[2] / "python" / "pathopt"
 PENDING_CIRCLES = {
     "cell: scene <-> cell <-> robot_file (YAML with line numbers moves to _io)":
         {"pathopt.scene", "pathopt.cell", "pathopt.robot_file"},
-    "dup: the programs package and its maker modules (one model module below the makers)":
-        {"pathopt.programs"} | {f"pathopt.programs.{m}" for m in
-                                ("rapid", "krl", "fanuc", "urscript", "_cartesian", "cartesian", "model", "text")},
 }
 #: Cross-module private-name imports still pending: (importing module, imported module, name) -> whose.
 PENDING_PRIVATE = {

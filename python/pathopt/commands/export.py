@@ -18,7 +18,8 @@ def add_parser(sub) -> None:
                                    "its targets when summary.json names the unchanged source program, the "
                                    "nodes flying by), the sampled joint path as CSV, or a JSON description "
                                    "(stations, spline, metrics). Degrees (URScript: radians). A result no "
-                                   "shorter than the program's own motion is refused without --force.")
+                                   "shorter than the program's own motion, or slower than it (cycle_time_vs_program "
+                                   "above 100.0 %), is refused without --force.")
     e.add_argument("result", metavar="RESULT_DIR", help="folder with stations.csv, samples.csv, summary.json")
     e.add_argument("--format", default=None, choices=list(FORMATS),
                    help="default: the source program's own format, written as the source rewritten (every line "
@@ -30,7 +31,7 @@ def add_parser(sub) -> None:
                    help="a new program of the joint path only (the stations as joint moves), also in the source's "
                         "own format: no I/O, logic or Cartesian moves of the source")
     e.add_argument("--force", action="store_true",
-                   help="export even a result no shorter than the program's own (joint-linear) motion")
+                   help="export even a result no shorter or slower than the program's own motion")
     e.add_argument("--prefix", default=None,
                    help="station names: PREFIX + target number, nodes PREFIX<n>_<k> (default: the program's "
                         "names, else po)")
