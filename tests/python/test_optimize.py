@@ -332,20 +332,20 @@ def test_cli_python_and_cpp_defaults_are_one_set():
 
 
 def test_threads_come_from_the_option_then_the_environment(monkeypatch, tmp_path):
-    from pathopt.optimize import _problem
+    from pathopt.optimize import build_problem
 
     arm = pathopt.robot("irb140-paper")
     q = np.asarray(pathopt.default_targets())
     monkeypatch.delenv("PATHOPT_THREADS", raising=False)
-    assert _problem(arm, q, {})[2].threads == 0
+    assert build_problem(arm, q, {})[2].threads == 0
     monkeypatch.setenv("PATHOPT_THREADS", "1")
-    assert _problem(arm, q, {})[2].threads == 1
-    assert _problem(arm, q, {"threads": 3})[2].threads == 3
+    assert build_problem(arm, q, {})[2].threads == 1
+    assert build_problem(arm, q, {"threads": 3})[2].threads == 3
     monkeypatch.setenv("PATHOPT_THREADS", "two")
     with pytest.raises(pathopt.InputError, match="PATHOPT_THREADS"):
-        _problem(arm, q, {})
+        build_problem(arm, q, {})
     # pathopt run's workers get their share of the cores, unless the environment says
-    code = "import os; from pathopt import runner; runner._worker_init(1); print(os.environ['PATHOPT_THREADS'])"
+    code = "import os; from pathopt import pool; pool.worker_init(1); print(os.environ['PATHOPT_THREADS'])"
     env = {k: v for k, v in __import__("os").environ.items() if k != "PATHOPT_THREADS"}
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
     assert out.stdout.strip() == "1", out.stderr

@@ -262,7 +262,7 @@ def node_segments(program: "Program", nodes: Dict[int, Sequence["Station"]]
 
 
 def targets_of(moves: Sequence[Move], path: str, *, what: str = "targets") -> Targets:
-    """The moves as :class:`pathopt.Targets` (RADIANS, joint names q1..q6, each point's line);
+    """The moves as :class:`pathopt.Targets` (RADIANS, each point's name and line, joints q1..q6);
     at least two moves."""
     if len(moves) < 2:
         line = moves[0].move_line if moves else None
@@ -270,7 +270,7 @@ def targets_of(moves: Sequence[Move], path: str, *, what: str = "targets") -> Ta
                          path=path, line=line, field=what)
     q = np.radians(np.array([m.q_deg for m in moves], dtype=float))
     q.setflags(write=False)
-    return Targets(q=q, names=tuple(f"q{j + 1}" for j in range(6)), lines=tuple(m.line for m in moves),
+    return Targets(q=q, names=tuple(m.name or "" for m in moves), lines=tuple(m.line for m in moves),
                    path=str(path))
 
 
