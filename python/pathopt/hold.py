@@ -84,8 +84,8 @@ def _runs(keep: Sequence[bool], a: int, b: int) -> List[Tuple[int, int]]:
 def node_zone(maker: Optional[str], radius_m: float):
     """The :class:`pathopt.motion.Zone` a node exported with the derived radius ``radius_m`` [m] reads back
     as, per maker's writer: RAPID the largest predefined zonedata at most the radius (``fine`` below z0),
-    URScript ``r=`` the radius, FANUC ``CNT100``, KRL ``C_PTP`` with the radius in mm as the PDAT's
-    APO_DIST (read as a percentage); elsewhere the radius itself."""
+    URScript ``r=`` the radius, FANUC ``CNT100``, KRL ``C_DIS`` with the radius in mm as the PDAT's
+    APO_DIST (``APO_MODE #CDIS``); elsewhere the radius itself."""
     from pathopt.motion import RAPID_ZONES_MM, Zone
     mm = 1000.0 * max(0.0, radius_m)
     if maker == "rapid":
@@ -93,8 +93,8 @@ def node_zone(maker: Optional[str], radius_m: float):
         return Zone(None, True) if not fits else Zone(None, False, max(fits) / 1000.0)
     if maker == "fanuc":
         return Zone(None, False, fraction=1.0)
-    if maker == "krl":
-        return Zone(None, False, fraction=min(round(mm, 3), 100.0) / 100.0)
+    if maker == "krl":  # C_DIS: the PDAT's APO_DIST in mm (APO_MODE #CDIS)
+        return Zone(None, True) if round(mm, 3) <= 0 else Zone(None, False, round(mm, 3) / 1000.0)
     return Zone(None, True) if mm <= 0 else Zone(None, False, radius_m)
 
 

@@ -33,8 +33,8 @@ Zone models (:class:`Zone`: a TCP radius [m] or a stop):
   declared; ``finep`` TRUE stops.
 - KRL ``C_PTP``: ``$APO.CPTP`` % (the PDAT's ``APO_DIST`` where the inline form sets it, else an
   assigned ``$APO.CPTP``, else 50 %) of the largest approximation, half the shorter neighbouring move:
-  radius = CPTP/100 x half the shorter neighbouring TCP chord. ``C_DIS``: ``$APO.CDIS`` (or the PDAT's
-  ``APO_DIST``) mm.
+  radius = CPTP/100 x half the shorter neighbouring TCP chord. ``C_DIS`` (or a PDAT with ``APO_MODE
+  #CDIS``): ``$APO.CDIS`` or that PDAT's ``APO_DIST`` (whichever is set last) mm.
 - FANUC ``CNTn`` (speed-based on the controller; modelled as a radius): n/100 x half the shorter
   neighbouring TCP chord (CNT100 the widest corner, CNT0 a corner of no radius, flown at speed).
 - UR ``r`` metres.
@@ -261,7 +261,8 @@ def _krl_pdats(program) -> Dict[str, Dict[str, str]]:
     pat = re.compile(r"DECL\s+(?:GLOBAL\s+)?PDAT\s+(\w+)\s*=\s*\{([^}]*)\}", re.IGNORECASE)
     for text in [program.text] + list((program.files or {}).values()):
         for m in pat.finditer(text or ""):
-            fields = dict((k.upper(), v) for k, v in re.findall(r"(\w+)\s+([-+\d.eE]+)", m.group(2)))
+            fields = dict((k.upper(), v.upper() if v.startswith("#") else v)
+                          for k, v in re.findall(r"(\w+)\s+(#\w+|[-+\d.eE]+)", m.group(2)))
             out.setdefault(m.group(1).upper(), fields)
     return out
 
@@ -300,8 +301,21 @@ def _krl(move, program, dof: int, pdats) -> Tuple[Speed, Zone]:
     z = (move.zone or "").upper()
     if move.fine or not z:
         return speed, Zone(move.zone, True)
-    if z == "C_DIS":
-        cdis = _krl_assignments(text, line, "$APO.CDIS").get("") or pdat.get("APO_DIST") or "0"
+    if z == "C_DIS" or (z == "C_PTP" and pdat.get("APO_MODE") == "#CDIS"):
+        # KUKA's PDAT: APO_DIST is mm only with APO_MODE #CDIS (else % for C_PTP); the later of the PDAT in
+        # force (PDAT_ACT, as BAS(#PTP_PARAMS) copies it) and an assigned $APO.CDIS sets the distance
+        assigned = _krl_assignments(text, line, "$APO.CDIS").get("")
+        by_pdat = pdat.get("APO_DIST") if pdat.get("APO_MODE") == "#CDIS" else None
+        if by_pdat is not None and assigned is not None:
+            last = max((_line_of(text, m.start()) for m in re.finditer(r"^\s*\$APO\.CDIS\s*=", text,
+                                                                       re.IGNORECASE | re.MULTILINE)
+                        if _line_of(text, m.start()) < line), default=0)
+            act = max((_line_of(text, m.start()) for m in re.finditer(r"^\s*PDAT_ACT\s*=", text,
+                                                                      re.IGNORECASE | re.MULTILINE)
+                       if _line_of(text, m.start()) <= line), default=0)
+            cdis = by_pdat if act > last else assigned
+        else:
+            cdis = by_pdat or assigned or "0"
         r = _float(cdis, path, line, "APO_DIST", "$APO.CDIS")
         if r < 0:
             raise InputError(f"an approximation distance of {r:g} mm: must be >= 0", path=path, line=line,

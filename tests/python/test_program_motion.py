@@ -254,3 +254,35 @@ def test_declared_speeddata_and_a_move_time_are_read_as_the_controller_does(tmp_
     assert [round(a.time_s, 9) for k, a in enumerate(m1.moves) if k != 2] == \
         [round(a.time_s, 9) for k, a in enumerate(m0.moves) if k != 2]
     assert m2.moves[2].time_s == pytest.approx(6.0, rel=1e-3)  # \T: the move's time
+
+
+def test_krl_node_zones_round_trip_as_kuka_reads_pdat_apo_dist(tmp_path):
+    """A node's zone in mm is written as a C_DIS point (its PDAT's APO_DIST in mm, APO_MODE #CDIS) and read
+    back as that distance; a PDAT's APO_DIST without #CDIS stays the C_PTP percentage."""
+    from pathlib import Path
+    from pathopt.hold import node_zone
+    from pathopt.programs import Station, krl
+    cell = Path(__file__).resolve().parents[1] / "data" / "programs" / "krl-cell"
+    for f in ("CELL.src", "CELL.dat", "$config.dat"):
+        (tmp_path / f).write_text((cell / f).read_text())
+    arm = pathopt.robot("kr6-r900")
+    prog = programs.read(tmp_path / "CELL.src")
+    nodes = {1: [Station("", (15.0, -62.5, 82.25, 1.0, 55.0, 3.0), "node", 1, zone_mm=37.5),
+                 Station("", (20.0, -55.0, 75.0, 3.0, 58.0, 7.0), "node", 1)]}
+    out = krl.rewrite(prog, nodes)
+    for path, text in out.items():
+        Path(path).write_text(text)
+    dat = out[str(tmp_path / "CELL.dat")]
+    assert "APO_DIST 37.5,APO_MODE #CDIS}" in dat and "APO_DIST 100}" in dat
+    again = programs.read(tmp_path / "CELL.src")
+    _, zones = speeds_and_zones(again, arm)
+    assert [again.moves[k].zone for k in (2, 3)] == ["C_DIS", "C_PTP"]
+    assert zones[2].radius_m == pytest.approx(0.0375) and zones[2].fraction is None   # mm, not %
+    assert zones[3].fraction == pytest.approx(1.0)                                     # 100 % of C_PTP
+    assert node_zone("krl", 0.0375).radius_m == pytest.approx(zones[2].radius_m)      # the export model agrees
+    # a later $APO.CDIS assignment overrides the PDAT in force; without APO_MODE #CDIS a PDAT's APO_DIST is %
+    src = (tmp_path / "CELL.src").read_text()
+    assert zones[1].fraction is not None
+    (tmp_path / "CELL.src").write_text(src.replace("  PTP XP1 C_PTP", "  $APO.CDIS=12\n  PTP XP1 C_DIS", 1))
+    _, z2 = speeds_and_zones(programs.read(tmp_path / "CELL.src"), arm)
+    assert z2[1].radius_m == pytest.approx(0.012)

@@ -85,7 +85,7 @@ def test_rewrite_inserts_folds_and_declarations_and_nothing_else(tmp_path):
     [(at, lines)] = inserted_lines(SRC, src)
     assert at == line_of(SRC, "PTP XP2") - 1             # before the segment's next move
     assert len(lines) == 14 and all(x.startswith("  ") for x in lines)   # the next move's indentation
-    names = re.findall(r"PTP (X\w+) C_PTP", "".join(lines))
+    names = re.findall(r"PTP (X\w+) C_(?:PTP|DIS)", "".join(lines))
     assert len(names) == 2 and len(set(n.upper() for n in names)) == 2
     assert all(len(n) <= 24 for n in names)
     [(dat_at, decls)] = inserted_lines(DAT, dat)
@@ -101,7 +101,7 @@ def test_rewrite_inserts_folds_and_declarations_and_nothing_else(tmp_path):
     assert [m.name for m in again.moves] == ["XHOME", "XP1"] + names + ["XP2", "XP3", None, "XP2", "XP1", "XHOME"]
     np.testing.assert_allclose(again.moves[2].q_deg, _nodes()[1][0].q_deg, atol=1e-9)
     assert [m.optimisable for m in again.moves[1:5]] == [True, True, True, False]
-    assert again.moves[3].speed == "80%" and again.moves[3].zone == "C_PTP"
+    assert again.moves[3].speed == "80%" and again.moves[3].zone == "C_DIS"
 
 
 def test_rewrite_keeps_crlf_and_refuses_a_segment_across_control_flow(tmp_path):

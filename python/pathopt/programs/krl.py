@@ -753,11 +753,15 @@ def rewrite(program: Program, nodes: Dict[int, Sequence[Station]], *, note: Opti
                 vel = f"{float(vel):g}"   # the inline form's way: 40, 12.5
             except ValueError:
                 vel = "100"
-            apo = num(st.zone_mm if st.zone_mm is not None else 100.0, 3)
+            # KUKA's PDAT: APO_DIST is % of the largest approximation for C_PTP, the distance in mm for
+            # C_DIS (APO_MODE #CDIS): a node with a zone derived from the path (mm) is a C_DIS point
+            cdis = st.zone_mm is not None
+            apo = num(st.zone_mm if cdis else 100.0, 3)
+            approx, mode = ("C_DIS", ",APO_MODE #CDIS") if cdis else ("C_PTP", "")
             axes = ",".join(f"A{j + 1} {num(v)}" for j, v in enumerate(st.q_deg))
             point = axes + "," + ",".join(f"E{j + 1} {num(e)}" for j, e in enumerate(ext))
             if dat is None:
-                text.append(f"{ind}PTP {{{axes}}} C_PTP{nl}")
+                text += ([f"{ind}$APO.CDIS={apo}{nl}"] if cdis else []) + [f"{ind}PTP {{{axes}}} {approx}{nl}"]
                 continue
             n = _node_name(st.name or f"N{k + 1}_{i}", used)   # unnamed: node i of segment k+1
             while {f"PPDAT{next_pdat}", f"PDAT{next_pdat}"} & used:
@@ -766,10 +770,10 @@ def rewrite(program: Program, nodes: Dict[int, Sequence[Station]], *, note: Opti
             used.update({f"PPDAT{p}", f"PDAT{p}"})
             text += [f"{ind};FOLD PTP {n} CONT Vel={vel} % PDAT{p} Tool[{tool_no}] Base[{base_no}];%{{PE}}{nl}",
                      f"{ind}$BWDSTART=FALSE{nl}", f"{ind}PDAT_ACT=PPDAT{p}{nl}", f"{ind}FDAT_ACT=F{n}{nl}",
-                     f"{ind}BAS(#PTP_PARAMS,{vel}){nl}", f"{ind}PTP X{n} C_PTP{nl}", f"{ind};ENDFOLD{nl}"]
+                     f"{ind}BAS(#PTP_PARAMS,{vel}){nl}", f"{ind}PTP X{n} {approx}{nl}", f"{ind};ENDFOLD{nl}"]
             decls += [f"DECL E6AXIS X{n}={{{point}}}",
                       f"DECL FDAT F{n}={{TOOL_NO {tool_no},BASE_NO {base_no},IPO_FRAME #BASE,POINT2[] \" \"}}",
-                      f"DECL PDAT PPDAT{p}={{VEL {vel},ACC 100,APO_DIST {apo}}}"]
+                      f"DECL PDAT PPDAT{p}={{VEL {vel},ACC 100,APO_DIST {apo}{mode}}}"]
         edits.append((anchor.span[0], anchor.span[0], "".join(text)))
     if note:
         for ln in lines_of(src):
@@ -843,7 +847,8 @@ def write(stations: Sequence[Station], *, name: str, speed: int = 100, comments:
             declared.add(st.name.lower())
             dat.append(f"DECL E6AXIS X{st.name}={_point(st.q_deg, True)}")
             dat.append(f"DECL FDAT F{st.name}={{TOOL_NO {tool},BASE_NO 0,IPO_FRAME #BASE,POINT2[] \" \"}}")
-        dat.append(f"DECL PDAT {pdat}={{VEL {vel},ACC 100,APO_DIST 100}}")
+        dat.append(f"DECL PDAT {pdat}={{VEL {vel},ACC 100,APO_DIST {cdis},APO_MODE #CDIS}}" if cdis is not None
+                   else f"DECL PDAT {pdat}={{VEL {vel},ACC 100,APO_DIST 100}}")
     src.append("END")
     dat.append("ENDDAT")
     return "\n".join(src) + "\n", "\n".join(dat) + "\n"
