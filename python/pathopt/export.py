@@ -598,6 +598,9 @@ def rewrite_source(result: Result, *, prefix: Optional[str] = None, pace: bool =
     # each node's zone derived from the path (issue 20: the blend within 1 mm of the optimised path, at most
     # half the TCP chord to either neighbour; nodes closer than a useful zone dropped)
     zoned: Dict[int, List[Any]] = {}
+    # zoned targets written as their via point (pathopt.optimize.via_targets, pathopt.hold): 0-based
+    via = [int(v) - 1 for v in (result.summary.get("budget_hold") or {}).get("via_targets", [])]
+    radius = None
     if result.robot is not None and len(result.stations) > 2:
         from dataclasses import replace as _replace
         from pathopt.hold import export_node_zones
@@ -610,16 +613,18 @@ def rewrite_source(result: Result, *, prefix: Optional[str] = None, pace: bool =
             except InputError:
                 own = None
         radius, keep = export_node_zones(result.robot, np.radians(result.stations),
-                                         [k == "target" for k in result.kinds], own)
+                                         [k == "target" for k in result.kinds], own, via)
         for i, (kind, seg) in enumerate(zip(result.kinds, result.station_segments)):
             if kind == "node":
                 zoned.setdefault(seg, []).append((i, bool(keep[i]), float(radius[i])))
     out: Dict[int, List[Any]] = {}
     # segments the hold gave back to the program's own motion (pathopt.hold): written as the program has them
     given_back = {int(v) - 1 for v in (result.summary.get("budget_hold") or {}).get("program_motion_segments", [])}
+    # reshaped segments that run the straight joint line between their via points: no node written
+    straight = {int(v) - 1 for v in (result.summary.get("budget_hold") or {}).get("straight_segments", [])}
     for k, sts in nodes.items():
         m = prog.moves[k]
-        if k in given_back:
+        if k in given_back or k in straight:
             continue
         if m.optimisable:
             if k in zoned and len(zoned[k]) == len(sts):
@@ -634,6 +639,14 @@ def rewrite_source(result: Result, *, prefix: Optional[str] = None, pace: bool =
             raise InputError(f"the result reshaped segment {k + 1} (line {m.move_line} -> "
                              f"{prog.moves[k + 1].move_line}), which the program keeps: {m.why_not} (optimise it "
                              f"again)", path=path, line=m.move_line)
+    rows = [i for i, kind in enumerate(result.kinds) if kind == "target"]
+    for j in via:  # the via point in place of the target: the last station before its move, on its derived zone
+        i = rows[j]
+        r_mm = (result.summary.get("budget_hold") or {}).get("via_zones_mm", {}).get(str(j + 1))
+        r_mm = float(r_mm) if r_mm is not None else (None if radius is None else 1000.0 * float(radius[i]))
+        out.setdefault(j - 1, []).append(programs.Station("", tuple(float(v) for v in result.stations[i]), "node",
+                                                          j - 1, zone_mm=r_mm,
+                                                          seconds=seconds[i] if seconds is not None else None))
     writer = programs.writer(prog.maker)
     if not hasattr(writer, "rewrite"):
         raise InputError(f"pathopt cannot rewrite {prog.maker} programs yet: export --format with a motion-only "
@@ -647,6 +660,11 @@ def rewrite_source(result: Result, *, prefix: Optional[str] = None, pace: bool =
         if "zone" not in accepts:
             raise InputError(f"--zone: RAPID zonedata, not for a {prog.maker} program", field="--zone")
         extra["zone"] = check_rapid_name(zone, "--zone")
+    if via:
+        if "via" not in accepts:
+            raise InputError(f"the result writes zoned targets as via points, which pathopt cannot write in a "
+                             f"{prog.maker} program yet (optimise it again)", path=path)
+        extra["via"] = sorted(via)
     n = sum(len(v) for v in out.values())
     s = result.summary
     gain = ""

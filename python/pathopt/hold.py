@@ -99,15 +99,24 @@ def node_zone(maker: Optional[str], radius_m: float):
 
 
 def export_node_zones(robot, stations_rad: np.ndarray, is_target: Sequence[bool],
-                      target_radii: Optional[Sequence[float]] = None) -> Tuple[np.ndarray, np.ndarray]:
+                      target_radii: Optional[Sequence[float]] = None,
+                      via: Sequence[int] = ()) -> Tuple[np.ndarray, np.ndarray]:
     """(radius per station [m], keep mask) of an export's nodes: :func:`pathopt.motion.node_zones`, after
     dropping every node closer than twice a zoned target's own radius (``target_radii``, per target [m],
     the program's zones after its caps) to that target, so that the target keeps its whole zone in the
     export (a zoned target is a via point: the exported path flies by within its zone as the program does,
-    instead of a blend shrunk to half the distance to a node beside it)."""
+    instead of a blend shrunk to half the distance to a node beside it). ``via``: targets (their index among
+    the targets) written as their via point: a station like a node (its zone derived from the path), always
+    kept."""
     from pathopt.motion import node_zones
     Q = np.asarray(stations_rad, dtype=float)
-    is_target = np.asarray(is_target, dtype=bool)
+    is_target = np.array(is_target, dtype=bool)
+    rows = np.nonzero(is_target)[0]
+    via_rows = [int(rows[t]) for t in via if 0 <= t < len(rows)]
+    if via_rows:
+        target_radii = None if target_radii is None else [0.0 if t in set(via) else float(r)
+                                                           for t, r in enumerate(target_radii)]
+        is_target[via_rows] = False
     drop = np.zeros(len(Q), dtype=bool)
     if target_radii is not None and np.any(np.asarray(target_radii) > 0):
         P = np.asarray(robot.tcp_positions(np.ascontiguousarray(Q)))
@@ -125,6 +134,7 @@ def export_node_zones(robot, stations_rad: np.ndarray, is_target: Sequence[bool]
     r_sub, k_sub = node_zones(robot, Q[sub], is_target[sub])
     radius, keep = np.zeros(len(Q)), np.zeros(len(Q), dtype=bool)
     radius[sub], keep[sub] = r_sub, k_sub
+    keep[via_rows] = True
     return radius, keep
 
 
@@ -134,12 +144,29 @@ class ExportModel:
     the kept nodes (:func:`pathopt.motion.node_zones`, the export's own choice) of every reshaped segment as
     joint moves at the speed of their segment's end move, flying by on their derived zones."""
 
-    def __init__(self, robot, motion, stations: np.ndarray, z: int, maker: Optional[str]):
+    def __init__(self, robot, motion, stations: np.ndarray, z: int, maker: Optional[str],
+                 targets: Optional[np.ndarray] = None, via: Sequence[int] = ()):
         self.robot, self.motion, self.z, self.maker = robot, motion, z, maker
         self.stations = np.asarray(stations, dtype=float)
+        #: the program's targets [rad] (default: the stations'); ``via``: the zoned targets whose station is
+        #: their via point (pathopt.optimize.via_targets), written so where a reshaped segment meets them
+        self.targets = (self.stations[::z + 1] if targets is None else np.asarray(targets, dtype=float))
+        self.via = frozenset(int(v) for v in via)
         is_target = [i % (z + 1) == 0 for i in range(len(self.stations))]
         self.radius, self.keep = export_node_zones(robot, self.stations, is_target,
-                                                   [m.zone_m for m in motion.moves])
+                                                   [m.zone_m for m in motion.moves], sorted(self.via))
+        # a via point flies by on the rest of its target's zone: the TCP within the zone's radius of the target
+        # (the via point's distance to it plus the blend's own radius), at least the zone the path derives
+        self.via_zone_m: Dict[int, float] = {}
+        if self.via:
+            P = np.asarray(robot.tcp_positions(np.ascontiguousarray(
+                np.vstack([self.stations[[j * (z + 1) for j in sorted(self.via)]], self.targets[sorted(self.via)]]))))
+            m = len(self.via)
+            for t, j in enumerate(sorted(self.via)):
+                i = j * (z + 1)
+                rest = float(motion.moves[j].zone_m) - float(np.linalg.norm(P[t] - P[m + t]))
+                self.radius[i] = max(float(self.radius[i]), rest, 0.0)
+                self.via_zone_m[j] = float(self.radius[i])
         self._cache: Dict[Tuple[int, int, Tuple[int, ...]], Any] = {}
 
     def stretch(self, A: int, B: int, R: Sequence[int]):
@@ -152,7 +179,7 @@ class ExportModel:
         if key in self._cache:
             return self._cache[key]
         z, mv = self.z, self.motion.moves
-        Q, speeds, zones, at = [self.stations[A * (z + 1)]], [mv[A].speed], [Zone(None, True)], [0]
+        Q, speeds, zones, at = [self.targets[A]], [mv[A].speed], [Zone(None, True)], [0]
         curves: Dict[int, Any] = {}
         for k in range(A, B):
             if k in getattr(self.motion, "curves", {}) and k not in R:  # a Cartesian move, as the program runs it
@@ -163,15 +190,25 @@ class ExportModel:
                         Q.append(self.stations[i])
                         speeds.append(replace(mv[k + 1].speed, duration_s=None))
                         zones.append(node_zone(self.maker, float(self.radius[i])))
-            Q.append(self.stations[(k + 1) * (z + 1)])
             speeds.append(mv[k + 1].speed)
-            zones.append(Zone(None, True) if k + 1 == B else mv[k + 1].zone)
+            if k + 1 < B and self.active_via(k + 1, R):  # flown by at its via point, on its derived zone
+                i = (k + 1) * (z + 1)
+                Q.append(self.stations[i])
+                zones.append(node_zone(self.maker, float(self.radius[i])))
+            else:
+                Q.append(self.targets[k + 1])
+                zones.append(Zone(None, True) if k + 1 == B else mv[k + 1].zone)
             at.append(len(Q) - 1)
         Q = np.asarray(Q)
         path = BlendedPath(self.robot, Q, zone_radii(zones, chords(self.robot, Q)), curves)
         out = (path, time_blended(path, speeds, self.robot, grid_per_piece=KEPT_GRID), at)
         self._cache[key] = out
         return out
+
+    def active_via(self, j: int, R: Sequence[int]) -> bool:
+        """Target j is written as its via point: a via target next to a reshaped segment (else the program's
+        own target, as written)."""
+        return j in self.via and (j - 1 in R or j in R)
 
     def figures(self, A: int, B: int, R: Sequence[int]) -> Tuple[float, np.ndarray, np.ndarray]:
         """(time [s], per-segment times [s], per-segment TCP lengths [m]) of :meth:`stretch`."""
@@ -183,7 +220,8 @@ class ExportModel:
 
 
 def hold_stretches(robot, problem, x: np.ndarray, motion, piece_timing, tolerance: float, budget_factor: float = 1.0,
-                   maker: Optional[str] = None) -> Tuple[np.ndarray, Any, Dict[str, Any]]:
+                   maker: Optional[str] = None, targets: Optional[np.ndarray] = None,
+                   via: Sequence[int] = ()) -> Tuple[np.ndarray, Any, Dict[str, Any]]:
     """Choose, per stretch of the program's motion, the reshaped segments that keep its time, timed as the
     export runs them (:class:`ExportModel`: the targets flown by on the program's zones, the nodes on their
     derived zones, so that ``pathopt length`` of the export reads back the time reported here). ``x``: the
@@ -201,9 +239,14 @@ def hold_stretches(robot, problem, x: np.ndarray, motion, piece_timing, toleranc
     prog_t = np.asarray(motion.segment_times_s, dtype=float)
     stops = [k for k, m in enumerate(motion.moves) if m.zone.fine]
     free = [not problem.is_fixed(k) for k in range(S)]
-    model = ExportModel(robot, motion, np.asarray(problem.stations(x)), z, maker)
-    line_model = ExportModel(robot, motion, np.asarray(problem.stations(x_line)), z, maker)
+    model = ExportModel(robot, motion, np.asarray(problem.stations(x)), z, maker, targets, via)
+    line_model = ExportModel(robot, motion, np.asarray(problem.stations(x_line)), z, maker, targets, via)
+    # with via points: a segment may also run the straight joint line between its ends (no node), its via
+    # targets flown by at their via points (the program's corners cut, no node's small blend to slow it)
+    line_model.keep[:] = False
+    models = [model, line_model] if via else [model]
     chosen: List[Tuple[int, int, Tuple[int, ...]]] = []
+    by_line: List[bool] = []
     stretches = []
     for A, B in zip(stops[:-1], stops[1:]):
         T = float(prog_t[A:B].sum())
@@ -211,42 +254,52 @@ def hold_stretches(robot, problem, x: np.ndarray, motion, piece_timing, toleranc
         _, _, own_len = line_model.figures(A, B, ())  # the program's own motion of the stretch
         base = float(own_len.sum())
         cand = [k for k in range(A, B) if free[k] and motion.moves[k + 1].speed.duration_s is None]
-        best: Tuple[float, Tuple[int, ...], float] = (0.0, (), T)
+        best: Tuple[float, Tuple[int, ...], float, int] = (0.0, (), T, 0)
         tried: List[Dict[str, Any]] = []
+        for which, mod in enumerate(models):
+            def consider(R: Tuple[int, ...]) -> Tuple[float, np.ndarray]:
+                nonlocal best
+                t, seg_t, lens = mod.figures(A, B, R)
+                gain = base - float(lens.sum())
+                tried.append({"reshaped_segments": [k + 1 for k in R], "time_s": t, "length_saved_m": gain,
+                              **({"straight_via_lines": True} if which else {})})
+                if t <= cap and gain > best[0] + 1e-9:
+                    best = (gain, R, t, which)
+                return t, seg_t
 
-        def consider(R: Tuple[int, ...]) -> Tuple[float, np.ndarray]:
-            nonlocal best
-            t, seg_t, lens = model.figures(A, B, R)
-            gain = base - float(lens.sum())
-            tried.append({"reshaped_segments": [k + 1 for k in R], "time_s": t, "length_saved_m": gain})
-            if t <= cap and gain > best[0] + 1e-9:
-                best = (gain, R, t)
-            return t, seg_t
-
-        if len(cand) <= MAX_EXHAUSTIVE:
-            for r in range(len(cand), 0, -1):
-                for R in itertools.combinations(cand, r):
-                    consider(R)
-        else:
-            R = list(cand)
-            while R:
-                t, seg_t = consider(tuple(R))
-                if t <= cap:
-                    break
-                over = [(seg_t[k - A] - prog_t[k] * budget_factor, k) for k in R]
-                R.remove(max(over)[1])
+            if len(cand) <= MAX_EXHAUSTIVE:
+                for r in range(len(cand), 0, -1):
+                    for R in itertools.combinations(cand, r):
+                        consider(R)
+            else:
+                R = list(cand)
+                while R:
+                    t, seg_t = consider(tuple(R))
+                    if t <= cap:
+                        break
+                    over = [(seg_t[k - A] - prog_t[k] * budget_factor, k) for k in R]
+                    R.remove(max(over)[1])
         chosen.append((A, B, best[1]))
+        by_line.append(bool(best[3]))
         stretches.append({"targets": [A + 1, B + 1], "program_time_s": T, "budget_s": T * budget_factor,
                           "time_s": best[2], "length_saved_m": best[0], "reshaped_segments": [k + 1 for k in best[1]],
-                          "tried": tried})
+                          **({"straight_via_lines": True} if best[3] else {}), "tried": tried})
     reshaped = {k for _, _, R in chosen for k in R}
     given_back = [k for k in range(S) if free[k] and k not in reshaped]
-    for k in given_back:
+    straight = [k for (A, B, R), line in zip(chosen, by_line) if line for k in R]
+    for k in given_back + straight:
         sl = slice(k * z * n, (k + 1) * z * n)
         x[sl] = x_line[sl]
-    timing, lengths = assemble(robot, model, chosen)
+    timing, lengths = assemble(robot, [line_model if line else model for line in by_line], chosen)
     record = {"stretches": stretches,
               "program_motion_segments": [k + 1 for k in given_back],
+              # the zoned targets written as their via point (1-based; their joints: the station of the target)
+              "via_targets": sorted(j + 1 for A, B, R in chosen for j in range(A + 1, B) if model.active_via(j, R)),
+              # each one's zone as written [mm]: what its target's zone leaves beyond the via point
+              "via_zones_mm": {str(j + 1): 1000.0 * model.via_zone_m[j] for A, B, R in chosen
+                               for j in range(A + 1, B) if model.active_via(j, R)},
+              # reshaped segments run as the straight joint line between their ends (their via points): no node
+              "straight_segments": sorted(k + 1 for k in straight),
               # each segment as the export runs it: its TCP length on the blended path [m]
               "program_segment_lengths_m": {str(k + 1): v for k, v in sorted(lengths.items())},
               "rule": ("timed as the export runs: per stretch between the program's stops, the targets flown by "
@@ -256,16 +309,18 @@ def hold_stretches(robot, problem, x: np.ndarray, motion, piece_timing, toleranc
     return x, timing, record
 
 
-def assemble(robot, model: ExportModel, chosen: Sequence[Tuple[int, int, Tuple[int, ...]]]):
+def assemble(robot, model, chosen: Sequence[Tuple[int, int, Tuple[int, ...]]]):
     """The :class:`pathopt.timing.PathTiming` of the path as the export runs it, stretch by stretch
-    (``chosen``: (first target, last target, reshaped segments) of each), one piece per segment (its time
-    between the passing of its targets), and each segment's TCP length on the blended path [m]."""
+    (``chosen``: (first target, last target, reshaped segments) of each; ``model``: the :class:`ExportModel`,
+    or one per stretch), one piece per segment (its time between the passing of its targets), and each
+    segment's TCP length on the blended path [m]."""
+    models = list(model) if isinstance(model, (list, tuple)) else [model] * len(chosen)
     from pathopt.timing import PathTiming, PieceTiming, Trajectory, blended_trajectory
     pieces: List[Any] = []
     parts: List[Trajectory] = []
     lengths: Dict[int, float] = {}
     t0 = 0.0
-    for A, B, R in chosen:
+    for (A, B, R), model in zip(chosen, models):
         path, timing, at = model.stretch(A, B, R)
         _, seg_t, lens = model.figures(A, B, R)
         tr = blended_trajectory(path, timing)

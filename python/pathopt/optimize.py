@@ -8,7 +8,7 @@ from __future__ import annotations
 import json
 import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, is_dataclass, replace
 from pathlib import Path
 from typing import Any, Callable, Dict, Iterator, List, Optional, Sequence, Tuple, Union
 
@@ -462,7 +462,11 @@ def optimize_path(robot: _core.Robot, targets_rad, *, progress: Optional[Callabl
             from pathopt.motion import program_motion
             motion = program_motion(program, robot)
     guard = dict(cell=cell, corridor_mm=corridor_mm, allow_program_contact=allow_program_contact)
-    run = _optimize_once(robot, targets_rad, progress, baselines, motion, options, guard=guard)
+    via = None
+    if (motion is not None and options.get("shape", "per_segment") == "per_segment" and cell is None
+            and corridor_mm is None and str(options.get("time_budget", DEFAULTS["time_budget"])) != "none"):
+        via = via_targets(motion, targets_rad, fixed_segments(targets_rad))
+    run = _optimize_once(robot, targets_rad, progress, baselines, motion, options, guard=guard, via=via)
     if (motion is not None and run.hold and (not run.hold.get("held", True) or run.hold.get("program_motion_segments"))
             and options.get("shape", "per_segment") == "per_segment"
             and len(motion.moves) > 2 and all(not m.zone.fine for m in motion.moves[1:-1])
@@ -499,13 +503,21 @@ def _length_of(run: "OptimizationRun") -> float:
 
 
 def _optimize_once(robot, targets_rad, progress, baselines, motion, options, shape=None,
-                   guard: Optional[Dict[str, Any]] = None) -> OptimizationRun:
+                   guard: Optional[Dict[str, Any]] = None, via: Optional[np.ndarray] = None) -> OptimizationRun:
+    """One search. ``via``: the search's targets [rad] (:func:`via_targets`: each zoned target between two
+    free segments replaced by its via point); held stretch by stretch as the export writes them (a via
+    target next to a reshaped segment written as its via point, the others as the program has them)."""
     program = getattr(targets_rad, "program", None)
     guard = guard or {}
     cell, corridor_mm = guard.get("cell"), guard.get("corridor_mm")
-    s, problem, oo, limits, movej, budget = _problem(robot, targets_rad, options, motion=motion, shape=shape,
+    own_q = np.ascontiguousarray(np.asarray(targets_rad, dtype=float))
+    search_targets = targets_rad
+    if via is not None:
+        via = np.asarray(via, dtype=float)
+        search_targets = replace(targets_rad, q=via) if is_dataclass(targets_rad) else via
+    s, problem, oo, limits, movej, budget = _problem(robot, search_targets, options, motion=motion, shape=shape,
                                                      cell=cell, corridor_mm=corridor_mm)
-    q = problem.targets
+    q = problem.targets if via is None else own_q
     if cell is not None:  # the program's own motion hitting the cell stops the run (pathopt.cell)
         from pathopt.cell import check_program
         check_program(cell, q, guard.get("allow_program_contact", False))
@@ -524,8 +536,11 @@ def _optimize_once(robot, targets_rad, progress, baselines, motion, options, sha
             if motion is not None:  # whole stretches as the program runs them (pathopt.hold)
                 from pathopt.hold import hold_stretches
                 factor = float(np.sum(budget) / max(float(np.sum(motion.segment_times_s)), 1e-12))
+                moved = [] if via is None else [j for j in range(len(own_q))
+                                                if not np.array_equal(via[j], own_q[j])]
                 x, timing, rec = hold_stretches(robot, problem, result.x, motion, timer.piece, NO_SLOWER_TOLERANCE,
-                                                factor, maker=getattr(program, "maker", None))
+                                                factor, maker=getattr(program, "maker", None), targets=own_q,
+                                                via=moved)
                 result = _Result(problem, result, x)
                 hold.update(rec)
                 hold["held"] = bool(all(st["time_s"] <= st["budget_s"] * (1 + NO_SLOWER_TOLERANCE)
@@ -534,6 +549,11 @@ def _optimize_once(robot, targets_rad, progress, baselines, motion, options, sha
             result, timing, hold = _hold_whole(robot, problem, oo, result, budget, timer)
         else:
             timing = timer.all(result.x)
+    if via is not None and "via_targets" not in hold:  # not held as exported: the program's targets, no via point
+        problem = _core.Problem(robot, own_q, problem.options)
+        result = _Result(problem, result, np.asarray(result.x, dtype=float))
+        if limits is not None:
+            timing = _Timer(robot, problem, limits, motion).all(result.x)
     record: Dict[str, Any] = {} if corridor_mm is None else {"corridor_mm": float(corridor_mm)}
     if cell is not None:  # the exact check; a segment it cannot clear keeps the program's own motion
         from pathopt.cell import guard_run
@@ -554,6 +574,39 @@ def _optimize_once(robot, targets_rad, progress, baselines, motion, options, sha
         from pathopt.cell import time_of_closest
         record["closest"]["t_s"] = time_of_closest(run)
     return run
+
+
+#: The makers whose rewriter writes a zoned target as its via point (``rewrite(..., via=)``).
+VIA_MAKERS = ("rapid", "urscript")
+
+
+def via_targets(motion: Any, targets_rad, fixed: Sequence[int] = ()) -> Optional[np.ndarray]:
+    """The search's targets [rad] with each zoned target of the program's motion that joins two free joint
+    segments replaced by its via point: the point of the program's own blend there at the blend's middle
+    (where the program passes the target, inside its zone, at speed; its joints from the program's blended
+    joint path, no inverse kinematics), so the search can only cut the program's corners further. A fine
+    target, one next to a kept segment (a Cartesian move, control flow), one whose move is not a single
+    line of its program (its rewriter comments the target out) and the two ends stay. None: no target to
+    replace (or a maker whose rewriter cannot write a via point: :data:`VIA_MAKERS`)."""
+    program = getattr(targets_rad, "program", None)
+    if motion is None or getattr(motion, "path", None) is None or program is None or program.maker not in VIA_MAKERS:
+        return None
+    q = np.array(np.asarray(targets_rad, dtype=float))
+    path, keep = motion.path, set(int(k) for k in fixed) | set(getattr(motion, "curves", {}) or {})
+    changed = False
+    for k in range(1, len(q) - 1):
+        m, mv = motion.moves[k], program.moves[k]
+        if m.zone.fine or m.zone_m <= 0 or (k - 1) in keep or k in keep or mv.kind != "joint":
+            continue
+        try:  # its rewriter comments its line out: the move alone on one line
+            from pathopt.programs.urscript import _comment_out
+            _comment_out(program, k, "")
+        except ValueError:
+            continue
+        p = np.asarray(path(np.array([path.target_u[k]])))[0]
+        if np.all(np.isfinite(p)) and not np.allclose(p, q[k], rtol=0, atol=1e-12):
+            q[k], changed = p, True
+    return q if changed else None
 
 
 def _stretches(motion: Any) -> Optional[List[Tuple[int, int]]]:

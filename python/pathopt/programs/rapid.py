@@ -1263,7 +1263,7 @@ def _base_name(name: Optional[str], k: int, prefix: str) -> str:
 
 
 def rewrite(program: Program, nodes: Dict[int, Sequence[Station]], *, note: Optional[str] = None,
-            prefix: str = "po", zone: str = "z10") -> Dict[str, str]:
+            prefix: str = "po", zone: str = "z10", via: Sequence[int] = ()) -> Dict[str, str]:
     """The program's module with the nodes of the optimised segments: for each segment k in ``nodes``
     (``moves[k]`` -> ``moves[k+1]``, an optimisable segment), a ``MoveAbsJ`` per node immediately
     before ``moves[k+1]``'s instruction (the I/O between the two moves still runs after moves[k]),
@@ -1271,14 +1271,17 @@ def rewrite(program: Program, nodes: Dict[int, Sequence[Station]], *, note: Opti
     ``LOCAL CONST jointtarget`` declarations after the module's own data. Names: the target the
     segment leaves + ``_1``, ``_2``... (at most 32 characters, unique among every name of the
     files). ``note``: a comment line put before the added declarations. Returns {path: text}:
-    every character that is not an added line is as read."""
+    every character that is not an added line is as read. ``via``: moves flown by at their via point
+    (pathopt.optimize.via_targets: the last node inserted before each), their instruction commented out."""
+    from pathopt.programs.urscript import _comment_out
     text = program.text
     nl = newline_of(text)
     used = set()
     for t in program.files.values():
         used |= _names_in(t)
     used |= RESERVED
-    edits: List[Tuple[int, int, str]] = []
+    edits: List[Tuple[int, int, str]] = [_comment_out(program, j, "! pathopt: flown by at the via point above: ")
+                                         for j in via]
     decl_lines: List[str] = []
     for k, stations, b in node_segments(program, nodes):
         base = _base_name(program.moves[k].name, k, prefix)

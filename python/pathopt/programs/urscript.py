@@ -408,15 +408,19 @@ def read(path, robot=None, *, tool: Optional[ToolFrame] = None, **options) -> Pr
     return parse(read_text(name, "program"), name, robot=robot, tool=tool)
 
 
-def rewrite(program: Program, nodes: Dict[int, Sequence[Station]], *, note: Optional[str] = None) -> Dict[str, str]:
+def rewrite(program: Program, nodes: Dict[int, Sequence[Station]], *, note: Optional[str] = None,
+            via: Sequence[int] = ()) -> Dict[str, str]:
     """The script with the nodes of each optimised segment k inserted before ``moves[k+1]`` as
     ``movej([q1, ..., q6], a=, v=, r=)`` lines (radians; ``a``/``v`` the station's speed or the next
     move's, ``t=`` the station's ``seconds`` when given, ``r`` the node's ``zone_mm`` or 5 mm) with the
     next move's indentation. ``note``: a comment
-    line after the first ``def``. Returns {path: new text}; every other character is unchanged."""
+    line after the first ``def``. ``via``: moves flown by at their via point (pathopt.optimize.via_targets:
+    the last node inserted before each): their own line commented out (``# pathopt via point above:``).
+    Returns {path: new text}; every other character is unchanged."""
     text = program.text
     nl = newline_of(text)
-    edits: List[Tuple[int, int, str]] = []
+    edits: List[Tuple[int, int, str]] = [_comment_out(program, j, "# pathopt: flown by at the via point above: ")
+                                         for j in via]
     for k, stations, anchor in node_segments(program, nodes):
         ind = indent_of(text, anchor.span[0])
         own = [a for a in (anchor.speed or "").split(", ") if a and not a.startswith("t=")]
@@ -436,6 +440,20 @@ def rewrite(program: Program, nodes: Dict[int, Sequence[Station]], *, note: Opti
                 edits.append((ln.end, ln.end, f"{body}# {note}{nl}"))
                 break
     return {program.path: rewrite_text(text, edits)}
+
+
+def _comment_out(program: Program, j: int, lead: str) -> Tuple[int, int, str]:
+    """The edit putting ``lead`` (a comment) before move j's instruction: one line, alone on its line."""
+    a, b = program.moves[j].span
+    text = program.text
+    b = a + len(text[a:b].rstrip("\r\n"))  # a span may end with its line's newline
+    start = text.rfind("\n", 0, a) + 1
+    end = text.find("\n", b)
+    at = a + len(text[a:b]) - len(text[a:b].lstrip())
+    if "\n" in text[a:b] or text[start:at].strip() or text[b:len(text) if end < 0 else end].strip(" \t\r;"):
+        raise ValueError(f"move {j + 1} (line {program.moves[j].move_line}) is not alone on its line: it cannot be "
+                         f"written as a via point")
+    return at, at, lead
 
 
 def write(stations: Sequence[Station], *, name: str, blend: float = 0.005, comments: Sequence[str] = ()) -> str:
