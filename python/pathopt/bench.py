@@ -199,7 +199,8 @@ def bench_program_motion(robot_name: str = "irb140", *, speed: str = "v1000", zo
             prog = programs.read(path, robot=robot)
             t0 = time.perf_counter()
             m = program_motion(prog, robot)
-            run = optimize_path(robot, np.asarray(prog.targets.q), motion=m, **options)
+            # the module as `pathopt optimize` reads it (its zoned targets via points: pathopt.optimize.via_targets)
+            run = optimize_path(robot, pathopt.read_program(path, robot), motion=m, **options)
             s = run.summary()
             out["sets"].append({"zone": z, "file": os.path.basename(path), "program_time_s": m.time_s,
                                 "program_length_m": m.length_m, "length_m": s["length_m"],

@@ -466,7 +466,20 @@ def optimize_path(robot: _core.Robot, targets_rad, *, progress: Optional[Callabl
     if (motion is not None and options.get("shape", "per_segment") == "per_segment" and cell is None
             and corridor_mm is None and str(options.get("time_budget", DEFAULTS["time_budget"])) != "none"):
         via = via_targets(motion, targets_rad, fixed_segments(targets_rad))
-    run = _optimize_once(robot, targets_rad, progress, baselines, motion, options, guard=guard, via=via)
+    if via is None:
+        run = _optimize_once(robot, targets_rad, progress, baselines, motion, options, guard=guard)
+    else:  # through the via points and through the targets (a wall-clock budget shared): the shorter as exported
+        each = dict(options)
+        maxtime = float(options.get("maxtime", DEFAULTS["maxtime"]) or 0.0)
+        if maxtime > 0:
+            each["maxtime"] = 0.5 * maxtime
+        runs = [_optimize_once(robot, targets_rad, progress, baselines, motion, each, guard=guard, via=v)
+                for v in (via, None)]
+        held = [r for r in runs if r.hold.get("held", True)] or runs
+        run = min(held, key=_length_of)  # ties: the via points' (first)
+        other = runs[1] if run is runs[0] else runs[0]
+        run.hold["via_search"] = {"kept": "via points" if run is runs[0] else "targets",
+                                  "other_length_m": _length_of(other), "other_held": bool(other.hold.get("held", True))}
     if (motion is not None and run.hold and (not run.hold.get("held", True) or run.hold.get("program_motion_segments"))
             and options.get("shape", "per_segment") == "per_segment"
             and len(motion.moves) > 2 and all(not m.zone.fine for m in motion.moves[1:-1])
