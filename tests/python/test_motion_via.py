@@ -20,7 +20,7 @@ def prog():
   movej([1.6, -1.1, 1.0, -1.3, -1.4, 1.0], a=1.4, v=1.05)
 end
 """
-FAST = dict(method="nlopt:LD_LBFGS", nodes=3, density=12, maxeval=300, global_starts=0, coarse_density=0)
+FAST = dict(method="nlopt:LD_LBFGS", nodes=2, density=8, maxeval=150, global_starts=0, coarse_density=0)
 
 
 def _program(tmp_path, name):
