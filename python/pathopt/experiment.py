@@ -46,7 +46,7 @@ from pathopt._core import Error, Robot, interpolation_names, nlopt_algorithm_nam
 from pathopt._io import InputError, file_problem, read_text
 from pathopt.optimize import (BASELINES, DEFAULTS, MAXIMUM, MINIMUM, check_options, check_problem, parse_time_budget,
                               python_key)
-from pathopt.robot_file import _describe, _format_loc, _node_line, load_yaml_mapping, validate_located
+from pathopt.robot_file import describe_error, field_of, node_line, load_yaml_mapping, validate_located
 from pathopt.targets import Targets, check_limits, parse_targets
 from pathopt.usecases import RobotChoice, load_robot, read_targets_for
 
@@ -186,7 +186,7 @@ def _reason(err: dict) -> str:
     if err["type"] == "string_pattern_mismatch":
         return (f"{err.get('input')!r} is not a valid label (letters, digits, '.', '_', '-'; "
                 f"it names a result folder)")
-    return _describe(err)
+    return describe_error(err)
 
 
 def parse_experiment_yaml(text: str, path: str = "<experiment>") -> Tuple[ExperimentFile, yaml.Node]:
@@ -401,7 +401,7 @@ def load_experiment(path: Union[str, os.PathLike]) -> Experiment:
     base = Path(name).resolve().parent
 
     def where(*loc: Any) -> Dict[str, Any]:
-        return dict(path=name, line=_node_line(root, loc, key_line=False), field=_format_loc(loc))
+        return dict(path=name, line=node_line(root, loc, key_line=False), field=field_of(loc))
 
     if spec.robot in Robot.preset_names():
         robot_spec = spec.robot

@@ -673,8 +673,8 @@ def via_targets(motion: Any, targets_rad, fixed: Sequence[int] = ()) -> Optional
         if m.zone.fine or m.zone_m <= 0 or (k - 1) in keep or k in keep or mv.kind != "joint":
             continue
         try:  # its rewriter comments its line out: the move alone on one line
-            from pathopt.programs.urscript import _comment_out
-            _comment_out(program, k, "")
+            from pathopt.programs.text import comment_out
+            comment_out(program, k, "")
         except ValueError:
             continue
         p = np.asarray(path(np.array([path.target_u[k]])))[0]

@@ -192,7 +192,7 @@ class UrdfSidecar(BaseModel):
 # --------------------------------------------------------------------------------------------
 # YAML with line numbers
 
-def _node_line(root: yaml.Node, loc: Sequence[Any], key_line: bool) -> int:
+def node_line(root: yaml.Node, loc: Sequence[Any], key_line: bool) -> int:
     """Line of the node at ``loc`` (a pydantic error location); the deepest existing node's line
     when ``loc`` leads nowhere (a missing key is reported on its mapping's line). With
     ``key_line`` the line of the key itself (for an unknown key)."""
@@ -214,11 +214,11 @@ def _node_line(root: yaml.Node, loc: Sequence[Any], key_line: bool) -> int:
     return _line(node)
 
 
-def _format_loc(loc: Sequence[Any]) -> str:
+def field_of(loc: Sequence[Any]) -> str:
     return format_loc(loc) or "robot"
 
 
-def _describe(error: dict) -> str:
+def describe_error(error: dict) -> str:
     kind = error["type"]
     if kind == "missing":
         return "required key is missing"
@@ -255,7 +255,7 @@ def parse_robot_yaml(text: str, path: str = "<robot>") -> RobotFile:
 
 
 def validate_located(model, data: dict, root: yaml.Node, path: str, *,
-                     describe: Callable[[dict], str] = _describe, root_field: Optional[str] = None):
+                     describe: Callable[[dict], str] = describe_error, root_field: Optional[str] = None):
     """``model.model_validate(data)``; a validation failure becomes an :class:`InputError` for the
     first error in file order (``path:line: key.path: what``, counting the others). ``root`` is
     the YAML node tree of ``data``; ``root_field`` names an error of the whole document."""
@@ -265,13 +265,13 @@ def validate_located(model, data: dict, root: yaml.Node, path: str, *,
         errors = []
         for err in e.errors():
             loc = tuple(err["loc"])
-            line = _node_line(root, loc, key_line=err["type"] == "extra_forbidden")
+            line = node_line(root, loc, key_line=err["type"] == "extra_forbidden")
             errors.append((line, loc, err))
         errors.sort(key=lambda t: t[0])
         line, loc, err = errors[0]
         more = len(errors) - 1
         reason = describe(err) + (f" (and {more} more error{'s' if more > 1 else ''})" if more else "")
-        raise InputError(reason, path=path, line=line, field=_format_loc(loc) if loc else root_field) from None
+        raise InputError(reason, path=path, line=line, field=field_of(loc) if loc else root_field) from None
 
 
 _LOCATED = re.compile(r"^(?:(?P<line>\d+):)? (?P<reason>.*)$", re.S)
@@ -315,7 +315,7 @@ def load_urdf(path: Union[str, os.PathLike], base: Optional[str] = None, tip: Op
             what = (f"no joint {', '.join(repr(k) for k in unknown)} on the chain" if unknown
                     else f"missing for {', '.join(missing)}")
             raise InputError(f"{what} (give every chain joint: {', '.join(names)})", path=side,
-                             line=_node_line(root, ("max_acceleration",), False), field="max_acceleration")
+                             line=node_line(root, ("max_acceleration",), False), field="max_acceleration")
         acc = np.array([math.radians(spec.max_acceleration[k]) if deg else spec.max_acceleration[k] for k in names])
         arm = arm.with_accelerations(acc)
     if spec.tool is not None:
@@ -354,7 +354,7 @@ def robot_tool_shape(spec: Any) -> Optional[str]:
     try:
         parse_tool_shape(shape, "tool_shape")
     except InputError as e:
-        raise InputError(e.reason, path=path, line=_node_line(root, ("tool_shape",), False), field="tool_shape") from None
+        raise InputError(e.reason, path=path, line=node_line(root, ("tool_shape",), False), field="tool_shape") from None
     return str(shape)
 
 

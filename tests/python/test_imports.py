@@ -2,25 +2,16 @@
 names (``from pathopt.x import _name``), every import counted, also those inside functions.
 
 Read from the source (ast), not by importing: fast, and a circle that only a lazy import closes counts.
-The allow-lists below name what is still pending from another engineer's work; each entry goes when
-that work lands (the lead empties them)."""
+The allow-lists below are empty: a new circle or private import fails the test."""
 import ast
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[2] / "python" / "pathopt"
 
 #: Import circles still pending, each with whose work removes it: a circle found must lie inside one.
-PENDING_CIRCLES = {
-    "cell: scene <-> cell <-> robot_file (YAML with line numbers moves to _io)":
-        {"pathopt.scene", "pathopt.cell", "pathopt.robot_file"},
-}
+PENDING_CIRCLES: dict = {}
 #: Cross-module private-name imports still pending: (importing module, imported module, name) -> whose.
-PENDING_PRIVATE = {
-    ("pathopt.cell", "pathopt.scene", "_mapping"): "cell",
-    ("pathopt.experiment", "pathopt.robot_file", "_describe"): "cell (robot_file's YAML helpers move to _io)",
-    ("pathopt.experiment", "pathopt.robot_file", "_format_loc"): "cell (robot_file's YAML helpers move to _io)",
-    ("pathopt.experiment", "pathopt.robot_file", "_node_line"): "cell (robot_file's YAML helpers move to _io)",
-}
+PENDING_PRIVATE: dict = {}
 
 
 def _modules():

@@ -1273,14 +1273,14 @@ def rewrite(program: Program, nodes: Dict[int, Sequence[Station]], *, note: Opti
     files). ``note``: a comment line put before the added declarations. Returns {path: text}:
     every character that is not an added line is as read. ``via``: moves flown by at their via point
     (pathopt.optimize.via_targets: the last node inserted before each), their instruction commented out."""
-    from pathopt.programs.urscript import _comment_out
+    from pathopt.programs.text import comment_out
     text = program.text
     nl = newline_of(text)
     used = set()
     for t in program.files.values():
         used |= _names_in(t)
     used |= RESERVED
-    edits: List[Tuple[int, int, str]] = [_comment_out(program, j, "! pathopt: flown by at the via point above: ")
+    edits: List[Tuple[int, int, str]] = [comment_out(program, j, "! pathopt: flown by at the via point above: ")
                                          for j in via]
     decl_lines: List[str] = []
     for k, stations, b in node_segments(program, nodes):

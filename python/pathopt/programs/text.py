@@ -7,7 +7,7 @@ import re
 from typing import List, Sequence, Tuple
 
 __all__ = ["rewrite_text", "newline_of", "indent_of", "fit_name", "unique_name", "split_outside", "split_commas",
-           "fmt"]
+           "fmt", "comment_out"]
 
 
 def rewrite_text(text: str, edits: Sequence[Tuple[int, int, str]]) -> str:
@@ -93,3 +93,17 @@ def fmt(v: float, decimals: int = 6) -> str:
     """A number with ``decimals`` decimals, never ``-0``."""
     s = f"{v:.{decimals}f}"
     return s[1:] if s.lstrip("-").strip("0.") == "" and s.startswith("-") else s
+
+
+def comment_out(program, j: int, lead: str) -> Tuple[int, int, str]:
+    """The edit putting ``lead`` (a comment) before move j's instruction: one line, alone on its line."""
+    a, b = program.moves[j].span
+    text = program.text
+    b = a + len(text[a:b].rstrip("\r\n"))  # a span may end with its line's newline
+    start = text.rfind("\n", 0, a) + 1
+    end = text.find("\n", b)
+    at = a + len(text[a:b]) - len(text[a:b].lstrip())
+    if "\n" in text[a:b] or text[start:at].strip() or text[b:len(text) if end < 0 else end].strip(" \t\r;"):
+        raise ValueError(f"move {j + 1} (line {program.moves[j].move_line}) is not alone on its line: it cannot be "
+                         f"written as a via point")
+    return at, at, lead

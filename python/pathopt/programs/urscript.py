@@ -53,7 +53,7 @@ import numpy as np
 from pathopt._io import InputError, read_text
 from pathopt.programs.model import (Move, Program, Station, ToolFrame, mark_segments, matrix_quat, node_segments,
                                     targets_of)
-from pathopt.programs.text import fmt, indent_of, newline_of, rewrite_text, split_commas
+from pathopt.programs.text import comment_out, fmt, indent_of, newline_of, rewrite_text, split_commas
 from pathopt.programs._cartesian import Line, ik_robot, inverse, lines_of, num, pose7, solve, ur_matrix, with_poses
 
 __all__ = ["parse", "read", "rewrite", "write", "SUFFIX"]
@@ -419,7 +419,7 @@ def rewrite(program: Program, nodes: Dict[int, Sequence[Station]], *, note: Opti
     Returns {path: new text}; every other character is unchanged."""
     text = program.text
     nl = newline_of(text)
-    edits: List[Tuple[int, int, str]] = [_comment_out(program, j, "# pathopt: flown by at the via point above: ")
+    edits: List[Tuple[int, int, str]] = [comment_out(program, j, "# pathopt: flown by at the via point above: ")
                                          for j in via]
     for k, stations, anchor in node_segments(program, nodes):
         ind = indent_of(text, anchor.span[0])
@@ -440,20 +440,6 @@ def rewrite(program: Program, nodes: Dict[int, Sequence[Station]], *, note: Opti
                 edits.append((ln.end, ln.end, f"{body}# {note}{nl}"))
                 break
     return {program.path: rewrite_text(text, edits)}
-
-
-def _comment_out(program: Program, j: int, lead: str) -> Tuple[int, int, str]:
-    """The edit putting ``lead`` (a comment) before move j's instruction: one line, alone on its line."""
-    a, b = program.moves[j].span
-    text = program.text
-    b = a + len(text[a:b].rstrip("\r\n"))  # a span may end with its line's newline
-    start = text.rfind("\n", 0, a) + 1
-    end = text.find("\n", b)
-    at = a + len(text[a:b]) - len(text[a:b].lstrip())
-    if "\n" in text[a:b] or text[start:at].strip() or text[b:len(text) if end < 0 else end].strip(" \t\r;"):
-        raise ValueError(f"move {j + 1} (line {program.moves[j].move_line}) is not alone on its line: it cannot be "
-                         f"written as a via point")
-    return at, at, lead
 
 
 def write(stations: Sequence[Station], *, name: str, blend: float = 0.005, comments: Sequence[str] = ()) -> str:
