@@ -267,25 +267,31 @@ def test_a_converged_search_does_not_say_failed(tmp_path):
     assert "reached" not in run.result.message and "failed" not in run.result.message
 
 
-def test_length_measures_the_programs_own_motion_by_default_and_says_which(run_cli, set1):
-    from pathlib import Path
-    prog = Path(__file__).resolve().parents[2] / "examples" / "programs" / "abb_pick.mod"
-    own = json.loads(run_cli("length", prog, "--json", "--density", "40").stdout)
-    cubic = json.loads(run_cli("length", prog, "--json", "--density", "40", "--interp", "cubic").stdout)
+def test_length_measures_the_programs_own_motion_by_default_and_says_which(set1, capsys):
+    # in process (pathopt.cli.main): five runs without five interpreters
+    from pathopt.cli import main
+    prog = str(Path(__file__).resolve().parents[2] / "examples" / "programs" / "abb_pick.mod")
+
+    def length(*args):
+        code = main(["length", *map(str, args)])
+        out = capsys.readouterr()
+        return code, out.out, out.err
+    own, cubic, linear = (json.loads(length(prog, "--json", "--density", "16", *extra)[1])
+                          for extra in ((), ("--interp", "cubic"), ("--interp", "linear")))
     assert own["interp"] == "program" and own["interp_chosen_by"].startswith("the default for a robot program")
     assert cubic["interp"] == "cubic" and cubic["interp_chosen_by"] == "--interp"
     # the program's own time is the measured path's cycle time; the blended path is not the cubic spline
     assert own["cycle_time_s"] == own["program_time_s"]
     assert own["total"] == pytest.approx(own["program_length_m"], rel=5e-3) and abs(own["total"] - cubic["total"]) > 1e-3
-    # the blends cut the zoned corners: shorter than joint-linear through every target, where zones are given
-    linear = json.loads(run_cli("length", prog, "--json", "--density", "40", "--interp", "linear").stdout)
+    # the blends cut the zoned corners: shorter than joint-linear through every target
     assert own["total"] < linear["total"]
-    table = run_cli("length", prog, "--density", "40").stdout
-    assert "the program's own motion: its joint moves at its speeds, blended at its zones (the default" in table
-    # joint targets (CSV): MoveJ by default, the paper's cubic one flag away
-    csv = run_cli("length", set1)
-    assert "linear joint interpolation (the default for joint targets: MoveJ" in csv.stdout
-    _, _, total = parse_table(csv.stdout)
+    assert "the program's own motion: its joint moves at its speeds, blended at its zones (the default for a robot " \
+           "program" in length(prog, "--density", "16")[1]
+    # joint targets (CSV): MoveJ by default, the header says so; the paper's cubic one flag away
+    code, table, _ = length(set1, "--density", "16")
+    assert code == 0 and "linear joint interpolation (the default for joint targets: MoveJ" in table
+    _, _, total = parse_table(table)
     assert float(total.group(1)) == pytest.approx(
-        json.loads(run_cli("length", set1, "--interp", "linear", "--json").stdout)["total"], abs=1e-6)
-    assert_one_line_error(run_cli("length", set1, "--interp", "program"), "--interp: the program's own motion needs")
+        json.loads(length(set1, "--interp", "linear", "--json", "--density", "16")[1])["total"], abs=1e-6)
+    code, out, err = length(set1, "--interp", "program")
+    assert code == 2 and out == "" and err.startswith("pathopt: error: --interp: the program's own motion needs")
