@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import math
 import os
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
@@ -38,7 +37,7 @@ import numpy as np
 import yaml
 
 from pathopt import _core
-from pathopt._io import InputError, file_problem, read_text
+from pathopt._io import InputError, file_problem, load_yaml_mapping, mapping_nodes, read_text
 
 __all__ = ["Cell", "DEFAULT_TOOL_RADIUS_MM", "GENERATED_RADIUS_MM", "build_cell", "check_path", "parse_tool_shape",
            "clearance_record", "arm_body"]
@@ -120,10 +119,9 @@ _PART_KEYS = {"capsule": ("from", "to", "radius"), "sphere": ("centre", "radius"
 
 def parse_collision(data: Any, node: yaml.Node, path: str, robot: _core.Robot, fld: str = "collision"):
     """Parts ``[(link k, name, Shape in link k's frame)]`` and allowed link pairs of a collision mapping."""
-    from pathopt.scene import _mapping
     if not isinstance(data, dict):
         _fail(path, node, fld, "expected a mapping {units, links, allowed_pairs}")
-    m = _mapping(node)
+    m = mapping_nodes(node)
     for k in data:
         if k not in ("units", "links", "allowed_pairs", "source"):
             _fail(path, m[k][0], f"{fld}.{k}", "unknown key (expected units, links, allowed_pairs, source)")
@@ -141,7 +139,7 @@ def parse_collision(data: Any, node: yaml.Node, path: str, robot: _core.Robot, f
         w = f"{fld}.links[{i}]"
         if not isinstance(item, dict):
             _fail(path, pn, w, "expected {link: K, SHAPE: {...}}")
-        pm = _mapping(pn)
+        pm = mapping_nodes(pn)
         kinds = [k for k in item if k in _PART_KEYS]
         for k in item:
             if k not in _PART_KEYS and k != "link":
@@ -155,7 +153,7 @@ def parse_collision(data: Any, node: yaml.Node, path: str, robot: _core.Robot, f
         sn, sv = pm[kind][1], item[kind]
         if not isinstance(sv, dict):
             _fail(path, sn, f"{w}.{kind}", f"expected a mapping of {', '.join(_PART_KEYS[kind])}")
-        sm = _mapping(sn)
+        sm = mapping_nodes(sn)
         for k in sv:
             if k not in _PART_KEYS[kind]:
                 _fail(path, sm[k][0], f"{w}.{kind}.{k}", f"unknown key (a {kind} has {', '.join(_PART_KEYS[kind])})")
@@ -199,7 +197,6 @@ def parse_collision(data: Any, node: yaml.Node, path: str, robot: _core.Robot, f
 
 
 def _collision_file(path: str, robot: _core.Robot):
-    from pathopt.robot_file import load_yaml_mapping
     data, root = load_yaml_mapping(read_text(path, "collision file"), path, what="collision file",
                                    expected="units, links, allowed_pairs")
     return parse_collision(data, root, path, robot, fld="collision")
@@ -532,6 +529,19 @@ def linear_rows(targets: np.ndarray):
     return rows, seg, u
 
 
+def spline_rows(q: np.ndarray, interpolation: str, density: int):
+    """A joint interpolation of the targets ``q`` (``cubic``, ``quintic``, ...) sampled ``density`` times per
+    segment, as rows, segment, u for :func:`check_path`; ``linear``: the targets themselves."""
+    q = np.asarray(q, dtype=float)
+    if interpolation == "linear":
+        return linear_rows(q)
+    sp = _core.JointSpline(_core.parse_interpolation(interpolation), q)
+    parts = [np.asarray(sp.sample_segment(s, density)) for s in range(len(q) - 1)]
+    seg = [s for s, p in enumerate(parts) for _ in range(len(p))]
+    u = [s + f for s, p in enumerate(parts) for f in np.linspace(0, 1, len(p))]
+    return np.vstack(parts), seg, u
+
+
 def _mm(v: float) -> Optional[float]:
     return None if not math.isfinite(v) else round(1000.0 * v, 4)
 
@@ -568,8 +578,13 @@ def contact_line(check, what: str) -> str:
 
 #: Samples per segment of the program's own TCP path that the corridor follows [-].
 CORRIDOR_SAMPLES = 64
-#: Samples per segment at which the baselines (cubic, quintic) are checked; linear between them [-].
-BASELINE_CHECK_DENSITY = 64
+#: Samples per segment of the program's own TCP path that the corridor's check after the search measures to [-].
+CORRIDOR_CHECK_SAMPLES = 512
+#: The search keeps this much (at most a tenth of the corridor) inside the corridor [mm].
+CORRIDOR_SEARCH_INSET_MM = 1.0
+#: Samples per segment at which the baselines (cubic, quintic) are checked; linear in the joints between them
+#: (and subdivided there to the exact check's 1 mm step) [-].
+BASELINE_CHECK_DENSITY = 256
 
 
 def program_tcp_paths(robot: _core.Robot, q: np.ndarray, samples: int = CORRIDOR_SAMPLES) -> List[np.ndarray]:
@@ -585,7 +600,9 @@ def wire_problem(po, robot: _core.Robot, q: np.ndarray, cell: Optional[Cell], co
     if corridor_mm is not None:
         if not (isinstance(corridor_mm, (int, float)) and math.isfinite(corridor_mm) and corridor_mm > 0):
             raise InputError(f"must be a positive number of mm, got {corridor_mm!r}", field="--corridor")
-        po.corridor = _core.Corridor(corridor_mm / 1000.0, program_tcp_paths(robot, q))
+        # the search aims a little inside, so that its soft hinge does not leave the corridor itself
+        inner = corridor_mm - min(CORRIDOR_SEARCH_INSET_MM, 0.1 * corridor_mm)
+        po.corridor = _core.Corridor(inner / 1000.0, program_tcp_paths(robot, q))
 
 
 def check_program(cell: Cell, q: np.ndarray, allow_contact: bool):
@@ -613,6 +630,12 @@ class PatchedResult:
         self.best = problem.evaluate(self.x)
         for k in ("initial", "status", "message", "evaluations", "seconds", "history"):
             setattr(self, k, getattr(result, k))
+
+
+def segment_clearance(cell: Cell, problem, x) -> List[float]:
+    """Per segment of ``problem`` at nodes ``x``, the exact (FCL) smallest clearance of its samples [m]."""
+    chk = check_path(cell, *_samples(problem, np.asarray(x, dtype=float)))
+    return [float(sc.distance) for sc in chk.segments]
 
 
 def guard_run(cell: Cell, problem, result, q: np.ndarray, baselines: Dict[str, Any], allow_contact: bool):
@@ -643,26 +666,78 @@ def guard_run(cell: Cell, problem, result, q: np.ndarray, baselines: Dict[str, A
     record["program_clearance"] = clearance_record(prog, c)
     for name in ("cubic", "quintic"):
         if name in baselines:
-            sp = _core.JointSpline(_core.parse_interpolation(name), q)
-            rows, seg, u = [], [], []
-            for s in range(len(q) - 1):
-                r = np.asarray(sp.sample_segment(s, BASELINE_CHECK_DENSITY))
-                rows.append(r)
-                seg += [s] * len(r)
-                u += list(s + np.linspace(0, 1, len(r)))
-            bc = check_path(cell, np.vstack(rows), seg, u)
+            rows, seg, u = spline_rows(q, name, BASELINE_CHECK_DENSITY)
+            bc = check_path(cell, rows, seg, u)
             baselines[name]["min_clearance_mm"] = _mm(bc.closest.distance)
+            baselines[name]["max_step_mm"] = _mm(bc.max_step)
             baselines[name]["clear"] = bool(bc.closest.distance >= c - 1e-9)
-    baselines.get("linear", {})["min_clearance_mm"] = _mm(prog.closest.distance)
+    if "linear" in baselines:
+        baselines["linear"]["min_clearance_mm"] = _mm(prog.closest.distance)
+        baselines["linear"]["max_step_mm"] = _mm(prog.max_step)
     reps = cell.model.fit_report
     record["arm_model"] = {"source": cell.body_source, "tool_shape": cell.tool_shape,
                            "spheres": int(sum(r.spheres for r in reps)),
                            "coverage": min((r.coverage for r in reps), default=1.0),
                            "allowed_pairs": [list(p) for p in cell.allowed_pairs],
-                           "exact_check": "FCL 0.7 distance on the exact shapes; every arm point moves at most 1 mm "
-                                          "between checks within 20 mm of the clearance (a quarter of the spare "
-                                          "distance farther out; clearance_lower_bound_mm bounds what lies between)"}
+                           "exact_check": "FCL 0.7 distance on the exact shapes, every arm point moving at most 1 mm "
+                                          "between checked configurations (max_step_mm; clearance_lower_bound_mm "
+                                          "bounds what lies between)"}
     return result, record
+
+
+def corridor_deviation(robot: _core.Robot, q: np.ndarray, Q: np.ndarray, seg: np.ndarray) -> np.ndarray:
+    """Per segment, the largest distance of a TCP sample (rows of ``Q`` in segment ``seg``) from the program's own
+    TCP path of that segment (linear in the joints, :data:`CORRIDOR_CHECK_SAMPLES` chords) [m]."""
+    own = program_tcp_paths(robot, q, CORRIDOR_CHECK_SAMPLES)
+    P = np.asarray(robot.tcp_positions(np.ascontiguousarray(Q, dtype=float)))
+    out = np.zeros(len(q) - 1)
+    for s in range(len(q) - 1):
+        pts = P[seg == s]
+        if not len(pts):
+            continue
+        a, b = own[s][:-1], own[s][1:]
+        ab = b - a
+        l2 = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300)
+        worst = 0.0
+        for chunk in range(0, len(pts), 512):
+            p = pts[chunk:chunk + 512, None, :]
+            t = np.clip(np.einsum("pij,ij->pi", p - a, ab) / l2, 0.0, 1.0)
+            d = np.linalg.norm(p - (a + t[..., None] * ab), axis=2).min(axis=1)
+            worst = max(worst, float(d.max()))
+        out[s] = worst
+    return out
+
+
+def guard_corridor(problem, result, q: np.ndarray, corridor_mm: float):
+    """The check after the search of ``--corridor MM``: every TCP sample of the result within MM of the program's
+    own TCP path. A segment outside keeps the program's own motion (its nodes on the straight joint line) and is
+    listed; returns (the result, possibly patched; the summary record)."""
+    limit = corridor_mm / 1000.0
+    robot = problem.robot
+    x = np.asarray(result.x, dtype=float).copy()
+    x0 = np.asarray(problem.initial_nodes(), dtype=float)
+    nv = problem.options.nodes * robot.dof
+    kept: List[int] = []
+    found: List[int] = []
+    for _ in range(4):  # a global spline couples neighbours: re-check after each patch
+        Q, seg, _u = _samples(problem, x)
+        dev = corridor_deviation(robot, q, Q, seg)
+        bad = [s for s in range(len(dev)) if dev[s] > limit * (1 + 1e-9) and s not in kept]
+        if not found:
+            found = [s + 1 for s in bad]
+        if not bad:
+            break
+        for s in bad:
+            x[s * nv:(s + 1) * nv] = x0[s * nv:(s + 1) * nv]
+            kept.append(s)
+    if kept:
+        result = PatchedResult(result, problem, x)
+    return result, {"corridor_mm": float(corridor_mm),
+                    "corridor_max_deviation_mm": round(1000.0 * float(dev.max(initial=0.0)), 4),
+                    "corridor_segment_deviation_mm": [round(1000.0 * float(v), 4) for v in dev],
+                    "corridor_clear": bool(dev.max(initial=0.0) <= limit * (1 + 1e-9)),
+                    "corridor_outside_after_search": found,
+                    "kept_program_motion": sorted(s + 1 for s in kept)}
 
 
 def time_of_closest(run) -> Optional[float]:
@@ -687,7 +762,8 @@ def time_of_closest(run) -> Optional[float]:
 
 def bench_collision(repeats: int = 5) -> Dict[str, Any]:
     """One evaluation (J and dJ/dx) of set 1 on the IRB140 with a 150 mm tool, against 10 primitives, with
-    and without the clearance term: the best of ``repeats`` of each [s] and their ratio."""
+    and without the clearance term: the best of ``repeats`` of each (CPU time of the evaluating thread) [s]
+    and their ratio."""
     import time
     robot = _core.Robot.preset("irb140").with_tool(np.array([0.0, 0.0, 0.15]), np.zeros(3))
     q = np.asarray(__import__("pathopt").read_program(os.path.join(os.path.dirname(__file__), "data", "irb140_set1_targets.csv"), robot=robot), dtype=float)
@@ -710,14 +786,13 @@ def bench_collision(repeats: int = 5) -> Dict[str, Any]:
     withc = _core.Problem(robot, q, po)
     x = np.asarray(plain.initial_nodes())
 
-    def best(p):
+    def once(p):  # the CPU time of this thread (the evaluation runs in it): a busy machine does not count
+        t = time.thread_time()
         p.evaluate_with_gradient(x)
-        out = []
-        for _ in range(repeats):
-            t0 = time.perf_counter()
-            p.evaluate_with_gradient(x)
-            out.append(time.perf_counter() - t0)
-        return min(out)
-    t0, t1 = best(plain), best(withc)
+        return time.thread_time() - t
+    once(plain), once(withc)
+    # alternated, so that what a busy machine does to caches hits both alike; the best of each
+    times = [(once(plain), once(withc)) for _ in range(repeats)]
+    t0, t1 = min(t for t, _ in times), min(t for _, t in times)
     return {"spheres": len(model.spheres), "obstacles": len(obs), "without_s": t0, "with_s": t1, "ratio": t1 / t0,
             "samples_length": int(plain.samples_per_evaluation), "clearance_density": int(po.clearance.density)}

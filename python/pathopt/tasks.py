@@ -55,7 +55,13 @@ def compute_task(task: Task, events: Any = None, stop: Any = None) -> Dict[str, 
                                  path=prog.targets.path, joints=prog.targets.joints, program=prog)
     job = Job(robot=program_robot(arm, prog), targets=targets, program=prog, choice=choice,
               path=prog.targets.path if prog is not None else "")
-    run = optimize_job(job, progress=progress, baselines=task.baselines, **dict(task.options))
+    cell = None
+    if getattr(task, "scene", None) is not None:  # the experiment's scene: as --scene, for the arm with its tool
+        from pathopt.cell import build_cell
+        from pathopt.robot_file import robot_collision, robot_tool_shape
+        cell = build_cell(job.robot, task.scene, robot_spec=task.robot_spec, tool_shape=robot_tool_shape(task.robot_spec),
+                          collision=robot_collision(task.robot_spec, job.robot))
+    run = optimize_job(job, progress=progress, baselines=task.baselines, cell=cell, **dict(task.options))
     if stopped[0] or (stop is not None and stop.is_set()):
         return {"status": "interrupted"}
     return {"status": "done", "summary": run.summary(task.extra()), "files": result_files(run, task.extra())}

@@ -10,17 +10,10 @@ from pathlib import Path
 PACKAGE = Path(__file__).resolve().parents[2] / "python" / "pathopt"
 
 #: Import circles still pending, each with whose work removes it: a circle found must lie inside one.
-PENDING_CIRCLES = {
-    "cell: scene <-> cell <-> robot_file (YAML with line numbers moves to _io)":
-        {"pathopt.scene", "pathopt.cell", "pathopt.robot_file"},
-}
+#: Import circles still pending, each with whose work removes it: a circle found must lie inside one.
+PENDING_CIRCLES = {}
 #: Cross-module private-name imports still pending: (importing module, imported module, name) -> whose.
-PENDING_PRIVATE = {
-    ("pathopt.cell", "pathopt.scene", "_mapping"): "cell",
-    ("pathopt.experiment", "pathopt.robot_file", "_describe"): "cell (robot_file's YAML helpers move to _io)",
-    ("pathopt.experiment", "pathopt.robot_file", "_format_loc"): "cell (robot_file's YAML helpers move to _io)",
-    ("pathopt.experiment", "pathopt.robot_file", "_node_line"): "cell (robot_file's YAML helpers move to _io)",
-}
+PENDING_PRIVATE = {}
 
 
 def _modules():

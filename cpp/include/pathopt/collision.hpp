@@ -148,12 +148,13 @@ struct PathCheck {
 
 //! Options of the exact check.
 struct CheckOptions {
-    //! Every arm point moves at most this far between checked configurations where the clearance is within
-    //! `fine_band` of the required one [m].
+    //! Every arm point moves at most this far between checked configurations (within `fine_band` of the
+    //! required clearance, by default everywhere) [m].
     double step = 1e-3;
-    //! Farther from the cell the step grows to a quarter of the spare distance (never missing a point below
-    //! the clearance: the bound is reported as PathCheck::lower_bound) [m].
-    double fine_band = 0.02;
+    //! Farther than this beyond the clearance, the step may grow to a quarter of the spare distance (never
+    //! missing a point below the clearance: the bound is reported as PathCheck::lower_bound); infinite by
+    //! default: the step is `step` everywhere [m].
+    double fine_band = std::numeric_limits<double>::infinity();
 };
 
 //! The cell, the arm's body and the spheres fitted to it, for one robot: immutable, thread-safe. Parts on
@@ -225,7 +226,12 @@ struct ClearanceTermOptions {
 
 namespace detail {
 //! The clearance term (and corridor term) of one spline piece. S, V: its M stations and velocities; the
-//! samples are at t = i / density of every station interval (and the last station). first_segment: the
+//! samples are at t = i / density of every station interval (and the last station). Each sample keeps the
+//! clearance + margin + half the bound on how far the spheres move to its neighbour samples (so that the
+//! sphere model keeps the clearance between samples too; against the arm itself the bound of the joints
+//! between the two frames, and the requirement less the two parts' sphere protrusions). A frame-obstacle or
+//! frame-frame pair is evaluated only once the motion bound since its last bounding-sphere distance could
+//! reach the requirement (conservative advancement: the same value and gradient as evaluating every pair). first_segment: the
 //! path segment of the piece's first station interval; intervals_per_segment: nodes + 1. Adds the gradient
 //! with respect to S and V to gS and gV when want_grad (scaled by the weights). Returns the weighted term.
 double clearance_term(const CollisionModel* model, const Corridor* corridor, const ClearanceTermOptions& o,
