@@ -43,10 +43,10 @@ from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictInt, Strict
     field_validator
 
 from pathopt._core import Error, Robot, interpolation_names, nlopt_algorithm_names, parse_path_shape
-from pathopt._io import InputError, file_problem, read_text
+from pathopt._io import InputError, file_problem, format_loc, read_text
 from pathopt.optimize import (BASELINES, DEFAULTS, MAXIMUM, MINIMUM, check_options, check_problem, parse_time_budget,
                               python_key)
-from pathopt.robot_file import describe_error, field_of, node_line, load_yaml_mapping, validate_located
+from pathopt.robot_file import describe_validation_error, load_yaml_mapping, node_line, validate_located
 from pathopt.targets import Targets, check_limits, parse_targets
 from pathopt.usecases import RobotChoice, load_robot, read_targets_for
 
@@ -186,7 +186,7 @@ def _reason(err: dict) -> str:
     if err["type"] == "string_pattern_mismatch":
         return (f"{err.get('input')!r} is not a valid label (letters, digits, '.', '_', '-'; "
                 f"it names a result folder)")
-    return describe_error(err)
+    return describe_validation_error(err)
 
 
 def parse_experiment_yaml(text: str, path: str = "<experiment>") -> Tuple[ExperimentFile, yaml.Node]:
@@ -401,7 +401,7 @@ def load_experiment(path: Union[str, os.PathLike]) -> Experiment:
     base = Path(name).resolve().parent
 
     def where(*loc: Any) -> Dict[str, Any]:
-        return dict(path=name, line=node_line(root, loc, key_line=False), field=field_of(loc))
+        return dict(path=name, line=node_line(root, loc, key_line=False), field=format_loc(loc))
 
     if spec.robot in Robot.preset_names():
         robot_spec = spec.robot

@@ -214,11 +214,12 @@ def node_line(root: yaml.Node, loc: Sequence[Any], key_line: bool) -> int:
     return _line(node)
 
 
-def field_of(loc: Sequence[Any]) -> str:
+def _format_loc(loc: Sequence[Any]) -> str:
     return format_loc(loc) or "robot"
 
 
-def describe_error(error: dict) -> str:
+def describe_validation_error(error: dict) -> str:
+    """A pydantic validation error of a YAML file as the one-line reason pathopt prints."""
     kind = error["type"]
     if kind == "missing":
         return "required key is missing"
@@ -255,7 +256,7 @@ def parse_robot_yaml(text: str, path: str = "<robot>") -> RobotFile:
 
 
 def validate_located(model, data: dict, root: yaml.Node, path: str, *,
-                     describe: Callable[[dict], str] = describe_error, root_field: Optional[str] = None):
+                     describe: Callable[[dict], str] = describe_validation_error, root_field: Optional[str] = None):
     """``model.model_validate(data)``; a validation failure becomes an :class:`InputError` for the
     first error in file order (``path:line: key.path: what``, counting the others). ``root`` is
     the YAML node tree of ``data``; ``root_field`` names an error of the whole document."""
@@ -271,7 +272,7 @@ def validate_located(model, data: dict, root: yaml.Node, path: str, *,
         line, loc, err = errors[0]
         more = len(errors) - 1
         reason = describe(err) + (f" (and {more} more error{'s' if more > 1 else ''})" if more else "")
-        raise InputError(reason, path=path, line=line, field=field_of(loc) if loc else root_field) from None
+        raise InputError(reason, path=path, line=line, field=_format_loc(loc) if loc else root_field) from None
 
 
 _LOCATED = re.compile(r"^(?:(?P<line>\d+):)? (?P<reason>.*)$", re.S)

@@ -2,16 +2,18 @@
 names (``from pathopt.x import _name``), every import counted, also those inside functions.
 
 Read from the source (ast), not by importing: fast, and a circle that only a lazy import closes counts.
-The allow-lists below are empty: a new circle or private import fails the test."""
+The allow-lists below name what is still pending from another engineer's work; each entry goes when
+that work lands (the lead empties them)."""
 import ast
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[2] / "python" / "pathopt"
 
 #: Import circles still pending, each with whose work removes it: a circle found must lie inside one.
-PENDING_CIRCLES: dict = {}
+#: Import circles still pending, each with whose work removes it: a circle found must lie inside one.
+PENDING_CIRCLES = {}
 #: Cross-module private-name imports still pending: (importing module, imported module, name) -> whose.
-PENDING_PRIVATE: dict = {}
+PENDING_PRIVATE = {}
 
 
 def _modules():
