@@ -28,6 +28,7 @@ cd "$PATHOPT_ROOT"
 apt_packages=(
   build-essential    # C++17 compiler, make, libc headers
   pkg-config         # finds orocos-kdl.pc
+  ccache             # compiler cache: the wheel reuses build/cpp's objects (scripts/env.sh)
   libeigen3-dev      # Eigen 3.4 (header-only)
   liborocos-kdl-dev  # Orocos KDL 1.5.1 (shared library)
   libnlopt-dev       # NLopt 2.7.1 C API (shared library)

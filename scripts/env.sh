@@ -24,3 +24,11 @@ export PATH
 export PIP_DISABLE_PIP_VERSION_CHECK=1 PIP_NO_INPUT=1 PIP_ROOT_USER_ACTION=ignore
 
 log() { printf '[%s] %s\n' "$(basename "$0" .sh)" "$*"; }
+
+# Every C++ build (build/cpp, the wheel's, the sanitizers') goes through ccache when it is there
+# (scripts/bootstrap.sh installs it): the wheel then reuses the library objects build/cpp compiled
+# (same Release flags), and an unchanged file is not compiled again on the next run. A build cache
+# only: what is compiled, and so what is tested, is the same with or without it.
+if [[ -z ${CMAKE_CXX_COMPILER_LAUNCHER:-} ]] && command -v ccache >/dev/null 2>&1; then
+  export CMAKE_CXX_COMPILER_LAUNCHER=ccache CMAKE_C_COMPILER_LAUNCHER=ccache
+fi

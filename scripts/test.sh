@@ -31,6 +31,8 @@ cd "$PATHOPT_ROOT"
 # Dependencies first, pathopt itself only before pytest: a broken Python build then still
 # leaves the C++ results in the log.
 "$PATHOPT_ROOT/scripts/bootstrap.sh" --deps-only
+# shellcheck source=scripts/env.sh
+source "$PATHOPT_ROOT/scripts/env.sh"   # again: on a fresh machine ccache is there only now
 
 if ((run_cpp)); then
   log "C++: configure and build build/cpp"
