@@ -13,82 +13,96 @@ from pathopt.options import add_robot_options, command_robot, flag, positive, ro
 from pathopt.targets import default_targets, read_targets
 
 
+#: Marks, in a benchmark's argument list, where :func:`add_robot_options` or :func:`_add_bench_inputs` go.
+_ROBOT_OPTIONS, _INPUTS = "robot options", "bench inputs"
+_JSON = (("--json",), dict(action="store_true", help="print one JSON object"))
+_REPEATS = (("--repeats",), dict(type=int, default=5, help="repeats, the best is reported (default 5)"))
+
+#: Each benchmark's subcommand: name, help, description and its arguments in order (``{robots}`` in a
+#: help text stands for the robot presets).
+_PARSERS = (
+    ("fk", "batch TCP positions: fast path against KDL",
+     "Time batch forward kinematics (TCP positions) of random "
+     "configurations: pathopt's fast path against KDL, same inputs.", (
+         (("--samples",), dict(type=int, default=100000, help="configurations per repeat (default 100000)")),
+         _REPEATS,
+         (("--robot",), dict(default="irb140", help="preset ({robots}), YAML or URDF robot file")),
+         _ROBOT_OPTIONS,
+         (("--kernels",), dict(default=None, metavar="SET",
+                               help="the instruction set of the fast path: baseline, avx2 or avx512, as this CPU runs "
+                                    "them (default: the widest; all give the same bits)")),
+         _JSON)),
+    ("collision", "one evaluation of set 1 with 10 primitives and the arm's spheres, against one without",
+     "The clearance term's cost: J and dJ/dx of set 1 with and without it.", (_REPEATS, _JSON)),
+    ("objective", "J, dJ/dx and the paper's annealing run against KDL",
+     "Time one evaluation of J and of J with its gradient at the paper's "
+     "Table 5 settings, and the paper's 100-iteration annealing run, against "
+     "the same work through KDL's solvers in the same process.", (_INPUTS, _REPEATS)),
+    ("optimizers", "every optimiser on one target set, same time budget",
+     "Run anneal and every listed NLopt algorithm on the same targets with "
+     "the same time budget and print a Markdown table: length, largest "
+     "sampled joint-limit violation, evaluations, seconds.", (
+         _INPUTS,
+         (("--budget",), dict(type=float, default=5.0, help="seconds per NLopt method (default 5)")),
+         (("--methods",), dict(default=None, help="comma-separated method names (default: all)")),
+         (("--global-starts",), dict(type=int, default=None,
+                                     help="bend-search starts per segment for the NLopt methods "
+                                          "(default: pathopt optimize's)")),
+         (("--time-budget",), dict(default=None, metavar="movej|none|SECONDS|PCT%",
+                                   help="time budget of every method (default: pathopt optimize's, movej)")))),
+    ("search", "the search on every core against one thread and a longer budget",
+     "Pure length (--time-budget none) with pathopt optimize's search under "
+     "--budget seconds on every core and on one thread, and on one thread "
+     "under --long seconds, in the same process.", (
+         _INPUTS,
+         (("--budget",), dict(type=float, default=1.0, help="seconds (default 1)")),
+         (("--long",), dict(type=float, default=5.0, help="seconds of the one-thread reference (default 5)")))),
+    ("program-motion", "set 1 as a RAPID module with speeds and zones, against its own motion",
+     "Set 1 as a RAPID module (MoveAbsJ at --speed, --zone at every via target, fine "
+     "at both ends) and the same with fine everywhere, each optimised under its own "
+     "motion: length and time against the program's own (its speeds and blends).", (
+         (("--robot",), dict(default="irb140", help="preset ({robots}) (default irb140)")),
+         (("--speed",), dict(default="v1000", help="speeddata of every move (default v1000)")),
+         (("--zone",), dict(default="z50", help="zonedata of the via targets (default z50)")),
+         (("--maxeval",), dict(type=int, default=0, help="evaluation budget of each run (default: optimize's)")),
+         (("--maxtime",), dict(type=float, default=0.0, help="seconds of each run's search (default: optimize's)")),
+         (("--write",), dict(default=None, metavar="DIR", help="write the two modules into DIR")),
+         (("--random",), dict(type=int, default=2, metavar="N",
+                              help="also N random programs of each maker (RAPID, KRL, FANUC, UR) with mixed speeds "
+                                   "and zones (default 2; 0: none)")),
+         (("--seed",), dict(type=int, default=1, help="seed of the random programs (default 1)")),
+         _JSON)),
+    ("scaling", "cost against program size: 10, 91 and 1000 targets",
+     "Set 1 (10 targets) against set 1 there and back (91 targets) at 10 x "
+     "the evaluations, one thread, in the same process; and 1000 targets at "
+     "200 evaluations per segment in a fresh interpreter, for its peak memory.", (
+         (("--robot",), dict(default="irb140-paper", help="preset ({robots})")),
+         (("--evaluations",), dict(type=int, default=20000,
+                                   help="evaluations of the 10-target run (default 20000)")),
+         (("--big-targets",), dict(type=int, default=1000,
+                                   help="targets of the memory run, rounded up to whole passes of set 1 "
+                                        "(default 1000)")),
+         _JSON)),
+)
+
+
 def add_parser(sub) -> None:
     """Register the command on the subparsers ``sub`` of the pathopt command line."""
     robots = robot_names()
     b = sub.add_parser("bench", help="benchmarks")
     bsub = b.add_subparsers(dest="bench", metavar="BENCH")
-    fk = bsub.add_parser("fk", help="batch TCP positions: fast path against KDL",
-                         description="Time batch forward kinematics (TCP positions) of random "
-                                     "configurations: pathopt's fast path against KDL, same inputs.")
-    fk.add_argument("--samples", type=int, default=100000, help="configurations per repeat (default 100000)")
-    fk.add_argument("--repeats", type=int, default=5, help="repeats, the best is reported (default 5)")
-    fk.add_argument("--robot", default="irb140", help=f"preset ({robots}), YAML or URDF robot file")
-    add_robot_options(fk)
-    fk.add_argument("--kernels", default=None, metavar="SET",
-                    help="the instruction set of the fast path: baseline, avx2 or avx512, as this CPU runs "
-                         "them (default: the widest; all give the same bits)")
-    fk.add_argument("--json", action="store_true", help="print one JSON object")
-    fk.set_defaults(func=run)
-    bc = bsub.add_parser("collision", help="one evaluation of set 1 with 10 primitives and the arm's spheres, "
-                         "against one without", description="The clearance term's cost: J and dJ/dx of set 1 with and "
-                         "without it.")
-    bc.add_argument("--repeats", type=int, default=5, help="repeats, the best is reported (default 5)")
-    bc.add_argument("--json", action="store_true", help="print one JSON object")
-    bc.set_defaults(func=run)
-    ob = bsub.add_parser("objective", help="J, dJ/dx and the paper's annealing run against KDL",
-                         description="Time one evaluation of J and of J with its gradient at the paper's "
-                                     "Table 5 settings, and the paper's 100-iteration annealing run, against "
-                                     "the same work through KDL's solvers in the same process.")
-    _add_bench_inputs(ob, robots)
-    ob.add_argument("--repeats", type=int, default=5, help="repeats, the best is reported (default 5)")
-    ob.set_defaults(func=run)
-    oz = bsub.add_parser("optimizers", help="every optimiser on one target set, same time budget",
-                         description="Run anneal and every listed NLopt algorithm on the same targets with "
-                                     "the same time budget and print a Markdown table: length, largest "
-                                     "sampled joint-limit violation, evaluations, seconds.")
-    _add_bench_inputs(oz, robots)
-    oz.add_argument("--budget", type=float, default=5.0, help="seconds per NLopt method (default 5)")
-    oz.add_argument("--methods", default=None, help="comma-separated method names (default: all)")
-    oz.add_argument("--global-starts", type=int, default=None,
-                    help="bend-search starts per segment for the NLopt methods (default: pathopt optimize's)")
-    oz.add_argument("--time-budget", default=None, metavar="movej|none|SECONDS|PCT%",
-                    help="time budget of every method (default: pathopt optimize's, movej)")
-    oz.set_defaults(func=run)
-    se = bsub.add_parser("search", help="the search on every core against one thread and a longer budget",
-                         description="Pure length (--time-budget none) with pathopt optimize's search under "
-                                     "--budget seconds on every core and on one thread, and on one thread "
-                                     "under --long seconds, in the same process.")
-    _add_bench_inputs(se, robots)
-    se.add_argument("--budget", type=float, default=1.0, help="seconds (default 1)")
-    se.add_argument("--long", type=float, default=5.0, help="seconds of the one-thread reference (default 5)")
-    se.set_defaults(func=run)
-    pm = bsub.add_parser("program-motion", help="set 1 as a RAPID module with speeds and zones, against its own motion",
-                         description="Set 1 as a RAPID module (MoveAbsJ at --speed, --zone at every via target, fine "
-                                     "at both ends) and the same with fine everywhere, each optimised under its own "
-                                     "motion: length and time against the program's own (its speeds and blends).")
-    pm.add_argument("--robot", default="irb140", help=f"preset ({robots}) (default irb140)")
-    pm.add_argument("--speed", default="v1000", help="speeddata of every move (default v1000)")
-    pm.add_argument("--zone", default="z50", help="zonedata of the via targets (default z50)")
-    pm.add_argument("--maxeval", type=int, default=0, help="evaluation budget of each run (default: optimize's)")
-    pm.add_argument("--maxtime", type=float, default=0.0, help="seconds of each run's search (default: optimize's)")
-    pm.add_argument("--write", default=None, metavar="DIR", help="write the two modules into DIR")
-    pm.add_argument("--random", type=int, default=2, metavar="N",
-                    help="also N random programs of each maker (RAPID, KRL, FANUC, UR) with mixed speeds and zones "
-                         "(default 2; 0: none)")
-    pm.add_argument("--seed", type=int, default=1, help="seed of the random programs (default 1)")
-    pm.add_argument("--json", action="store_true", help="print one JSON object")
-    pm.set_defaults(func=run)
-    sc = bsub.add_parser("scaling", help="cost against program size: 10, 91 and 1000 targets",
-                         description="Set 1 (10 targets) against set 1 there and back (91 targets) at 10 x "
-                                     "the evaluations, one thread, in the same process; and 1000 targets at "
-                                     "200 evaluations per segment in a fresh interpreter, for its peak memory.")
-    sc.add_argument("--robot", default="irb140-paper", help=f"preset ({robots})")
-    sc.add_argument("--evaluations", type=int, default=20000, help="evaluations of the 10-target run (default 20000)")
-    sc.add_argument("--big-targets", type=int, default=1000,
-                    help="targets of the memory run, rounded up to whole passes of set 1 (default 1000)")
-    sc.add_argument("--json", action="store_true", help="print one JSON object")
-    sc.set_defaults(func=run)
+    for name, help_, description, arguments in _PARSERS:
+        p = bsub.add_parser(name, help=help_, description=description)
+        for argument in arguments:
+            if argument is _ROBOT_OPTIONS:
+                add_robot_options(p)
+            elif argument is _INPUTS:
+                _add_bench_inputs(p, robots)
+            else:
+                flags, kwargs = argument
+                p.add_argument(*flags, **{k: v.replace("{robots}", robots) if k == "help" else v
+                                          for k, v in kwargs.items()})
+        p.set_defaults(func=run)
     b.set_defaults(func=None, subparser=b)
 
 
@@ -96,16 +110,26 @@ def _add_bench_inputs(p: argparse.ArgumentParser, robots: str) -> None:
     """--robot, --targets and --json of the benchmarks that run a target set."""
     p.add_argument("--robot", default="irb140-paper", help=f"preset ({robots}), YAML or URDF robot file")
     p.add_argument("--targets", default=None, help="CSV of targets (default: the paper's set 1)")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument(*_JSON[0], **_JSON[1])
 
+
+def _arm_and_targets(args: argparse.Namespace):
+    """The robot of ``args`` and its targets (``--targets``, default the paper's set 1)."""
+    arm = command_robot(args)
+    return arm, default_targets() if args.targets is None else read_targets(args.targets, robot=arm)
+
+
+def _print_json(r) -> int:
+    """Print ``r`` as one indented JSON object; the exit code 0."""
+    print(json.dumps(r, indent=2))
+    return 0
 
 
 def _cmd_bench_collision(args: argparse.Namespace) -> int:
     from pathopt.cell import bench_collision
     r = bench_collision(positive(args.repeats, "--repeats"))
     if args.json:
-        print(json.dumps(r, indent=2))
-        return 0
+        return _print_json(r)
     print(f"one evaluation (J and dJ/dx) of set 1, irb140 with a 150 mm tool, {r['samples_length']} length samples; "
           f"{r['spheres']} spheres against {r['obstacles']} primitives at {r['clearance_density']} samples per "
           "station interval")
@@ -127,10 +151,9 @@ def _cmd_bench_fk(args: argparse.Namespace) -> int:
     r = bench_fk(arm, samples, repeats)
     kernels = fk_kernel_set()
     if args.json:
-        print(json.dumps({"robot": arm.name, "samples": samples, "repeats": repeats, "fast_ns": r.fast_ns,
-                          "kdl_ns": r.baseline_ns, "ratio": r.ratio, "max_abs_diff_m": r.max_abs_diff,
-                          "kernels": kernels}, indent=2))
-        return 0
+        return _print_json({"robot": arm.name, "samples": samples, "repeats": repeats, "fast_ns": r.fast_ns,
+                            "kdl_ns": r.baseline_ns, "ratio": r.ratio, "max_abs_diff_m": r.max_abs_diff,
+                            "kernels": kernels})
     print(f"FK of {samples} random configurations inside the limits of {arm.name}, best of {repeats}, "
           f"{kernels} kernels")
     print(f"  fast path (pathopt)      {r.fast_ns:10.1f} ns per TCP position")
@@ -146,8 +169,7 @@ def _cmd_bench_optimizers(args: argparse.Namespace) -> int:
     from pathopt.optimize import check_options
     import numpy as np
 
-    arm = command_robot(args)
-    targets = default_targets() if args.targets is None else read_targets(args.targets, robot=arm)
+    arm, targets = _arm_and_targets(args)
     methods = args.methods.split(",") if args.methods else ["anneal"] + [
         "nlopt:" + a for a in _core_nlopt_names()]
     show = sys.stderr.isatty()
@@ -161,8 +183,7 @@ def _cmd_bench_optimizers(args: argparse.Namespace) -> int:
                               progress=(lambda m: print(f"  running {m} ...", file=sys.stderr)) if show else None,
                               **options)
     if args.json:
-        print(json.dumps({"robot": arm.name, "budget_s": args.budget, "rows": rows}, indent=2))
-        return 0
+        return _print_json({"robot": arm.name, "budget_s": args.budget, "rows": rows})
     r0 = rows[0]
     print(f"Set of {len(targets)} targets on {arm.name}: z = 20, density 320 per station interval, budget "
           f"{args.budget:g} s per NLopt method (anneal: the paper's 100 iterations); cubic {r0['cubic']:.4f} m, "
@@ -188,12 +209,10 @@ def _cmd_bench_objective(args: argparse.Namespace) -> int:
     from pathopt.bench import bench_optimize
     import numpy as np
 
-    arm = command_robot(args)
-    targets = default_targets() if args.targets is None else read_targets(args.targets, robot=arm)
+    arm, targets = _arm_and_targets(args)
     r = bench_optimize(arm, np.asarray(targets), positive(args.repeats, "--repeats"))
     if args.json:
-        print(json.dumps({"robot": arm.name, **r}, indent=2))
-        return 0
+        return _print_json({"robot": arm.name, **r})
     print(f"Objective of the paper's Table 5 settings (z = 20, density 320 per station interval, "
           f"{r['samples']} TCP positions) on {arm.name}, best of {args.repeats}, one thread")
     print(f"  J                  pathopt {r['eval_ms']:9.2f} ms   KDL FK + chords     {r['kdl_eval_ms']:9.2f} ms"
@@ -215,14 +234,12 @@ def _cmd_bench_search(args: argparse.Namespace) -> int:
     from pathopt.bench import bench_search
     import numpy as np
 
-    arm = command_robot(args)
-    targets = default_targets() if args.targets is None else read_targets(args.targets, robot=arm)
+    arm, targets = _arm_and_targets(args)
     if not args.budget > 0 or not args.long > 0:
         raise InputError("must be > 0", field="--budget" if not args.budget > 0 else "--long")
     r = bench_search(arm, np.asarray(targets), args.budget, args.long)
     if args.json:
-        print(json.dumps(r, indent=2))
-        return 0
+        return _print_json(r)
     e, o, g = r["every_core"], r["one_thread"], r["one_thread_long"]
     print(f"Pure length (--time-budget none) of {r['targets']} targets on {arm.name}, pathopt optimize's search")
     print(f"  {r['budget_s']:g} s on {e['threads'] or r['cores']} threads  {e['length_m']:.5f} m   "
@@ -242,8 +259,7 @@ def _cmd_bench_scaling(args: argparse.Namespace) -> int:
         raise InputError(f"must be at least 10, got {args.big_targets}", field="--big-targets")
     r = bench_scaling(args.robot, args.evaluations, big_passes=-(-(args.big_targets - 1) // 9))
     if args.json:
-        print(json.dumps(r, indent=2))
-        return 0
+        return _print_json(r)
     s, l, b = r["small"], r["long"], r["big"]
     print(f"Cost against program size on {r['robot']}, pure length, one thread, same evaluations per segment")
     print(f"  set 1, 10 targets, {s['evaluations']} evaluations        {s['seconds']:8.2f} s")
@@ -271,8 +287,7 @@ def _cmd_bench_program_motion(args: argparse.Namespace) -> int:
         r["random"] = bench_random_programs(seed=args.seed, per_maker=args.random, maxeval=args.maxeval or 3000,
                                             folder=args.write)
     if args.json:
-        print(json.dumps(r, indent=2))
-        return 0
+        return _print_json(r)
     print(f"Set 1 as a RAPID module on {r['robot']}, MoveAbsJ at {r['speed']}: optimised against the program's own "
           "motion (its speeds, its blends)")
     print(f"  {'zones':<18} {'program [s]':>11} {'program [m]':>11} {'optimised [s]':>13} {'[m]':>8} "
