@@ -102,6 +102,26 @@ def print_cell(cell, record: dict, what: str) -> None:
           f"(FCL, {record.get('checked_configurations', 0)} configurations)")
 
 
+#: The help text of a command's TARGETS argument.
+TARGETS_HELP = "targets: CSV (header q1..qn, degrees), JSON or RAPID module (.mod/.modx/.prg)"
+
+
+def add_command(sub, name: str, help: str, description: str) -> argparse.ArgumentParser:
+    """The parser of the subcommand ``name`` on the subparsers ``sub``, with its one-line ``help`` and
+    its ``description`` (the text of ``pathopt NAME --help``)."""
+    return sub.add_parser(name, help=help, description=description)
+
+
+def add_program_inputs(p: argparse.ArgumentParser, robots: str) -> None:
+    """TARGETS, --robot (default irb140; ``robots``: the preset names), the robot's options
+    (:func:`add_robot_options`) and the program's (:func:`add_program_options`) of a command that reads
+    a robot program or a target file."""
+    p.add_argument("targets", metavar="TARGETS", help=TARGETS_HELP)
+    p.add_argument("--robot", default="irb140", help=f"preset ({robots}), YAML or URDF robot file (default irb140)")
+    add_robot_options(p)
+    add_program_options(p)
+
+
 def add_program_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--proc", dest="rapid_proc", default=None, metavar="NAME",
                    help="RAPID modules: the PROC read (default: the first with a motion instruction)")

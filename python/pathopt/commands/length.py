@@ -7,7 +7,7 @@ import math
 
 from pathopt._core import interpolation_names
 from pathopt._io import InputError
-from pathopt.options import (ASSUMED, add_cell_options, add_program_options, add_robot_options, cell_from_args,
+from pathopt.options import (ASSUMED, add_cell_options, add_program_inputs, cell_from_args,
                              check_interpolation, positive, print_cell, print_program,
                              read_command_targets, robot_names, warn)
 from pathopt.targets import check_limits
@@ -35,10 +35,7 @@ def add_parser(sub) -> None:
                        description="Interpolate the targets in joint space and print the length of the "
                                    "TCP path per segment, the total, the straight-line bound and their "
                                    "ratio (metres), and the largest joint-limit violation (degrees).")
-    p.add_argument("targets", metavar="TARGETS", help="targets: CSV (header q1..qn, degrees), JSON or RAPID module (.mod/.modx/.prg)")
-    p.add_argument("--robot", default="irb140", help=f"preset ({robots}), YAML or URDF robot file (default irb140)")
-    add_robot_options(p)
-    add_program_options(p)
+    add_program_inputs(p, robots)
     p.add_argument("--interp", default=None,
                    help=f"{PROGRAM_MOTION} (the program's own motion: its joint moves at its speeds, blended at its "
                         f"zones), or a joint interpolation through the targets: {', '.join(interpolation_names())} "

@@ -7,7 +7,7 @@ import sys
 
 from pathopt._core import Error
 from pathopt._io import InputError
-from pathopt.options import (ASSUMED, add_cell_options, add_program_options, add_robot_options, cell_from_args,
+from pathopt.options import (ASSUMED, add_cell_options, add_program_inputs, cell_from_args,
                              check_out_dir, command_inputs, flag, one_line, positive, print_cell, print_program,
                              read_command_targets, robot_names, warn)
 from pathopt.targets import check_limits
@@ -24,10 +24,7 @@ def add_parser(sub) -> None:
                                    "paper's convention for its optimised path); the baselines with DENSITY "
                                    "samples per segment (its convention for the baselines). Angles in "
                                    "degrees.")
-    o.add_argument("targets", metavar="TARGETS", help="targets: CSV (header q1..qn, degrees), JSON or RAPID module (.mod/.modx/.prg)")
-    o.add_argument("--robot", default="irb140", help=f"preset ({robots}), YAML or URDF robot file (default irb140)")
-    add_robot_options(o)
-    add_program_options(o)
+    add_program_inputs(o, robots)
     o.add_argument("--method", default="nlopt:LD_LBFGS",
                    help="anneal or nlopt:ALGORITHM, e.g. nlopt:LD_LBFGS, nlopt:LN_BOBYQA, nlopt:GN_CRS2_LM")
     o.add_argument("--shape", default="per_segment", help="per_segment (the paper's) or global")

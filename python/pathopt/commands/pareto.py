@@ -6,8 +6,8 @@ from pathlib import Path
 from typing import Optional
 
 from pathopt._io import InputError
-from pathopt.options import (add_cell_options, add_program_options, add_robot_options, cell_from_args,
-                             command_inputs, flag, print_program, read_command_targets)
+from pathopt.options import (TARGETS_HELP, add_cell_options, add_command, add_program_options, add_robot_options,
+                             cell_from_args, command_inputs, flag, print_program, read_command_targets)
 from pathopt.pareto import ParetoPoint, front_rows, pareto_front, write_front
 
 
@@ -99,16 +99,15 @@ def run(args) -> int:
 
 def add_parser(sub) -> None:
     """Register ``pathopt pareto`` on the subparsers ``sub`` of the pathopt command line."""
-    p = sub.add_parser("pareto", help="the front of TCP length against cycle time, MoveJ's time to pure length",
-                       description="Run the pure-length optimum (time budget none), then POINTS points with "
-                                   "budgets evenly spaced in time from MoveJ's time (movej) to the pure-length "
-                                   "optimum's cycle (the last point is that run). Writes OUT/pareto.csv (one row "
-                                   "per point; MoveJ and the cubic spline as reference columns), OUT/pareto.png "
-                                   "and .svg (length [m] against cycle time [s]) and OUT/points/<k>-<budget>/ "
-                                   "(each point's result folder). OUT is complete or absent; an existing "
-                                   "pareto folder is replaced. The robot needs axis speeds (max_velocity).")
-    p.add_argument("targets", metavar="TARGETS",
-                   help="targets: CSV (header q1..qn, degrees), JSON or RAPID module (.mod/.modx/.prg)")
+    p = add_command(sub, "pareto", help="the front of TCP length against cycle time, MoveJ's time to pure length",
+                         description="Run the pure-length optimum (time budget none), then POINTS points with "
+                                     "budgets evenly spaced in time from MoveJ's time (movej) to the pure-length "
+                                     "optimum's cycle (the last point is that run). Writes OUT/pareto.csv (one row "
+                                     "per point; MoveJ and the cubic spline as reference columns), OUT/pareto.png "
+                                     "and .svg (length [m] against cycle time [s]) and OUT/points/<k>-<budget>/ "
+                                     "(each point's result folder). OUT is complete or absent; an existing "
+                                     "pareto folder is replaced. The robot needs axis speeds (max_velocity).")
+    p.add_argument("targets", metavar="TARGETS", help=TARGETS_HELP)
     p.add_argument("--robot", default="irb140", help="preset or YAML robot file with max_velocity (default irb140)")
     p.add_argument("--points", type=int, default=5, help="points of the front, >= 2, both ends included (default 5)")
     p.add_argument("--out", required=True, help="output folder")

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import os
 
-from pathopt.options import add_cell_options
+from pathopt.options import add_cell_options, add_command
 from pathopt.view import view
 
 
@@ -29,13 +29,13 @@ def run(args) -> int:
 
 def add_parser(sub) -> None:
     """Register ``pathopt view`` on the subparsers ``sub`` of the pathopt command line."""
-    v = sub.add_parser("view", help="one offline HTML page of a result folder: 3D paths, the arm, joints, segments",
-                       description="Write one self-contained HTML page (works offline; plotly embedded) of a "
-                                   "result folder of pathopt optimize: the TCP paths in 3D (MoveJ, cubic, "
-                                   "optimised) with the arm moved by a slider or played along the timed path, "
-                                   "joint angles, speeds and accelerations against their limits, per-segment "
-                                   "lengths and cycle times, and a table against MoveJ. Bad input: one line, "
-                                   "exit 2.")
+    v = add_command(sub, "view", help="one offline HTML page of a result folder: 3D paths, the arm, joints, segments",
+                         description="Write one self-contained HTML page (works offline; plotly embedded) of a "
+                                     "result folder of pathopt optimize: the TCP paths in 3D (MoveJ, cubic, "
+                                     "optimised) with the arm moved by a slider or played along the timed path, "
+                                     "joint angles, speeds and accelerations against their limits, per-segment "
+                                     "lengths and cycle times, and a table against MoveJ. Bad input: one line, "
+                                     "exit 2.")
     v.add_argument("result", metavar="RESULT_DIR", help="result folder (summary.json, stations.csv, samples.csv)")
     v.add_argument("--out", default=None, help="HTML file to write (default RESULT_DIR/view.html)")
     v.add_argument("--no-manifest", action="store_true",
