@@ -11,16 +11,10 @@ import pytest
 import pathopt
 from pathopt.bench import set1_rapid_module
 from cli_checks import assert_one_line_error
+from program_texts import ur_zoned_program
 
 ROOT = Path(__file__).resolve().parents[2]
-UR = """\
-def prog():
-  movej([0.0, -1.6, 1.5, -1.4, -1.6, 0.0], a=1.4, v=0.8)
-  movej([0.6, -1.2, 1.2, -1.5, -1.5, 0.4], a=1.4, v=0.8, r=0.05)
-  movej([1.2, -1.5, 1.6, -1.7, -1.6, 0.8], a=1.4, v=0.8, r=0.05)
-  movej([1.6, -1.1, 1.0, -1.3, -1.4, 1.0], a=1.4, v=0.8)
-end
-"""
+UR = ur_zoned_program(0.8)
 
 
 def _summary(folder):

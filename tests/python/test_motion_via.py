@@ -11,15 +11,9 @@ import pytest
 import pathopt
 from pathopt import optimize as optimize_module
 from pathopt.bench import set1_rapid_module
+from program_texts import ur_zoned_program
 
-UR = """\
-def prog():
-  movej([0.0, -1.6, 1.5, -1.4, -1.6, 0.0], a=1.4, v=1.05)
-  movej([0.6, -1.2, 1.2, -1.5, -1.5, 0.4], a=1.4, v=1.05, r=0.05)
-  movej([1.2, -1.5, 1.6, -1.7, -1.6, 0.8], a=1.4, v=1.05, r=0.05)
-  movej([1.6, -1.1, 1.0, -1.3, -1.4, 1.0], a=1.4, v=1.05)
-end
-"""
+UR = ur_zoned_program(1.05)
 FAST = dict(method="nlopt:LD_LBFGS", nodes=2, density=8, maxeval=150, global_starts=0, coarse_density=0)
 
 
