@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pathopt
 from cli_checks import assert_one_line_error
+from result_folders import COMMON_DAMAGES, damage_result_folder, drop_manifest
 from pathopt.export import motion_only_note, export, read_result
 from pathopt.optimize import optimize_path, write_results
 from pathopt.programs import provenance
@@ -378,18 +379,10 @@ def test_json_export_of_a_global_path(tmp_path):
     ("bad_number", "stations.csv:2: q1: not a number"),
 ])
 def test_bad_result_folder_is_one_line_exit_2(result_dir, run_cli, tmp_path, damage, needle):
-    folder = result_dir
-    if damage == "no_folder":
-        folder = tmp_path / "absent"
-    elif damage == "no_samples":
-        (folder / "samples.csv").unlink()
-    elif damage == "no_summary":
-        (folder / "summary.json").unlink()
-    elif damage == "empty_stations":
+    folder = damage_result_folder(result_dir, damage, tmp_path) or result_dir
+    if damage == "empty_stations":
         (folder / "stations.csv").write_text("")
-    elif damage == "bad_summary":
-        (folder / "summary.json").write_text("{not json")
-    else:
+    elif damage not in COMMON_DAMAGES:
         lines = (folder / "stations.csv").read_text().splitlines()
         if damage == "short_row":
             lines[2] = lines[2].rsplit(",", 1)[0]
@@ -398,8 +391,7 @@ def test_bad_result_folder_is_one_line_exit_2(result_dir, run_cli, tmp_path, dam
             cells[3] = "ninety"
             lines[1] = ",".join(cells)
         (folder / "stations.csv").write_text("\n".join(lines) + "\n")
-    if damage not in ("no_samples", "no_summary"):  # the structural checks: a folder without a manifest
-        (folder / "manifest.json").unlink(missing_ok=True)
+    drop_manifest(folder, damage)
     for fmt in ("rapid", "csv", "json"):
         proc = run_cli("export", folder, "--format", fmt, "--out", tmp_path / f"x.{fmt}", "--no-manifest")
         assert_one_line_error(proc, needle)

@@ -10,6 +10,7 @@ import pytest
 
 import pathopt
 from cli_checks import assert_one_line_error
+from result_folders import COMMON_DAMAGES, damage_result_folder, drop_manifest
 from pathopt.optimize import optimize_path, write_results
 from pathopt.view import (FRAMES, _load_set, figure_3d, figure_motion, figure_segments, header_rows, joint_origins,
                           markdown_to_html, view, view_html)
@@ -184,14 +185,8 @@ def test_bad_result_folder_is_one_line_exit_2(result_dir, run_cli, tmp_path, dam
     shutil.copytree(result_dir, folder)
     summ = json.loads((folder / "summary.json").read_text())
     traj = (folder / "trajectory.csv").read_text().splitlines()
-    if damage == "no_folder":
-        folder = tmp_path / "absent"
-    elif damage == "no_samples":
-        (folder / "samples.csv").unlink()
-    elif damage == "no_summary":
-        (folder / "summary.json").unlink()
-    elif damage == "bad_summary":
-        (folder / "summary.json").write_text("{not json")
+    if damage in COMMON_DAMAGES:
+        folder = damage_result_folder(folder, damage, tmp_path)
     elif damage == "no_length":
         del summ["length_m"]
         (folder / "summary.json").write_text(json.dumps(summ))
@@ -203,8 +198,7 @@ def test_bad_result_folder_is_one_line_exit_2(result_dir, run_cli, tmp_path, dam
         (folder / "trajectory.csv").write_text("\n".join(traj[:2]) + "\n")
     else:
         (folder / "trajectory.csv").write_text("\n".join(["time" + traj[0][1:]] + traj[1:]) + "\n")
-    if damage not in ("no_samples", "no_summary"):  # the structural checks: a folder without a manifest
-        (folder / "manifest.json").unlink(missing_ok=True)
+    drop_manifest(folder, damage)
     proc = run_cli("view", folder, "--out", tmp_path / "v.html", "--no-manifest")
     assert_one_line_error(proc, needle)
     assert not (tmp_path / "v.html").exists()
