@@ -35,6 +35,22 @@ ArmBody capsule_body(const Robot& robot, double radius) {
     return body;
 }
 
+//! Every component of the analytic gradient ``g`` of J at ``x`` within 1e-4 (relative to the largest
+//! component, at least 1) of J's central finite difference with step 1e-6.
+void expect_gradient_matches_finite_differences(const Problem& p, const Eigen::VectorXd& x, const Eigen::VectorXd& g) {
+    double worst = 0, scale = 0;
+    for (int i = 0; i < x.size(); ++i) {
+        const double h = 1e-6;
+        Eigen::VectorXd a = x, b = x;
+        a[i] += h;
+        b[i] -= h;
+        const double fd = (p.evaluate(a).J - p.evaluate(b).J) / (2 * h);
+        worst = std::max(worst, std::abs(fd - g[i]));
+        scale = std::max(scale, std::abs(fd));
+    }
+    EXPECT_LT(worst, 1e-4 * std::max(1.0, scale)) << "largest |fd - analytic| " << worst << " of " << scale;
+}
+
 Eigen::Isometry3d at(double x, double y, double z) {
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
     T.translation() = Eigen::Vector3d(x, y, z);
@@ -84,17 +100,7 @@ TEST(Collision, ClearanceGradientMatchesFiniteDifferences) {
     Eigen::VectorXd g;
     const Evaluation ev = p.evaluate(x, &g);
     ASSERT_GT(ev.clearance_penalty, 1e-3) << "the obstacles must be active for the test to mean anything";
-    double worst = 0, scale = 0;
-    for (int i = 0; i < x.size(); ++i) {
-        const double h = 1e-6;
-        Eigen::VectorXd a = x, b = x;
-        a[i] += h;
-        b[i] -= h;
-        const double fd = (p.evaluate(a).J - p.evaluate(b).J) / (2 * h);
-        worst = std::max(worst, std::abs(fd - g[i]));
-        scale = std::max(scale, std::abs(fd));
-    }
-    EXPECT_LT(worst, 1e-4 * std::max(1.0, scale)) << "largest |fd - analytic| " << worst << " of " << scale;
+    expect_gradient_matches_finite_differences(p, x, g);
 }
 
 TEST(Collision, SelfCorridorAndSweptMarginGradientMatchesFiniteDifferences) {
@@ -126,17 +132,7 @@ TEST(Collision, SelfCorridorAndSweptMarginGradientMatchesFiniteDifferences) {
     Eigen::VectorXd g;
     const Evaluation ev = p.evaluate(x, &g);
     ASSERT_GT(ev.clearance_penalty, 1e-3) << "self pairs and corridor must be active for the test to mean anything";
-    double worst = 0, scale = 0;
-    for (int i = 0; i < x.size(); ++i) {
-        const double h = 1e-6;
-        Eigen::VectorXd a = x, b = x;
-        a[i] += h;
-        b[i] -= h;
-        const double fd = (p.evaluate(a).J - p.evaluate(b).J) / (2 * h);
-        worst = std::max(worst, std::abs(fd - g[i]));
-        scale = std::max(scale, std::abs(fd));
-    }
-    EXPECT_LT(worst, 1e-4 * std::max(1.0, scale)) << "largest |fd - analytic| " << worst << " of " << scale;
+    expect_gradient_matches_finite_differences(p, x, g);
 }
 
 TEST(Collision, ExactCheckCatchesAThinWallBetweenTwoConfigurations) {
