@@ -19,6 +19,13 @@ using namespace pathopt::test;
 
 namespace {
 
+//! ``p``'s lengths a1, a2, b, c1, c2, c3, c4 are ``mm`` (millimetres, a data sheet's) to 1e-12 m.
+void expect_opw_lengths(const OpwParameters& p, const std::array<double, 7>& mm) {
+    const std::array<double, 7> m = {p.a1, p.a2, p.b, p.c1, p.c2, p.c3, p.c4};
+    const char* names[7] = {"a1", "a2", "b", "c1", "c2", "c3", "c4"};
+    for (int i = 0; i < 7; ++i) EXPECT_NEAR(m[i], mm[i] / 1000, 1e-12) << names[i];
+}
+
 Robot urdf_irb140() { return Robot::from_urdf_file(std::string(PATHOPT_DATA_DIR) + "/irb140.urdf"); }
 
 std::vector<Robot> closed_form_robots() {
@@ -76,21 +83,10 @@ TEST(IkSolverKind, EachPresetGetsItsSolver) {
 TEST(IkSolverKind, OpwParametersAreTheDataSheetLengths) {
     // IRB140 (Table 2): a1 70, c1 352, c2 360, c3 380, c4 65 mm; no elbow offset, no lateral offset
     const OpwParameters p = IkSolver(Robot::irb140()).opw_parameters();
-    EXPECT_NEAR(p.a1, 0.070, 1e-12);
-    EXPECT_NEAR(p.a2, 0.0, 1e-12);
-    EXPECT_NEAR(p.b, 0.0, 1e-12);
-    EXPECT_NEAR(p.c1, 0.352, 1e-12);
-    EXPECT_NEAR(p.c2, 0.360, 1e-12);
-    EXPECT_NEAR(p.c3, 0.380, 1e-12);
-    EXPECT_NEAR(p.c4, 0.065, 1e-12);
+    expect_opw_lengths(p, {70, 0, 0, 352, 360, 380, 65});
     // KR 6 R900: a1 25, a2 35, c1 400, c2 455, c3 420, c4 80 mm
     const OpwParameters k = IkSolver(Robot::kr6_r900()).opw_parameters();
-    EXPECT_NEAR(k.a1, 0.025, 1e-12);
-    EXPECT_NEAR(k.a2, 0.035, 1e-12);
-    EXPECT_NEAR(k.c1, 0.400, 1e-12);
-    EXPECT_NEAR(k.c2, 0.455, 1e-12);
-    EXPECT_NEAR(k.c3, 0.420, 1e-12);
-    EXPECT_NEAR(k.c4, 0.080, 1e-12);
+    expect_opw_lengths(k, {25, 35, 0, 400, 455, 420, 80});
     // opw_kinematics' model reproduces both flanges; its offsets and signs are those its own KUKA
     // KR 6 sixx and ABB IRB 2400 configurations use (KUKA: A1, A4, A6 negated, A2 offset by -90 deg,
     // a2 = -35 mm; ABB: axis 3 offset by -90 deg)
