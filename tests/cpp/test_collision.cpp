@@ -35,9 +35,16 @@ ArmBody capsule_body(const Robot& robot, double radius) {
     return body;
 }
 
-//! Every component of the analytic gradient ``g`` of J at ``x`` within 1e-4 (relative to the largest
-//! component, at least 1) of J's central finite difference with step 1e-6.
-void expect_gradient_matches_finite_differences(const Problem& p, const Eigen::VectorXd& x, const Eigen::VectorXd& g) {
+//! At ``x0`` moved by ``spread`` (from -spread to +spread along x), the clearance term of ``p`` is active
+//! (``active``: what must be, for the message) and every component of J's analytic gradient is within 1e-4
+//! (relative to the largest component, at least 1) of J's central finite difference with step 1e-6.
+void expect_gradient_matches_finite_differences(const Problem& p, const Eigen::VectorXd& x0, double spread,
+                                                const char* active) {
+    Eigen::VectorXd x = x0;
+    x += spread * Eigen::VectorXd::LinSpaced(x.size(), -1, 1);
+    Eigen::VectorXd g;
+    const Evaluation ev = p.evaluate(x, &g);
+    ASSERT_GT(ev.clearance_penalty, 1e-3) << active << " must be active for the test to mean anything";
     double worst = 0, scale = 0;
     for (int i = 0; i < x.size(); ++i) {
         const double h = 1e-6;
@@ -95,12 +102,7 @@ TEST(Collision, ClearanceGradientMatchesFiniteDifferences) {
     scene.obstacles.push_back({"floor", Shape::plane(Eigen::Vector3d(0, 0, 1), 0.3)});
     po.collision = std::make_shared<CollisionModel>(robot, capsule_body(robot, 0.04), scene);
     Problem p(robot, targets, po);
-    Eigen::VectorXd x = x0;
-    x += 0.01 * Eigen::VectorXd::LinSpaced(x.size(), -1, 1);
-    Eigen::VectorXd g;
-    const Evaluation ev = p.evaluate(x, &g);
-    ASSERT_GT(ev.clearance_penalty, 1e-3) << "the obstacles must be active for the test to mean anything";
-    expect_gradient_matches_finite_differences(p, x, g);
+    expect_gradient_matches_finite_differences(p, x0, 0.01, "the obstacles");
 }
 
 TEST(Collision, SelfCorridorAndSweptMarginGradientMatchesFiniteDifferences) {
@@ -127,12 +129,7 @@ TEST(Collision, SelfCorridorAndSweptMarginGradientMatchesFiniteDifferences) {
     corridor->paths = {line};
     po.corridor = corridor;
     Problem p(robot, targets, po);
-    Eigen::VectorXd x = p.initial_nodes();
-    x += 0.05 * Eigen::VectorXd::LinSpaced(x.size(), -1, 1);
-    Eigen::VectorXd g;
-    const Evaluation ev = p.evaluate(x, &g);
-    ASSERT_GT(ev.clearance_penalty, 1e-3) << "self pairs and corridor must be active for the test to mean anything";
-    expect_gradient_matches_finite_differences(p, x, g);
+    expect_gradient_matches_finite_differences(p, p.initial_nodes(), 0.05, "self pairs and corridor");
 }
 
 TEST(Collision, ExactCheckCatchesAThinWallBetweenTwoConfigurations) {
