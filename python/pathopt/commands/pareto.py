@@ -97,16 +97,19 @@ def run(args) -> int:
         return 0
 
 
+#: What ``pathopt pareto --help`` says the command does (argparse refills it).
+DESCRIPTION = """\
+Run the pure-length optimum (time budget none), then POINTS points with budgets evenly spaced in time from
+MoveJ's time (movej) to the pure-length optimum's cycle (the last point is that run). Writes OUT/pareto.csv
+(one row per point; MoveJ and the cubic spline as reference columns), OUT/pareto.png and .svg (length [m]
+against cycle time [s]) and OUT/points/<k>-<budget>/ (each point's result folder). OUT is complete or absent;
+an existing pareto folder is replaced. The robot needs axis speeds (max_velocity)."""
+
+
 def add_parser(sub) -> None:
     """Register ``pathopt pareto`` on the subparsers ``sub`` of the pathopt command line."""
     p = add_command(sub, "pareto", help="the front of TCP length against cycle time, MoveJ's time to pure length",
-                         description="Run the pure-length optimum (time budget none), then POINTS points with "
-                                     "budgets evenly spaced in time from MoveJ's time (movej) to the pure-length "
-                                     "optimum's cycle (the last point is that run). Writes OUT/pareto.csv (one row "
-                                     "per point; MoveJ and the cubic spline as reference columns), OUT/pareto.png "
-                                     "and .svg (length [m] against cycle time [s]) and OUT/points/<k>-<budget>/ "
-                                     "(each point's result folder). OUT is complete or absent; an existing "
-                                     "pareto folder is replaced. The robot needs axis speeds (max_velocity).")
+                    description=DESCRIPTION)
     p.add_argument("targets", metavar="TARGETS", help=TARGETS_HELP)
     p.add_argument("--robot", default="irb140", help="preset or YAML robot file with max_velocity (default irb140)")
     p.add_argument("--points", type=int, default=5, help="points of the front, >= 2, both ends included (default 5)")

@@ -27,15 +27,18 @@ def run(args) -> int:
     return 0
 
 
+#: What ``pathopt view --help`` says the command does (argparse refills it).
+DESCRIPTION = """\
+Write one self-contained HTML page (works offline; plotly embedded) of a result folder of pathopt optimize:
+the TCP paths in 3D (MoveJ, cubic, optimised) with the arm moved by a slider or played along the timed path,
+joint angles, speeds and accelerations against their limits, per-segment lengths and cycle times, and a table
+against MoveJ. Bad input: one line, exit 2."""
+
+
 def add_parser(sub) -> None:
     """Register ``pathopt view`` on the subparsers ``sub`` of the pathopt command line."""
     v = add_command(sub, "view", help="one offline HTML page of a result folder: 3D paths, the arm, joints, segments",
-                         description="Write one self-contained HTML page (works offline; plotly embedded) of a "
-                                     "result folder of pathopt optimize: the TCP paths in 3D (MoveJ, cubic, "
-                                     "optimised) with the arm moved by a slider or played along the timed path, "
-                                     "joint angles, speeds and accelerations against their limits, per-segment "
-                                     "lengths and cycle times, and a table against MoveJ. Bad input: one line, "
-                                     "exit 2.")
+                    description=DESCRIPTION)
     v.add_argument("result", metavar="RESULT_DIR", help="result folder (summary.json, stations.csv, samples.csv)")
     v.add_argument("--out", default=None, help="HTML file to write (default RESULT_DIR/view.html)")
     v.add_argument("--no-manifest", action="store_true",
