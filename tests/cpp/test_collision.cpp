@@ -35,6 +35,17 @@ ArmBody capsule_body(const Robot& robot, double radius) {
     return body;
 }
 
+//! A small problem (3 nodes, 8 samples per station interval) with the clearance term sampled
+//! ``clearance_density`` times per station interval, eta 0.02.
+ProblemOptions small_clearance_options(int clearance_density) {
+    ProblemOptions po;
+    po.nodes = 3;
+    po.density = 8;
+    po.clearance.density = clearance_density;
+    po.clearance.eta = 0.02;
+    return po;
+}
+
 //! At ``x0`` moved by ``spread`` (from -spread to +spread along x), the clearance term of ``p`` is active
 //! (``active``: what must be, for the message) and every component of J's analytic gradient is within 1e-4
 //! (relative to the largest component, at least 1) of J's central finite difference with step 1e-6.
@@ -84,11 +95,7 @@ TEST(Collision, ClearanceGradientMatchesFiniteDifferences) {
         86.176, 57.213, -86.94, -15.876, -31.008, 298.735,
         47.475, 64.552, -30.185, -87.284, 13.1, -305.328;
     targets *= kRadPerDeg;
-    ProblemOptions po;
-    po.nodes = 3;
-    po.density = 8;
-    po.clearance.density = 6;
-    po.clearance.eta = 0.02;
+    ProblemOptions po = small_clearance_options(6);
     Scene scene;
     scene.clearance = 0.05;
     // obstacles where the straight joint path of the first segments passes (sampled TCP positions)
@@ -109,11 +116,7 @@ TEST(Collision, SelfCorridorAndSweptMarginGradientMatchesFiniteDifferences) {
     const Robot robot = Robot::irb140();
     RowMatrixXd targets(2, 6);  // a fold of the arm: link 5 and the tool come near link 2 (self pairs active)
     targets << 0.2, 0.3, 0.4, 0.1, 0.2, 0.0, -0.5, 0.9, 1.2, 1.4, 1.9, 0.7;
-    ProblemOptions po;
-    po.nodes = 3;
-    po.density = 8;
-    po.clearance.density = 5;
-    po.clearance.eta = 0.02;
+    ProblemOptions po = small_clearance_options(5);
     Scene scene;
     scene.clearance = 0.25;  // large: the arm's own links are within it of each other
     ArmBody body = capsule_body(robot, 0.04);
