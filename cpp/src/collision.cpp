@@ -838,7 +838,7 @@ Closest CollisionModel::distance(const Eigen::Ref<const Eigen::VectorXd>& q) con
     });
     for (const Cand& c : cands) {
         if (c.lb > best.distance) break;
-        Eigen::Vector3d pa, pb;
+        Eigen::Vector3d pa = Eigen::Vector3d::Zero(), pb = Eigen::Vector3d::Zero();  // set on every path; zero keeps GCC sure of it
         double d;
         if (c.self) {
             d = fcl_signed(*objs[c.part], *objs[c.other], pa, pb);
