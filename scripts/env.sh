@@ -32,5 +32,5 @@ log() { printf '[%s] %s\n' "$(basename "$0" .sh)" "$*"; }
 if [[ -z ${CMAKE_CXX_COMPILER_LAUNCHER:-} ]] && command -v ccache >/dev/null 2>&1; then
   export CMAKE_CXX_COMPILER_LAUNCHER=ccache CMAKE_C_COMPILER_LAUNCHER=ccache
   # paths below the checkout hashed relative to it: a fresh clone elsewhere hits the same entries
-  export CCACHE_BASEDIR=${CCACHE_BASEDIR:-$PATHOPT_ROOT}
+  export CCACHE_BASEDIR=${CCACHE_BASEDIR:-$PATHOPT_ROOT} CCACHE_NOHASHDIR=${CCACHE_NOHASHDIR:-1}
 fi
