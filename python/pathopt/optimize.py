@@ -298,8 +298,8 @@ def program_moves(program) -> List[Dict[str, Any]]:
 
 def _program_summary(run: "OptimizationRun", out: Dict[str, Any]) -> None:
     """A program's figures in ``out`` (summary.json): every total counts a Cartesian segment with its
-    TCP line's (arc's) length and its placeholder time (:func:`pathopt.programs.cartesian.cartesian_time`),
-    not the joint-linear stand-in the optimiser keeps there; the moves and the fixed segments."""
+    TCP line's (arc's) length and the program's own time for it (:mod:`pathopt.motion`; without it
+    :func:`pathopt.programs.cartesian.cartesian_time`), not the joint-linear stand-in the optimiser keeps there; the moves and the fixed segments."""
     from pathopt.programs import tool_record
     from pathopt.programs.cartesian import cartesian_time
     prog, cart = run.program, run.cartesian
@@ -326,14 +326,18 @@ def _program_summary(run: "OptimizationRun", out: Dict[str, Any]) -> None:
         b["total_m"] = float(sum(b["segments_m"]))
         if name in out:
             out[name] = b["total_m"]
-    if run.limits is not None:
-        # PLACEHOLDER (engineer motion times the program's Cartesian moves): recorded beside the timing of the
-        # joint path, which cycle_time_s and trajectory.csv stay.
+    if run.program_s is not None:  # a kept Cartesian segment runs as the program runs it (pathopt.motion)
+        for k in cart:
+            out["cartesian_segments"][str(k)]["time_s"] = float(run.program_s[k])
+        out["cartesian_timing"] = ("cartesian_segments' time_s: the program's own motion (pathopt.motion): the TCP "
+                                   "along its line or arc at its programmed speed, within the axis limits")
+    elif run.limits is not None:
+        # without the program's motion: the TCP distance at the programmed speed, no faster than the axis speeds
         v = np.asarray(run.limits.velocity, dtype=float)
         for k, c in cart.items():
             out["cartesian_segments"][str(k)]["time_s"] = cartesian_time(c, prog.moves[k + 1].speed, v)
         out["cartesian_timing"] = ("cartesian_segments' time_s: the TCP distance at the programmed speed, no faster "
-                                   "than the axis speeds along the line (no accelerations): a placeholder")
+                                   "than the axis speeds along the line (no accelerations)")
     linear = out.get("linear")
     if isinstance(linear, (int, float)) and linear:
         if "length_vs_movej" in out:

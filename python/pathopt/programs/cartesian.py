@@ -187,8 +187,8 @@ _TCP_SPEED_FORMS = tuple((re.compile(p, re.IGNORECASE), per_mps) for p, per_mps 
 
 
 def cartesian_time(motion: SegmentMotion, speed: Optional[str], max_velocity: np.ndarray) -> Optional[float]:
-    """PLACEHOLDER TIMING (engineer ``motion`` replaces it with the controller's linear motion):
-    the time of a Cartesian segment [s] as the TCP distance at the programmed speed, no faster than
+    """Without the program's own motion (:mod:`pathopt.motion`, which needs the program's speeds and the
+    axes' accelerations): the time of a Cartesian segment [s] as the TCP distance at the programmed speed, no faster than
     the axis speeds allow along the sampled joint path (no accelerations). None without axis speeds."""
     v = np.asarray(max_velocity, dtype=float)
     if v.size == 0:
